@@ -1,0 +1,230 @@
+"""The one representation every interpolation family compiles to.
+
+A :class:`PiecewisePolynomial` is a list of breakpoints in seconds and, per segment and joint,
+the coefficients of a polynomial in the *local* time ``u = t - breakpoints_s[i]`` (seconds),
+lowest power first::
+
+    q_j(t) = sum_k coeffs[k, i, j] * u**k        for breakpoints_s[i] <= t < breakpoints_s[i+1]
+
+Evaluation, derivatives, time scaling and re-parameterisation are written once, here, against
+that form; limits, continuity, streams and plots read it too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+FloatArray = NDArray[np.float64]
+
+# Evaluation groups samples by segment and does one matrix product per segment (the lecture's
+# U^T (M B) with the block M B already folded into the coefficients). When samples are scattered
+# over many segments, a batched product over per-sample gathered blocks is cheaper than a Python
+# loop over segments; this is the average run length below which we switch.
+_MIN_RUN_FOR_GROUPING = 48
+
+
+def _falling_factorials(size: int) -> FloatArray:
+    """``F[d, k] = k! / (k - d)!`` for ``k >= d`` (zero otherwise): derivative factors."""
+    table = np.zeros((size, size))
+    for d in range(size):
+        for k in range(d, size):
+            table[d, k] = math.perm(k, d)
+    return table
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewisePolynomial:
+    """Piecewise polynomial in joint space, vectorised over joints.
+
+    Parameters
+    ----------
+    breakpoints_s : array, shape (segments + 1,)
+        Strictly increasing segment boundaries, seconds.
+    coeffs : array, shape (order + 1, segments, joints)
+        Local power-basis coefficients, lowest power first; ``coeffs[k]`` is in rad / s**k.
+    periodic : bool
+        If true the curve repeats with period ``breakpoints_s[-1] - breakpoints_s[0]`` and
+        evaluation wraps time; the seam is the knot between the last and the first segment.
+    """
+
+    breakpoints_s: FloatArray
+    coeffs: FloatArray
+    periodic: bool = False
+
+    def __post_init__(self) -> None:
+        breaks = np.array(self.breakpoints_s, dtype=np.float64)
+        coeffs = np.array(self.coeffs, dtype=np.float64)
+        if breaks.ndim != 1 or breaks.size < 2:
+            raise ValueError(f"breakpoints_s must be 1-D with at least 2 entries, got shape {breaks.shape}")
+        if coeffs.ndim != 3 or coeffs.shape[1] != breaks.size - 1 or coeffs.shape[0] < 1:
+            raise ValueError(
+                f"coeffs must have shape (order+1, {breaks.size - 1}, joints), got {coeffs.shape}"
+            )
+        if not (np.all(np.isfinite(breaks)) and np.all(np.isfinite(coeffs))):
+            raise ValueError("breakpoints_s and coeffs must be finite")
+        if np.any(np.diff(breaks) <= 0):
+            bad = int(np.flatnonzero(np.diff(breaks) <= 0)[0])
+            raise ValueError(
+                f"breakpoints_s must be strictly increasing: breakpoint {bad + 1} "
+                f"({breaks[bad + 1]!r}) is not after breakpoint {bad} ({breaks[bad]!r})"
+            )
+        breaks.setflags(write=False)
+        coeffs.setflags(write=False)
+        object.__setattr__(self, "breakpoints_s", breaks)
+        object.__setattr__(self, "coeffs", coeffs)
+
+    # ----------------------------------------------------------------------------- shape
+    @property
+    def order(self) -> int:
+        """Highest power of the local time (3 for a cubic)."""
+        return int(self.coeffs.shape[0]) - 1
+
+    @property
+    def segments(self) -> int:
+        return int(self.coeffs.shape[1])
+
+    @property
+    def joints(self) -> int:
+        return int(self.coeffs.shape[2])
+
+    @property
+    def start_s(self) -> float:
+        return float(self.breakpoints_s[0])
+
+    @property
+    def end_s(self) -> float:
+        return float(self.breakpoints_s[-1])
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the span; for a periodic curve, one period."""
+        return self.end_s - self.start_s
+
+    @property
+    def period_s(self) -> float | None:
+        return self.duration_s if self.periodic else None
+
+    def __repr__(self) -> str:
+        kind = "periodic" if self.periodic else "open"
+        return (
+            f"PiecewisePolynomial(order={self.order}, segments={self.segments}, "
+            f"joints={self.joints}, span=[{self.start_s:g}, {self.end_s:g}] s, {kind})"
+        )
+
+    @cached_property
+    def _blocks(self) -> FloatArray:
+        """Coefficients as contiguous per-segment blocks, shape (segments, order+1, joints)."""
+        return np.ascontiguousarray(self.coeffs.transpose(1, 0, 2))
+
+    # ------------------------------------------------------------------------ evaluation
+    def __call__(self, t_s: ArrayLike, derivative: int = 0) -> FloatArray:
+        """Positions (or a derivative) at ``t_s``.
+
+        Returns shape ``(len(t_s), joints)``; a scalar time gives shape ``(1, joints)``.
+        Units: rad / s**derivative.
+        """
+        return self.evaluate(t_s, (derivative,))[0]
+
+    def evaluate(self, t_s: ArrayLike, derivatives: Sequence[int] = (0, 1, 2)) -> FloatArray:
+        """Several derivatives at once, sharing the segment search and the powers of ``u``.
+
+        Returns shape ``(len(derivatives), len(t_s), joints)``.
+        """
+        orders = [int(d) for d in derivatives]
+        if any(d < 0 for d in orders):
+            raise ValueError(f"derivative orders must be >= 0, got {orders}")
+        segment, u = self._locate(np.atleast_1d(np.asarray(t_s, dtype=np.float64)).ravel())
+        size = self.order + 1
+        powers = np.empty((u.size, size))
+        powers[:, 0] = 1.0
+        for k in range(1, size):
+            powers[:, k] = powers[:, k - 1] * u
+        factors = _falling_factorials(max(size, max(orders) + 1))
+        basis = np.zeros((u.size, len(orders), size))
+        for row, d in enumerate(orders):
+            if d < size:
+                basis[:, row, d:] = powers[:, : size - d] * factors[d, d:size]
+        out = self._contract(basis, segment)
+        return out.transpose(1, 0, 2)
+
+    def _contract(self, basis: FloatArray, segment: NDArray[np.intp]) -> FloatArray:
+        """``out[n] = basis[n] @ block[segment[n]]``, grouped by segment where that pays."""
+        count, rows, size = basis.shape
+        if count == 0:
+            return np.zeros((0, rows, self.joints))
+        cuts = np.flatnonzero(np.diff(segment)) + 1
+        if (cuts.size + 1) * _MIN_RUN_FOR_GROUPING > count:
+            result: FloatArray = np.matmul(basis, self._blocks[segment])
+            return result
+        out = np.empty((count, rows, self.joints))
+        starts = np.concatenate(([0], cuts))
+        stops = np.concatenate((cuts, [count]))
+        blocks = self._blocks
+        for lo, hi in zip(starts.tolist(), stops.tolist(), strict=True):
+            flat = basis[lo:hi].reshape(-1, size) @ blocks[segment[lo]]
+            out[lo:hi] = flat.reshape(hi - lo, rows, self.joints)
+        return out
+
+    def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+        """Segment index and local time for each time; wraps periodic curves."""
+        if not np.all(np.isfinite(t)):
+            raise ValueError("t_s must be finite")
+        breaks = self.breakpoints_s
+        if self.periodic:
+            t = breaks[0] + np.mod(t - breaks[0], self.duration_s)
+        else:
+            slack = 1e-9 * max(1.0, abs(self.end_s), abs(self.start_s))
+            outside = (t < breaks[0] - slack) | (t > breaks[-1] + slack)
+            if np.any(outside):
+                bad = float(t[np.flatnonzero(outside)[0]])
+                raise ValueError(
+                    f"t_s={bad:g} is outside the curve's span [{self.start_s:g}, {self.end_s:g}] s"
+                )
+        segment = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, self.segments - 1)
+        return segment, t - breaks[segment]
+
+    # ------------------------------------------------------------------------- new curves
+    def derivative(self, order: int = 1) -> PiecewisePolynomial:
+        """The ``order``-th derivative as a new curve (same breakpoints)."""
+        if order < 0:
+            raise ValueError(f"order must be >= 0, got {order}")
+        coeffs = self.coeffs
+        for _ in range(order):
+            if coeffs.shape[0] == 1:
+                coeffs = np.zeros_like(coeffs)
+                continue
+            powers = np.arange(1, coeffs.shape[0], dtype=np.float64)
+            coeffs = coeffs[1:] * powers[:, None, None]
+        return PiecewisePolynomial(self.breakpoints_s, coeffs, self.periodic)
+
+    def time_scaled(self, factor: float) -> PiecewisePolynomial:
+        """The same path, ``factor`` times slower: ``q_new(t) = q(t / factor)``.
+
+        Velocities scale by ``1/factor``, accelerations by ``1/factor**2``, jerk by
+        ``1/factor**3``. Breakpoints (and so the start time) are multiplied by ``factor``.
+        """
+        factor = float(factor)
+        if not (math.isfinite(factor) and factor > 0):
+            raise ValueError(f"time scale factor must be finite and > 0, got {factor!r}")
+        scale = factor ** -np.arange(self.order + 1, dtype=np.float64)
+        return PiecewisePolynomial(
+            self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic
+        )
+
+    def by_arc_length(self, speed_rad_s: float, knots_per_segment: int = 16) -> PiecewisePolynomial:
+        """The same joint-space path at constant joint-space speed ``speed_rad_s``.
+
+        See :func:`motionkit.retime.reparameterise_by_arc_length`.
+        """
+        from motionkit.retime import reparameterise_by_arc_length
+
+        return reparameterise_by_arc_length(self, speed_rad_s, knots_per_segment)
