@@ -1,1 +1,43 @@
-"""motionkit."""
+"""motionkit: joint-angle keyframes to smooth, limit-proven setpoint streams for servos.
+
+The engine, top to bottom::
+
+    interpolate(times_s, poses_rad, method=...)  -> PiecewisePolynomial
+    continuity_report(curve)                      -> ContinuityReport
+    check_limits(curve, JointLimits(...))         -> LimitReport   (exact, not sampled)
+    fit_to_limits(times_s, poses_rad, limits)     -> Retiming
+    stream(curve, rate_hz) / sample(curve, rate_hz)
+"""
+
+from motionkit.continuity import ContinuityReport, continuity_report
+from motionkit.curve import PiecewisePolynomial
+from motionkit.errors import KeyframeError, LimitError, MotionkitError
+from motionkit.families import INTERPOLATING, METHODS, interpolate, method_options
+from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
+from motionkit.retime import Retiming, fit_to_limits
+from motionkit.stream import Samples, Setpoint, sample, stream
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "INTERPOLATING",
+    "METHODS",
+    "ContinuityReport",
+    "JointLimits",
+    "KeyframeError",
+    "LimitError",
+    "LimitReport",
+    "MotionkitError",
+    "PiecewisePolynomial",
+    "Retiming",
+    "Samples",
+    "Setpoint",
+    "Violation",
+    "check_limits",
+    "continuity_report",
+    "fit_to_limits",
+    "interpolate",
+    "method_options",
+    "sample",
+    "stream",
+]

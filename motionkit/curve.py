@@ -132,7 +132,8 @@ class PiecewisePolynomial:
         Returns shape ``(len(t_s), joints)``; a scalar time gives shape ``(1, joints)``.
         Units: rad / s**derivative.
         """
-        return self.evaluate(t_s, (derivative,))[0]
+        values: FloatArray = self.evaluate(t_s, (derivative,))[0]
+        return values
 
     def evaluate(self, t_s: ArrayLike, derivatives: Sequence[int] = (0, 1, 2)) -> FloatArray:
         """Several derivatives at once, sharing the segment search and the powers of ``u``.

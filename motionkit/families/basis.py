@@ -49,14 +49,17 @@ CATMULL_ROM = 0.5 * np.array(
         [-1.0, 3.0, -3.0, 1.0],
     ]
 )
-UNIFORM_BSPLINE = np.array(
-    [
-        [1.0, 4.0, 1.0, 0.0],
-        [-3.0, 0.0, 3.0, 0.0],
-        [3.0, -6.0, 3.0, 0.0],
-        [-1.0, 3.0, -3.0, 1.0],
-    ]
-) / 6.0
+UNIFORM_BSPLINE = (
+    np.array(
+        [
+            [1.0, 4.0, 1.0, 0.0],
+            [-3.0, 0.0, 3.0, 0.0],
+            [3.0, -6.0, 3.0, 0.0],
+            [-1.0, 3.0, -3.0, 1.0],
+        ]
+    )
+    / 6.0
+)
 
 
 def from_basis(
@@ -88,9 +91,7 @@ def hermite_segments(keys: Keyframes, leaving: FloatArray, arriving: FloatArray)
     rad/s. Equal leaving and arriving velocities at a keyframe make the curve C1 there.
     """
     h = keys.durations_s[:, None]
-    geometry = np.stack(
-        [keys.poses_rad[:-1], keys.poses_rad[1:], h * leaving, h * arriving], axis=1
-    )
+    geometry = np.stack([keys.poses_rad[:-1], keys.poses_rad[1:], h * leaving, h * arriving], axis=1)
     return from_basis(keys.times_s, HERMITE, geometry, keys.periodic)
 
 

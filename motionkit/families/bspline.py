@@ -9,6 +9,7 @@ matrix ``M_i``; the curve is then ``U^T M_i B_i`` like every other cubic. On uni
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.families.basis import from_basis
@@ -66,7 +67,7 @@ def _periodic_knots(keys: Keyframes) -> FloatArray:
     return knots
 
 
-def _periodic_basis(keys: Keyframes) -> tuple[FloatArray, FloatArray]:
+def _periodic_basis(keys: Keyframes) -> tuple[FloatArray, NDArray[np.intp]]:
     """Basis matrices of a loop and which control point (of the distinct keyframes) each weights."""
     segments = keys.segments
     matrices = segment_basis(_periodic_knots(keys), keys.times_s[:-1], keys.durations_s)
@@ -74,7 +75,9 @@ def _periodic_basis(keys: Keyframes) -> tuple[FloatArray, FloatArray]:
     return matrices, controls
 
 
-def _compile(keys: Keyframes, matrices: FloatArray, controls: FloatArray, points: FloatArray) -> PiecewisePolynomial:
+def _compile(
+    keys: Keyframes, matrices: FloatArray, controls: NDArray[np.intp], points: FloatArray
+) -> PiecewisePolynomial:
     return from_basis(keys.times_s, matrices, points[controls], keys.periodic)
 
 
@@ -91,9 +94,7 @@ def bspline(keys: Keyframes) -> PiecewisePolynomial:
         return _compile(keys, matrices, controls, keys.poses_rad[:-1])
     n, h, times = keys.count, keys.durations_s, keys.times_s
     # three knots beyond each end, spaced like the end segments
-    ext = np.concatenate(
-        [times[0] - h[0] * np.arange(3, 0, -1), times, times[-1] + h[-1] * np.arange(1, 4)]
-    )
+    ext = np.concatenate([times[0] - h[0] * np.arange(3, 0, -1), times, times[-1] + h[-1] * np.arange(1, 4)])
     seg = np.arange(n - 1)
     knots = ext[seg[:, None] + np.arange(1, 7)[None, :]]
     matrices = segment_basis(knots, times[:-1], h)
@@ -119,8 +120,9 @@ def bspline_interpolating(keys: Keyframes) -> PiecewisePolynomial:
         matrices, controls = _periodic_basis(keys)
         count = keys.segments
         collocation = np.zeros((count, count))
-        np.add.at(collocation, (np.arange(count)[:, None], controls), matrices[:, 0, :])
-        points = np.linalg.solve(collocation, keys.poses_rad[:-1])
+        rows = np.broadcast_to(np.arange(count)[:, None], controls.shape)
+        np.add.at(collocation, (rows, controls), matrices[:, 0, :])
+        points = np.asarray(np.linalg.solve(collocation, keys.poses_rad[:-1]), dtype=np.float64)
         return _compile(keys, matrices, controls, points)
     n, times = keys.count, keys.times_s
     if n < 4:
@@ -134,5 +136,5 @@ def bspline_interpolating(keys: Keyframes) -> PiecewisePolynomial:
     collocation = np.zeros((n, n))
     collocation[seg[:, None], controls] = matrices[:, 0, :]
     collocation[n - 1, controls[-1]] = matrices[-1].sum(axis=0)
-    points = np.linalg.solve(collocation, keys.poses_rad)
+    points = np.asarray(np.linalg.solve(collocation, keys.poses_rad), dtype=np.float64)
     return _compile(keys, matrices, controls, points)

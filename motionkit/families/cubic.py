@@ -43,7 +43,9 @@ def solve_tridiagonal(sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: F
     return x
 
 
-def solve_cyclic_tridiagonal(sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: FloatArray) -> FloatArray:
+def solve_cyclic_tridiagonal(
+    sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: FloatArray
+) -> FloatArray:
     """Tridiagonal with wrap-around corners: ``sub[0]`` multiplies ``x[-1]``, ``sup[-1]`` ``x[0]``.
 
     Sherman-Morrison on top of :func:`solve_tridiagonal` (Numerical Recipes, 3rd ed., 2.7.2);
@@ -56,8 +58,7 @@ def solve_cyclic_tridiagonal(sub: FloatArray, diag: FloatArray, sup: FloatArray,
             dense[i, i] += diag[i]
             dense[i, (i - 1) % n] += sub[i]
             dense[i, (i + 1) % n] += sup[i]
-        solved: FloatArray = np.linalg.solve(dense, rhs)
-        return solved
+        return np.asarray(np.linalg.solve(dense, rhs), dtype=np.float64)
     alpha, beta = float(sup[-1]), float(sub[0])  # A[n-1, 0] and A[0, n-1]
     gamma = -float(diag[0])
     diag_mod = diag.copy()

@@ -46,8 +46,12 @@ def kochanek_bartels_tangents(
     hl, hr = h_left[:, None], h_right[:, None]
     with np.errstate(invalid="ignore"):
         weight = hl + hr
-        leaving = ((1 - t) * (1 + c) * (1 + b) * hr * d_left + (1 - t) * (1 - c) * (1 - b) * hl * d_right) / weight
-        arriving = ((1 - t) * (1 - c) * (1 + b) * hr * d_left + (1 - t) * (1 + c) * (1 - b) * hl * d_right) / weight
+        leaving = (
+            (1 - t) * (1 + c) * (1 + b) * hr * d_left + (1 - t) * (1 - c) * (1 - b) * hl * d_right
+        ) / weight
+        arriving = (
+            (1 - t) * (1 - c) * (1 + b) * hr * d_left + (1 - t) * (1 + c) * (1 - b) * hl * d_right
+        ) / weight
     if not keys.periodic:
         delta = keys.chord_velocities
         if keys.count == 2:
@@ -154,7 +158,5 @@ def blended_parabolas(keys: Keyframes) -> PiecewisePolynomial:
             curvature[0], curvature[-1] = curvature[1], curvature[-2]
     h = keys.durations_s[:, None]
     a2, b2 = curvature[:-1], curvature[1:]
-    coeffs = np.stack(
-        [keys.poses_rad[:-1], keys.chord_velocities - a2 * h, 2.0 * a2 - b2, (b2 - a2) / h]
-    )
+    coeffs = np.stack([keys.poses_rad[:-1], keys.chord_velocities - a2 * h, 2.0 * a2 - b2, (b2 - a2) / h])
     return PiecewisePolynomial(keys.times_s, coeffs, keys.periodic)

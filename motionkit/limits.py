@@ -1,0 +1,292 @@
+"""Exact limit check: the true extremes of position, velocity, acceleration and jerk.
+
+On every segment the extreme of ``q^(d)`` is at an end or at a root of ``q^(d+1)``; we take
+those roots (closed form up to quadratics, companion-matrix eigenvalues beyond), batched over
+segments and joints, and evaluate there. Nothing is sampled, so nothing between samples can
+hide. A jump in a derivative at a knot means the next derivative is unbounded there (a velocity
+step is an infinite acceleration), and the report says so with ``inf``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from motionkit.continuity import continuity_report
+from motionkit.curve import FloatArray, PiecewisePolynomial
+
+QUANTITIES = ("position", "velocity", "acceleration", "jerk")
+# Rounding allowance when comparing an extreme with its limit.
+_LIMIT_SLACK = 1e-12
+
+
+def _as_joint_array(values: ArrayLike, name: str, joints: int | None) -> FloatArray:
+    array = np.atleast_1d(np.asarray(values, dtype=np.float64))
+    if array.ndim != 1 or (joints is not None and array.size != joints):
+        raise ValueError(f"{name} must have one value per joint ({joints}), got shape {array.shape}")
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class JointLimits:
+    """Per-joint limits, each of shape (joints,). ``max_jerk_rad_s3`` is optional.
+
+    ``names`` (optional) label joints in reports; otherwise they are ``joint 0``, ``joint 1``...
+    """
+
+    min_rad: FloatArray
+    max_rad: FloatArray
+    max_velocity_rad_s: FloatArray
+    max_acceleration_rad_s2: FloatArray
+    max_jerk_rad_s3: FloatArray | None = None
+    names: tuple[str, ...] | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        lo = _as_joint_array(self.min_rad, "min_rad", None)
+        joints = lo.size
+        arrays = {
+            "min_rad": lo,
+            "max_rad": _as_joint_array(self.max_rad, "max_rad", joints),
+            "max_velocity_rad_s": _as_joint_array(self.max_velocity_rad_s, "max_velocity_rad_s", joints),
+            "max_acceleration_rad_s2": _as_joint_array(
+                self.max_acceleration_rad_s2, "max_acceleration_rad_s2", joints
+            ),
+        }
+        if self.max_jerk_rad_s3 is not None:
+            arrays["max_jerk_rad_s3"] = _as_joint_array(self.max_jerk_rad_s3, "max_jerk_rad_s3", joints)
+        names = tuple(self.names) if self.names is not None else tuple(f"joint {j}" for j in range(joints))
+        if len(names) != joints:
+            raise ValueError(f"names has {len(names)} entries for {joints} joints")
+        for key, array in arrays.items():
+            for j, value in enumerate(array):
+                if not math.isfinite(value):
+                    raise ValueError(f"{key} of {names[j]} is {value!r}; limits must be finite")
+                if key.startswith("max_") and key != "max_rad" and value <= 0:
+                    raise ValueError(f"{key} of {names[j]} is {value:g}; it must be > 0")
+            array.setflags(write=False)
+            object.__setattr__(self, key, array)
+        for j in range(joints):
+            if not arrays["min_rad"][j] < arrays["max_rad"][j]:
+                raise ValueError(
+                    f"min_rad of {names[j]} ({arrays['min_rad'][j]:g}) is not below max_rad "
+                    f"({arrays['max_rad'][j]:g})"
+                )
+        object.__setattr__(self, "names", names)
+
+    @property
+    def joints(self) -> int:
+        return int(self.min_rad.size)
+
+    def bound(self, derivative: int) -> FloatArray | None:
+        """Limit on ``|q^(derivative)|`` for derivatives 1..3 (jerk may be None)."""
+        return {1: self.max_velocity_rad_s, 2: self.max_acceleration_rad_s2, 3: self.max_jerk_rad_s3}[
+            derivative
+        ]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One limit broken: the worst value of a quantity of a joint, and when."""
+
+    joint: str
+    quantity: str  # "position", "velocity", "acceleration" or "jerk"
+    t_s: float
+    value: float  # rad, rad/s, rad/s^2 or rad/s^3; signed for position
+    limit: float
+
+    def __str__(self) -> str:
+        unit = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
+        return (
+            f"{self.joint}: {self.quantity} {self.value:.6g} {unit[self.quantity]} at t={self.t_s:.4f} s "
+            f"exceeds the limit {self.limit:.6g}"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Extremes:
+    """Per segment and joint: the extreme of one derivative and where it occurs."""
+
+    low: FloatArray  # (segments, joints) minimum value
+    low_t_s: FloatArray
+    high: FloatArray  # (segments, joints) maximum value
+    high_t_s: FloatArray
+
+    @property
+    def peak(self) -> FloatArray:
+        """Largest magnitude, (segments, joints)."""
+        result: FloatArray = np.maximum(np.abs(self.low), np.abs(self.high))
+        return result
+
+
+@dataclass(frozen=True, eq=False)
+class LimitReport:
+    """Exact extremes per joint, and the limits they break.
+
+    Arrays are (joints,). ``*_t_s`` give the time of each extreme. Quantities a curve leaves
+    unbounded (a step in the derivative below) are ``inf`` at the knot where the step is.
+    """
+
+    names: tuple[str, ...]
+    min_position_rad: FloatArray
+    min_position_t_s: FloatArray
+    max_position_rad: FloatArray
+    max_position_t_s: FloatArray
+    max_abs_velocity_rad_s: FloatArray
+    max_abs_velocity_t_s: FloatArray
+    max_abs_acceleration_rad_s2: FloatArray
+    max_abs_acceleration_t_s: FloatArray
+    max_abs_jerk_rad_s3: FloatArray
+    max_abs_jerk_t_s: FloatArray
+    violations: tuple[Violation, ...]
+    segment_peaks: FloatArray  # (3, segments, joints): |v|, |a|, |j| peaks per segment
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations
+
+
+def _roots_in_unit(coeffs: FloatArray) -> FloatArray:
+    """Real roots in [0, 1] of polynomials ``sum_k coeffs[k] s**k``; ``coeffs`` (K, ...).
+
+    Returns (..., K-1) with NaN where a root is complex, outside [0, 1] or absent.
+    """
+    degree = coeffs.shape[0] - 1
+    batch = coeffs.shape[1:]
+    if degree <= 0:
+        return np.full((*batch, 0), np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if degree == 1:
+            roots = (-coeffs[0] / coeffs[1])[..., None]
+        elif degree == 2:
+            c, b, a = coeffs
+            disc = b * b - 4 * a * c
+            root_disc = np.sqrt(np.where(disc >= 0, disc, np.nan))
+            q = -0.5 * (b + np.where(b >= 0, root_disc, -root_disc))
+            # q/a and c/q stay accurate when a or c is tiny; -b/2a is the vertex, added so that
+            # a double root nudged complex by rounding is still a candidate.
+            roots = np.stack([q / a, c / q, -b / (2 * a)], axis=-1)
+        else:
+            roots = _companion_roots(coeffs)
+    return np.where((roots >= 0) & (roots <= 1), roots, np.nan)
+
+
+def _companion_roots(coeffs: FloatArray) -> FloatArray:
+    """Real parts of near-real roots via companion-matrix eigenvalues, batched."""
+    degree = coeffs.shape[0] - 1
+    flat = coeffs.reshape(degree + 1, -1).T  # (batch, K)
+    scale = np.abs(flat).max(axis=1)
+    lead = flat[:, -1]
+    # A vanishing leading coefficient drops the degree; a tiny stand-in keeps the matrix
+    # defined and only adds a root far outside [0, 1].
+    tiny = np.abs(lead) <= 1e-13 * scale
+    lead = np.where(tiny, np.where(scale > 0, 1e-13 * scale, 1.0), lead)
+    companion = np.zeros((flat.shape[0], degree, degree))
+    companion[:, 0, :] = -flat[:, -2::-1] / lead[:, None]
+    companion[:, np.arange(1, degree), np.arange(degree - 1)] = 1.0
+    eig = np.linalg.eigvals(companion)
+    real = np.where(np.abs(eig.imag) <= 1e-7 * np.maximum(1.0, np.abs(eig.real)), eig.real, np.nan)
+    return real.reshape(*coeffs.shape[1:], degree)
+
+
+def segment_extremes(curve: PiecewisePolynomial, derivative: int) -> Extremes:
+    """Exact min and max of ``q^(derivative)`` on every segment, with their times."""
+    coeffs = curve.derivative(derivative).coeffs  # (K, S, J)
+    h = np.diff(curve.breakpoints_s)
+    powers = h[None, :, None] ** np.arange(coeffs.shape[0])[:, None, None]
+    unit = coeffs * powers  # in s = u / h, s in [0, 1]
+    slope = unit[1:] * np.arange(1, unit.shape[0])[:, None, None] if unit.shape[0] > 1 else unit[:0]
+    roots = _roots_in_unit(slope) if slope.shape[0] else np.full((*unit.shape[1:], 0), np.nan)
+    ends = np.broadcast_to(np.array([0.0, 1.0]), (*unit.shape[1:], 2))
+    candidates = np.concatenate([ends, np.nan_to_num(roots, nan=0.0)], axis=-1)  # (S, J, C)
+    values = np.zeros_like(candidates)
+    for k in range(unit.shape[0] - 1, -1, -1):
+        values = values * candidates + unit[k][..., None]
+    lo, hi = values.argmin(axis=-1), values.argmax(axis=-1)
+    pick = np.take_along_axis
+    start = curve.breakpoints_s[:-1, None]
+    return Extremes(
+        low=pick(values, lo[..., None], -1)[..., 0],
+        low_t_s=start + h[:, None] * pick(candidates, lo[..., None], -1)[..., 0],
+        high=pick(values, hi[..., None], -1)[..., 0],
+        high_t_s=start + h[:, None] * pick(candidates, hi[..., None], -1)[..., 0],
+    )
+
+
+def _peak(extremes: Extremes) -> tuple[FloatArray, FloatArray]:
+    """Largest |value| over all segments per joint, and its time."""
+    use_high = np.abs(extremes.high) >= np.abs(extremes.low)
+    magnitude = np.where(use_high, np.abs(extremes.high), np.abs(extremes.low))
+    times = np.where(use_high, extremes.high_t_s, extremes.low_t_s)
+    seg = magnitude.argmax(axis=0)
+    cols = np.arange(magnitude.shape[1])
+    return magnitude[seg, cols], times[seg, cols]
+
+
+def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport:
+    """Exact extremes of ``curve`` against ``limits``; see :class:`LimitReport`."""
+    if limits.joints != curve.joints:
+        raise ValueError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
+    names = limits.names or ()
+    position = segment_extremes(curve, 0)
+    seg_lo, seg_hi = position.low.argmin(axis=0), position.high.argmax(axis=0)
+    cols = np.arange(curve.joints)
+    min_pos, min_t = position.low[seg_lo, cols], position.low_t_s[seg_lo, cols]
+    max_pos, max_t = position.high[seg_hi, cols], position.high_t_s[seg_hi, cols]
+
+    continuity = continuity_report(curve)
+    peaks, peak_times, segment_peaks = [], [], []
+    for d in (1, 2, 3):
+        extremes = segment_extremes(curve, d)
+        value, when = _peak(extremes)
+        segment_peak = extremes.peak
+        # a step in q^(d-1) at a knot is an unbounded q^(d) there, on both segments it joins
+        steps = continuity.jumps[:, d - 1, :] > continuity.tolerances[d - 1]  # (knots, joints)
+        if steps.any():
+            segment_peak = segment_peak.copy()
+            for k, j in zip(*np.nonzero(steps), strict=True):
+                if np.isfinite(value[j]):
+                    value[j], when[j] = np.inf, continuity.knots_s[k]
+                segment_peak[[k, (k + 1) % curve.segments], j] = np.inf
+        peaks.append(value)
+        peak_times.append(when)
+        segment_peaks.append(segment_peak)
+
+    violations: list[Violation] = []
+    for j in range(curve.joints):
+        lo_lim, hi_lim = float(limits.min_rad[j]), float(limits.max_rad[j])
+        if min_pos[j] < lo_lim - _LIMIT_SLACK * max(1.0, abs(lo_lim)):
+            violations.append(Violation(names[j], "position", float(min_t[j]), float(min_pos[j]), lo_lim))
+        if max_pos[j] > hi_lim + _LIMIT_SLACK * max(1.0, abs(hi_lim)):
+            violations.append(Violation(names[j], "position", float(max_t[j]), float(max_pos[j]), hi_lim))
+        for d in (1, 2, 3):
+            bound = limits.bound(d)
+            if bound is None:
+                continue
+            if peaks[d - 1][j] > bound[j] * (1 + _LIMIT_SLACK):
+                violations.append(
+                    Violation(
+                        names[j],
+                        QUANTITIES[d],
+                        float(peak_times[d - 1][j]),
+                        float(peaks[d - 1][j]),
+                        float(bound[j]),
+                    )
+                )
+    return LimitReport(
+        names=names,
+        min_position_rad=min_pos,
+        min_position_t_s=min_t,
+        max_position_rad=max_pos,
+        max_position_t_s=max_t,
+        max_abs_velocity_rad_s=peaks[0],
+        max_abs_velocity_t_s=peak_times[0],
+        max_abs_acceleration_rad_s2=peaks[1],
+        max_abs_acceleration_t_s=peak_times[1],
+        max_abs_jerk_rad_s3=peaks[2],
+        max_abs_jerk_t_s=peak_times[2],
+        violations=tuple(violations),
+        segment_peaks=np.stack(segment_peaks),
+    )

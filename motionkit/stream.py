@@ -1,0 +1,86 @@
+"""Setpoint streams: a curve sampled at a fixed rate, lazily or all at once.
+
+Setpoint ``k`` is at ``t = k / rate_hz``, computed from the integer ``k`` every time, so an hour
+of streaming drifts by nothing. Evaluation happens in vectorised chunks; a stream holds one
+chunk at a time, so it runs forever in constant memory.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from motionkit.curve import FloatArray, PiecewisePolynomial
+
+CHUNK = 512
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    """One timed setpoint; arrays are (joints,) and read-only.
+
+    ``t_s`` counts from the start of the stream (the curve's first breakpoint).
+    """
+
+    t_s: float
+    positions_rad: FloatArray
+    velocities_rad_s: FloatArray
+    accelerations_rad_s2: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Samples:
+    """A whole curve sampled at once: ``t_s`` (n,), the others (n, joints)."""
+
+    t_s: FloatArray
+    positions_rad: FloatArray
+    velocities_rad_s: FloatArray
+    accelerations_rad_s2: FloatArray
+
+
+def _count(curve: PiecewisePolynomial, rate_hz: float, loops: int | None) -> int | None:
+    """Number of setpoints, end included: ``floor(duration * rate) + 1`` (None = forever)."""
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
+    if loops is None:
+        if not curve.periodic:
+            raise ValueError("loops=None (forever) needs a periodic curve")
+        return None
+    if loops < 1:
+        raise ValueError(f"loops must be >= 1, got {loops}")
+    if loops > 1 and not curve.periodic:
+        raise ValueError(f"loops={loops} needs a periodic curve; this one is open")
+    # the small slack keeps an end that is a whole number of periods from rounding away
+    return math.floor(curve.duration_s * loops * rate_hz * (1 + 1e-12)) + 1
+
+
+def stream(curve: PiecewisePolynomial, rate_hz: float, loops: int | None = 1) -> Iterator[Setpoint]:
+    """Yield :class:`Setpoint` at ``t = k / rate_hz`` for ``k = 0, 1, ...``.
+
+    An open curve streams once, from its start to its end (the end included when it falls on
+    the grid). A periodic curve streams ``loops`` periods (``None``: forever).
+    """
+    total = _count(curve, rate_hz, loops)
+    start = curve.start_s
+    ks: Iterator[int] = itertools.count(0, CHUNK) if total is None else iter(range(0, total, CHUNK))
+    for first in ks:
+        stop = first + CHUNK if total is None else min(first + CHUNK, total)
+        t = np.arange(first, stop, dtype=np.float64) / rate_hz
+        pva = curve.evaluate(start + t, (0, 1, 2))
+        pva.setflags(write=False)
+        positions, velocities, accelerations = pva
+        for i, t_s in enumerate(t.tolist()):
+            yield Setpoint(t_s, positions[i], velocities[i], accelerations[i])
+
+
+def sample(curve: PiecewisePolynomial, rate_hz: float, loops: int = 1) -> Samples:
+    """Every setpoint of :func:`stream` as arrays, for export and plots."""
+    total = _count(curve, rate_hz, loops)
+    assert total is not None
+    t = np.arange(total, dtype=np.float64) / rate_hz
+    positions, velocities, accelerations = curve.evaluate(curve.start_s + t, (0, 1, 2))
+    return Samples(t, positions, velocities, accelerations)
