@@ -75,7 +75,7 @@ class PiecewisePolynomial:
             bad = int(np.flatnonzero(np.diff(breaks) <= 0)[0])
             raise ValueError(
                 f"breakpoints_s must be strictly increasing: breakpoint {bad + 1} "
-                f"({breaks[bad + 1]!r}) is not after breakpoint {bad} ({breaks[bad]!r})"
+                f"({float(breaks[bad + 1]):g}) is not after breakpoint {bad} ({float(breaks[bad]):g})"
             )
         breaks.setflags(write=False)
         coeffs.setflags(write=False)

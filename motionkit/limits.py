@@ -10,7 +10,9 @@ step is an infinite acceleration), and the report says so with ``inf``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -63,7 +65,7 @@ class JointLimits:
         for key, array in arrays.items():
             for j, value in enumerate(array):
                 if not math.isfinite(value):
-                    raise ValueError(f"{key} of {names[j]} is {value!r}; limits must be finite")
+                    raise ValueError(f"{key} of {names[j]} is {float(value)!r}; limits must be finite")
                 if key.startswith("max_") and key != "max_rad" and value <= 0:
                     raise ValueError(f"{key} of {names[j]} is {value:g}; it must be > 0")
             array.setflags(write=False)
@@ -103,22 +105,6 @@ class Violation:
             f"{self.joint}: {self.quantity} {self.value:.6g} {unit[self.quantity]} at t={self.t_s:.4f} s "
             f"exceeds the limit {self.limit:.6g}"
         )
-
-
-@dataclass(frozen=True, eq=False)
-class Extremes:
-    """Per segment and joint: the extreme of one derivative and where it occurs."""
-
-    low: FloatArray  # (segments, joints) minimum value
-    low_t_s: FloatArray
-    high: FloatArray  # (segments, joints) maximum value
-    high_t_s: FloatArray
-
-    @property
-    def peak(self) -> FloatArray:
-        """Largest magnitude, (segments, joints)."""
-        result: FloatArray = np.maximum(np.abs(self.low), np.abs(self.high))
-        return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,38 +177,54 @@ def _companion_roots(coeffs: FloatArray) -> FloatArray:
     return real.reshape(*coeffs.shape[1:], degree)
 
 
-def segment_extremes(curve: PiecewisePolynomial, derivative: int) -> Extremes:
-    """Exact min and max of ``q^(derivative)`` on every segment, with their times."""
+def _candidates(curve: PiecewisePolynomial, derivative: int) -> tuple[FloatArray, FloatArray]:
+    """Where ``q^(derivative)`` may be extreme on each segment, and its value there.
+
+    Returns ``(s, value)``, each (segments, joints, candidates), ``s = u / h`` in [0, 1]:
+    both ends and every real root of ``q^(derivative+1)`` inside.
+    """
     coeffs = curve.derivative(derivative).coeffs  # (K, S, J)
     h = np.diff(curve.breakpoints_s)
-    powers = h[None, :, None] ** np.arange(coeffs.shape[0])[:, None, None]
-    unit = coeffs * powers  # in s = u / h, s in [0, 1]
-    slope = unit[1:] * np.arange(1, unit.shape[0])[:, None, None] if unit.shape[0] > 1 else unit[:0]
-    roots = _roots_in_unit(slope) if slope.shape[0] else np.full((*unit.shape[1:], 0), np.nan)
+    unit = coeffs * (h[None, :, None] ** np.arange(coeffs.shape[0])[:, None, None])
     ends = np.broadcast_to(np.array([0.0, 1.0]), (*unit.shape[1:], 2))
-    candidates = np.concatenate([ends, np.nan_to_num(roots, nan=0.0)], axis=-1)  # (S, J, C)
-    values = np.zeros_like(candidates)
+    if unit.shape[0] > 1:
+        slope = unit[1:] * np.arange(1, unit.shape[0])[:, None, None]
+        roots = np.nan_to_num(_roots_in_unit(slope), nan=0.0)  # an absent root checks s = 0 again
+        where = np.concatenate([ends, roots], axis=-1)
+    else:
+        where = np.array(ends)
+    values = np.zeros_like(where)
     for k in range(unit.shape[0] - 1, -1, -1):
-        values = values * candidates + unit[k][..., None]
-    lo, hi = values.argmin(axis=-1), values.argmax(axis=-1)
-    pick = np.take_along_axis
-    start = curve.breakpoints_s[:-1, None]
-    return Extremes(
-        low=pick(values, lo[..., None], -1)[..., 0],
-        low_t_s=start + h[:, None] * pick(candidates, lo[..., None], -1)[..., 0],
-        high=pick(values, hi[..., None], -1)[..., 0],
-        high_t_s=start + h[:, None] * pick(candidates, hi[..., None], -1)[..., 0],
-    )
+        values = values * where + unit[k][..., None]
+    return where, values
 
 
-def _peak(extremes: Extremes) -> tuple[FloatArray, FloatArray]:
-    """Largest |value| over all segments per joint, and its time."""
-    use_high = np.abs(extremes.high) >= np.abs(extremes.low)
-    magnitude = np.where(use_high, np.abs(extremes.high), np.abs(extremes.low))
-    times = np.where(use_high, extremes.high_t_s, extremes.low_t_s)
-    seg = magnitude.argmax(axis=0)
-    cols = np.arange(magnitude.shape[1])
-    return magnitude[seg, cols], times[seg, cols]
+def _select(
+    where: FloatArray, values: FloatArray, better: Callable[..., Any]
+) -> tuple[FloatArray, FloatArray]:
+    """The best candidate per segment and joint: a loop over the few candidates, not argmax."""
+    best, at = values[..., 0].copy(), where[..., 0].copy()
+    for c in range(1, values.shape[-1]):
+        wins = better(values[..., c], best)
+        best = np.where(wins, values[..., c], best)
+        at = np.where(wins, where[..., c], at)
+    return best, at
+
+
+def segment_peaks(curve: PiecewisePolynomial, derivative: int) -> tuple[FloatArray, FloatArray]:
+    """Exact max of ``|q^(derivative)|`` on every segment and its time, each (segments, joints)."""
+    where, values = _candidates(curve, derivative)
+    peak, at = _select(where, np.abs(values), np.greater)
+    return peak, curve.breakpoints_s[:-1, None] + np.diff(curve.breakpoints_s)[:, None] * at
+
+
+def _overall(
+    values: FloatArray, times: FloatArray, better: Callable[..., Any]
+) -> tuple[FloatArray, FloatArray]:
+    """Best over segments per joint: (joints,) values and times."""
+    seg = np.argmax(values, axis=0) if better is np.greater else np.argmin(values, axis=0)
+    cols = np.arange(values.shape[1])
+    return values[seg, cols], times[seg, cols]
 
 
 def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport:
@@ -230,29 +232,28 @@ def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport
     if limits.joints != curve.joints:
         raise ValueError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
     names = limits.names or ()
-    position = segment_extremes(curve, 0)
-    seg_lo, seg_hi = position.low.argmin(axis=0), position.high.argmax(axis=0)
-    cols = np.arange(curve.joints)
-    min_pos, min_t = position.low[seg_lo, cols], position.low_t_s[seg_lo, cols]
-    max_pos, max_t = position.high[seg_hi, cols], position.high_t_s[seg_hi, cols]
+    where, values = _candidates(curve, 0)
+    starts, h = curve.breakpoints_s[:-1, None], np.diff(curve.breakpoints_s)[:, None]
+    low, low_at = _select(where, values, np.less)
+    high, high_at = _select(where, values, np.greater)
+    min_pos, min_t = _overall(low, starts + h * low_at, np.less)
+    max_pos, max_t = _overall(high, starts + h * high_at, np.greater)
 
     continuity = continuity_report(curve)
-    peaks, peak_times, segment_peaks = [], [], []
+    peaks, peak_times, segment_peaks_ = [], [], []
     for d in (1, 2, 3):
-        extremes = segment_extremes(curve, d)
-        value, when = _peak(extremes)
-        segment_peak = extremes.peak
+        segment_peak, segment_t = segment_peaks(curve, d)
+        value, when = _overall(segment_peak, segment_t, np.greater)
         # a step in q^(d-1) at a knot is an unbounded q^(d) there, on both segments it joins
         steps = continuity.jumps[:, d - 1, :] > continuity.tolerances[d - 1]  # (knots, joints)
         if steps.any():
-            segment_peak = segment_peak.copy()
             for k, j in zip(*np.nonzero(steps), strict=True):
                 if np.isfinite(value[j]):
                     value[j], when[j] = np.inf, continuity.knots_s[k]
                 segment_peak[[k, (k + 1) % curve.segments], j] = np.inf
         peaks.append(value)
         peak_times.append(when)
-        segment_peaks.append(segment_peak)
+        segment_peaks_.append(segment_peak)
 
     violations: list[Violation] = []
     for j in range(curve.joints):
@@ -288,5 +289,5 @@ def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport
         max_abs_jerk_rad_s3=peaks[2],
         max_abs_jerk_t_s=peak_times[2],
         violations=tuple(violations),
-        segment_peaks=np.stack(segment_peaks),
+        segment_peaks=np.stack(segment_peaks_),
     )

@@ -80,10 +80,11 @@ def _incurable(report: LimitReport, method: str) -> None:
             )
 
 
-def _lower_bound(keys: Keyframes, limits: JointLimits) -> float:
-    """No timing can beat the slowest joint crossing each segment at full speed."""
+def _segment_bounds(keys: Keyframes, limits: JointLimits) -> FloatArray:
+    """Per segment, the time the slowest joint needs to cross it at full speed, (segments,)."""
     steps = np.abs(np.diff(keys.poses_rad, axis=0)) / limits.max_velocity_rad_s
-    return float(steps.max(axis=1).sum())
+    result: FloatArray = steps.max(axis=1)
+    return result
 
 
 def fit_to_limits(
@@ -134,34 +135,41 @@ def fit_to_limits(
         fitted = fit(trial, method, **options)
         return trial, fitted, check_limits(fitted, limits)
 
-    def feasible(h: FloatArray) -> tuple[Keyframes, PiecewisePolynomial, LimitReport]:
+    def feasible(h: FloatArray) -> tuple[Keyframes, PiecewisePolynomial, LimitReport] | None:
         result = attempt(h)
         if not result[2].ok:  # rounding in the refit of a global spline: one more nudge
             result = attempt(h * (1 + 1e-6))
-        if not result[2].ok:
-            raise LimitError(
-                "scaling the timing onto the limits did not pass the exact check; please report this motion"
-            )
-        return result
+        return result if result[2].ok else None
 
     uniform_h = h0 * uniform
     # Any timing scaled by its own worst ratio just fits (families are equivariant under
     # uniform time scaling), so every iterate yields a feasible candidate of known length.
     best_h, best_total = uniform_h, float(uniform_h.sum())
     pause = ratios <= 0
+    floor = _segment_bounds(keys, limits)
     h = h0 * np.where(pause, uniform, ratios)
     iterations = 0
     for iterations in range(1, _MAX_ITERATIONS + 1):  # noqa: B007 - reported below
-        need = _ratios(attempt(h)[2], limits)
+        trial = attempt(h)[2]
+        need = _ratios(trial, limits)
         worst = float(need.max()) * (1 + _MARGIN)
-        if float(h.sum()) * worst < best_total:
+        # a global spline's path moves when its keyframes move apart unevenly: an iterate that
+        # overshoots a position limit is no candidate (uniform scaling would not cure it)
+        overshoots = any(v.quantity == "position" for v in trial.violations)
+        if not overshoots and float(h.sum()) * worst < best_total:
             best_h, best_total = h * worst, float(h.sum()) * worst
         if np.all(np.abs(need[~pause] - 1) < 1e-6):
             break
         # damped fixed-point step towards need == 1 on every segment that moves
-        h = h * np.where(pause, 1.0, np.clip(need, 0.5, 2.0))
+        # within [the segment's own bound (its mean speed cannot beat the limit), its length
+        # under uniform scaling]: stretching an end segment of a global spline can feed on itself
+        h = np.clip(h * np.where(pause, 1.0, np.clip(need, 0.5, 2.0)), floor, uniform_h)
     scaled = feasible(uniform_h)
-    best = feasible(best_h) if best_h is not uniform_h else scaled
+    if scaled is None:
+        raise LimitError(
+            "scaling the timing onto the limits did not pass the exact check; please report this motion"
+        )
+    best = (feasible(best_h) if best_h is not uniform_h else None) or scaled
 
     def length(result: tuple[Keyframes, PiecewisePolynomial, LimitReport]) -> float:
         return float(result[0].times_s[-1] - result[0].times_s[0])
@@ -181,7 +189,7 @@ def fit_to_limits(
         report=final_report,
         duration_s=duration,
         uniform_duration_s=uniform_duration,
-        lower_bound_s=_lower_bound(keys, limits),
+        lower_bound_s=float(_segment_bounds(keys, limits).sum()),
         iterations=iterations,
     )
 
@@ -190,13 +198,35 @@ def fit_to_limits(
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
 
+# Knots are added until the path turns by at most this much between neighbours.
+_MAX_TURN_PER_PIECE_RAD = math.radians(2.0)
+_PROBES_PER_SEGMENT = 64
+
+
+def _arc_grid(curve: PiecewisePolynomial, knots_per_segment: int) -> FloatArray:
+    """Knot times: at least ``knots_per_segment`` per segment, more where the path turns."""
+    b = curve.breakpoints_s
+    probe = np.linspace(0.0, 1.0, _PROBES_PER_SEGMENT + 1)
+    t = b[:-1, None] + np.diff(b)[:, None] * probe  # (segments, probes + 1)
+    v = curve(t.ravel(), 1).reshape(*t.shape, -1)
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    unit = np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+    cosine = np.clip(np.einsum("spj,spj->sp", unit[:, :-1], unit[:, 1:]), -1.0, 1.0)
+    turn = np.arccos(cosine).sum(axis=1)
+    pieces = np.maximum(knots_per_segment, np.ceil(turn / _MAX_TURN_PER_PIECE_RAD)).astype(int)
+    pieces = np.minimum(pieces, 4096)
+    inner = [b[i] + (b[i + 1] - b[i]) * np.arange(n) / n for i, n in enumerate(pieces.tolist())]
+    return np.concatenate([*inner, b[-1:]])
+
+
 def reparameterise_by_arc_length(
     curve: PiecewisePolynomial, speed_rad_s: float, knots_per_segment: int = 16
 ) -> PiecewisePolynomial:
     """The same joint-space path traversed at constant speed ``speed_rad_s`` (Euclidean norm
     of the joint velocity vector): the lecture's curve "parameterised by arcs".
 
-    Each segment is cut into ``knots_per_segment`` pieces; arc length comes from 8-point
+    Each segment is cut into at least ``knots_per_segment`` pieces, and into more where the
+    path turns (at most 2 degrees per piece); arc length comes from 8-point
     Gauss-Legendre quadrature on each piece; the new curve is a quintic Hermite through the
     same points at times ``arc length / speed``, with the unit tangent times speed as velocity
     and the curvature vector times speed squared as acceleration. It is C2 and its speed stays
@@ -208,9 +238,8 @@ def reparameterise_by_arc_length(
         raise KeyframeError(f"speed_rad_s must be finite and > 0, got {speed_rad_s!r}")
     if knots_per_segment < 1:
         raise KeyframeError(f"knots_per_segment must be >= 1, got {knots_per_segment}")
-    fractions = np.linspace(0.0, 1.0, knots_per_segment + 1)[:-1]
     b = curve.breakpoints_s
-    grid = np.concatenate([(b[:-1, None] + np.diff(b)[:, None] * fractions).ravel(), b[-1:]])
+    grid = _arc_grid(curve, knots_per_segment)
     piece = np.diff(grid)
     mids = (grid[:-1, None] + piece[:, None] * (_GAUSS_NODES + 1) / 2).ravel()
     rates = np.linalg.norm(curve(mids, 1), axis=1).reshape(piece.size, -1)
@@ -228,17 +257,16 @@ def reparameterise_by_arc_length(
     curvature[fast] = (a[fast] - along[fast, None] * tangent[fast]) / norm[fast, None] ** 2
     chords = np.diff(p, axis=0)
     for i in np.flatnonzero(~fast):
-        # at a standstill the path's direction is that of the chords around it
-        before = chords[i - 1] if i > 0 else (chords[-1] if curve.periodic else None)
-        after = chords[i] if i < chords.shape[0] else (chords[0] if curve.periodic else None)
-        if before is not None and after is not None and float(before @ after) < 0:
-            raise KeyframeError(
-                f"the path stops and turns back at t={grid[i]:.4g} s: constant joint-space speed "
-                "would need an infinite acceleration there; split the motion at that point"
-            )
-        direction = after if after is not None else before
-        assert direction is not None
-        tangent[i] = direction / max(float(np.linalg.norm(direction)), 1e-300)
+        # at a standstill the path's direction is that of the chord leaving it (or arriving)
+        ahead = chords[i] if i < chords.shape[0] else chords[0] if curve.periodic else chords[i - 1]
+        tangent[i] = ahead / max(float(np.linalg.norm(ahead)), 1e-300)
+    turns = np.einsum("nj,nj->n", tangent[:-1], tangent[1:]) < 0
+    if turns.any():
+        at = float(grid[int(np.flatnonzero(turns)[0]) + 1])
+        raise KeyframeError(
+            f"the path stops and turns back near t={at:.4g} s: constant joint-space speed would need "
+            "an infinite acceleration there; split the motion at that point"
+        )
     keep = np.concatenate([[True], moving])  # drop knots that add no length
     new_times = arc[keep] / speed
     keys = Keyframes(new_times + b[0], p[keep], curve.periodic)

@@ -125,20 +125,26 @@ def clamped(keys: Keyframes, end_velocities_rad_s: ArrayLike | None = None) -> P
         return _periodic(keys)
     ends = np.zeros((2, keys.joints))
     if end_velocities_rad_s is not None:
-        given = np.asarray(end_velocities_rad_s, dtype=np.float64)
-        try:
-            ends = np.array(np.broadcast_to(given.reshape(2, -1), (2, keys.joints)))
-        except ValueError:
-            raise KeyframeError(
-                f"end_velocities_rad_s must be (start, end), each a scalar or {keys.joints} values; "
-                f"got shape {given.shape}"
-            ) from None
-        if not np.all(np.isfinite(ends)):
-            raise KeyframeError("end_velocities_rad_s must be finite")
+        ends = _end_pair(end_velocities_rad_s, keys.joints)
     sub, diag, sup, rhs = _interior_rows(keys)
     diag[0], sup[0], rhs[0] = 1.0, 0.0, ends[0]
     diag[-1], sub[-1], rhs[-1] = 1.0, 0.0, ends[1]
     return hermite_through(keys, solve_tridiagonal(sub, diag, sup, rhs))
+
+
+def _end_pair(pair: ArrayLike, joints: int) -> FloatArray:
+    """``(start, end)`` velocities, each a scalar or one per joint, as shape (2, joints)."""
+    try:
+        start, end = pair  # type: ignore[misc,str-unpack]
+        ends = np.stack([np.broadcast_to(np.asarray(v, dtype=np.float64), (joints,)) for v in (start, end)])
+    except (TypeError, ValueError):
+        raise KeyframeError(
+            f"end_velocities_rad_s must be a pair (start, end), each a scalar or {joints} values; "
+            f"got {pair!r}"
+        ) from None
+    if not np.all(np.isfinite(ends)):
+        raise KeyframeError("end_velocities_rad_s must be finite")
+    return ends
 
 
 def not_a_knot(keys: Keyframes) -> PiecewisePolynomial:

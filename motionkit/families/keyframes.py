@@ -129,11 +129,13 @@ def make_keyframes(
         raise KeyframeError(f"at least 2 keyframes are needed, got {times.size}")
     for k in range(times.size):
         if not math.isfinite(times[k]):
-            raise KeyframeError(f"t_s of keyframe {k} is {times[k]!r}; times must be finite")
+            raise KeyframeError(f"t_s of keyframe {k} is {float(times[k])!r}; times must be finite")
     bad = np.argwhere(~np.isfinite(poses))
     if bad.size:
         k, j = (int(v) for v in bad[0])
-        raise KeyframeError(f"pose of keyframe {k}, joint {j} is {poses[k, j]!r}; poses must be finite")
+        raise KeyframeError(
+            f"pose of keyframe {k}, joint {j} is {float(poses[k, j])!r}; poses must be finite"
+        )
     for k in range(1, times.size):
         if not times[k] > times[k - 1]:
             raise KeyframeError(

@@ -1,0 +1,56 @@
+"""Hypothesis strategies for random keyframes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from hypothesis import strategies as st
+
+
+@dataclass(frozen=True)
+class Case:
+    """Random keyframes as a user would pass them to ``interpolate``."""
+
+    times_s: np.ndarray
+    poses_rad: np.ndarray
+    periodic: bool
+    period_s: float | None
+
+    @property
+    def kwargs(self) -> dict[str, object]:
+        return {"periodic": self.periodic, "period_s": self.period_s}
+
+    def closed(self) -> tuple[np.ndarray, np.ndarray]:
+        """Times and poses with a loop's closing keyframe appended (for oracles)."""
+        if not self.periodic:
+            return self.times_s, self.poses_rad
+        assert self.period_s is not None
+        return (
+            np.r_[self.times_s, self.times_s[0] + self.period_s],
+            np.vstack([self.poses_rad, self.poses_rad[:1]]),
+        )
+
+
+@st.composite
+def cases(
+    draw: st.DrawFn,
+    min_knots: int = 2,
+    max_knots: int = 60,
+    max_joints: int = 24,
+    periodic: bool | None = None,
+    spread: float = 20.0,
+) -> Case:
+    """2-60 keyframes, 1-24 joints, segment lengths differing up to ``spread`` times."""
+    loop = draw(st.booleans()) if periodic is None else periodic
+    n = draw(st.integers(max(min_knots, 2), max_knots))
+    joints = draw(st.integers(1, max_joints))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    ratio = draw(st.floats(1.0, spread))
+    base = draw(st.sampled_from([0.01, 0.1, 0.5, 2.0]))
+    durations = base * np.exp(rng.uniform(0.0, np.log(ratio), n))  # n-1 segments, + 1 for the seam
+    start = draw(st.sampled_from([0.0, -1.5, 3.25]))
+    times = start + np.concatenate([[0.0], np.cumsum(durations[: n - 1])])
+    poses = rng.uniform(-1.5, 1.5, (n, joints))
+    period = float(times[-1] - times[0] + durations[-1]) if loop else None
+    return Case(times, poses, loop, period)

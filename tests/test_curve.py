@@ -1,0 +1,89 @@
+"""PiecewisePolynomial: evaluation, derivatives, wrapping, scaling, validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+
+import motionkit as mk
+from tests.strategies import Case, cases
+
+
+def simple() -> mk.PiecewisePolynomial:
+    # q(t) = t^3 on [0, 1), then 1 + 3u + 3u^2 + u^3 = (1 + u)^3 on [1, 2]: one cubic, two segments
+    coeffs = np.zeros((4, 2, 1))
+    coeffs[3, 0, 0] = 1.0
+    coeffs[:, 1, 0] = [1.0, 3.0, 3.0, 1.0]
+    return mk.PiecewisePolynomial(np.array([0.0, 1.0, 2.0]), coeffs)
+
+
+def test_evaluates_positions_and_derivatives_exactly() -> None:
+    curve = simple()
+    t = np.array([0.0, 0.5, 1.0, 1.5, 2.0])
+    assert np.allclose(curve(t)[:, 0], t**3)
+    assert np.allclose(curve(t, 1)[:, 0], 3 * t**2)
+    assert np.allclose(curve(t, 2)[:, 0], 6 * t)
+    assert np.allclose(curve(t, 3)[:, 0], 6.0)
+    assert np.allclose(curve(t, 4)[:, 0], 0.0)
+    assert curve(0.5).shape == (1, 1)
+    assert curve.evaluate(t, (0, 2)).shape == (2, 5, 1)
+
+
+def test_derivative_curve_equals_evaluated_derivative() -> None:
+    curve = simple()
+    t = np.linspace(0, 2, 17)
+    assert np.allclose(curve.derivative()(t), curve(t, 1))
+    assert np.allclose(curve.derivative(2)(t), curve(t, 2))
+    assert curve.derivative(5).order == 0
+
+
+@given(case=cases(max_knots=20))
+def test_grouped_and_scattered_evaluation_agree(case: Case) -> None:
+    curve = mk.interpolate(case.times_s, case.poses_rad, "natural", **case.kwargs)
+    rng = np.random.default_rng(0)
+    t = np.sort(rng.uniform(curve.start_s, curve.end_s, 5000))  # long runs per segment
+    shuffled = rng.permutation(t.size)  # one run per sample
+    assert np.allclose(curve(t)[shuffled], curve(t[shuffled]), rtol=0, atol=1e-12)
+
+
+def test_periodic_curves_wrap_time_and_open_ones_refuse_outside() -> None:
+    times = np.array([0.0, 1.0, 2.0])
+    poses = np.array([[0.0], [1.0], [0.5]])
+    loop = mk.interpolate(times, poses, "natural", periodic=True, period_s=3.0)
+    assert loop.period_s == pytest.approx(3.0)
+    assert np.allclose(loop([0.4, 1.7]), loop([3.4, -1.3]))
+    open_curve = mk.interpolate(times, poses, "natural")
+    with pytest.raises(ValueError, match=r"t_s=2.5 is outside the curve's span \[0, 2\] s"):
+        open_curve(2.5)
+
+
+def test_time_scaling_follows_the_chain_rule() -> None:
+    curve = mk.interpolate([0.0, 1.0, 2.5, 3.0], [[0.0], [1.0], [-0.5], [0.2]], "natural")
+    slow = curve.time_scaled(2.0)
+    t = np.linspace(0, 3, 13)
+    assert slow.duration_s == pytest.approx(6.0)
+    for d in range(4):
+        assert np.allclose(slow(2.0 * t, d), curve(t, d) / 2.0**d)
+    with pytest.raises(ValueError, match="factor must be finite and > 0"):
+        curve.time_scaled(0.0)
+
+
+@pytest.mark.parametrize(
+    ("breaks", "coeffs", "message"),
+    [
+        ([0.0], np.zeros((2, 0, 1)), "at least 2 entries"),
+        ([0.0, 1.0], np.zeros((2, 2, 1)), r"coeffs must have shape \(order\+1, 1, joints\)"),
+        ([0.0, 0.0], np.zeros((2, 1, 1)), r"breakpoint 1 \(0\) is not after breakpoint 0 \(0\)"),
+        ([0.0, 1.0], np.full((2, 1, 1), np.nan), "must be finite"),
+    ],
+)
+def test_malformed_curves_are_refused(breaks: list[float], coeffs: np.ndarray, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        mk.PiecewisePolynomial(np.array(breaks), coeffs)
+
+
+def test_curves_are_immutable() -> None:
+    curve = simple()
+    with pytest.raises(ValueError, match="read-only"):
+        curve.coeffs[0, 0, 0] = 1.0
