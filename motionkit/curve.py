@@ -25,10 +25,10 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 
-# Evaluation groups samples by segment and does one matrix product per segment (the lecture's
-# U^T (M B) with the block M B already folded into the coefficients). When samples are scattered
-# over many segments, a batched product over per-sample gathered blocks is cheaper than a Python
-# loop over segments; this is the average run length below which we switch.
+# Evaluation groups samples by segment and does one matrix product per segment and derivative:
+# the lecture's U^T (M B), with the block M B already folded into the coefficients. When samples
+# are scattered over many segments, a batched product over per-sample gathered blocks is cheaper
+# than a Python loop over segments; this is the average run length below which we switch.
 _MIN_RUN_FOR_GROUPING = 48
 
 
@@ -121,9 +121,18 @@ class PiecewisePolynomial:
         )
 
     @cached_property
-    def _blocks(self) -> FloatArray:
-        """Coefficients as contiguous per-segment blocks, shape (segments, order+1, joints)."""
-        return np.ascontiguousarray(self.coeffs.transpose(1, 0, 2))
+    def _block_cache(self) -> dict[int, FloatArray]:
+        return {}
+
+    def _blocks(self, derivative: int) -> FloatArray:
+        """Coefficients of ``q^(derivative)`` as contiguous per-segment blocks, (segments, K-d, joints)."""
+        cache = self._block_cache
+        if derivative not in cache:
+            size = self.order + 1
+            factors = _falling_factorials(size)[derivative, derivative:, None, None]
+            block = (self.coeffs[derivative:] * factors).transpose(1, 0, 2)
+            cache[derivative] = np.ascontiguousarray(block)
+        return cache[derivative]
 
     # ------------------------------------------------------------------------ evaluation
     def __call__(self, t_s: ArrayLike, derivative: int = 0) -> FloatArray:
@@ -145,34 +154,26 @@ class PiecewisePolynomial:
             raise ValueError(f"derivative orders must be >= 0, got {orders}")
         segment, u = self._locate(np.atleast_1d(np.asarray(t_s, dtype=np.float64)).ravel())
         size = self.order + 1
-        powers = np.empty((u.size, size))
-        powers[:, 0] = 1.0
+        powers = np.empty((size, u.size))  # U: row k holds u**k
+        powers[0] = 1.0
         for k in range(1, size):
-            powers[:, k] = powers[:, k - 1] * u
-        factors = _falling_factorials(max(size, max(orders) + 1))
-        basis = np.zeros((u.size, len(orders), size))
-        for row, d in enumerate(orders):
-            if d < size:
-                basis[:, row, d:] = powers[:, : size - d] * factors[d, d:size]
-        out = self._contract(basis, segment)
-        return out.transpose(1, 0, 2)
-
-    def _contract(self, basis: FloatArray, segment: NDArray[np.intp]) -> FloatArray:
-        """``out[n] = basis[n] @ block[segment[n]]``, grouped by segment where that pays."""
-        count, rows, size = basis.shape
-        if count == 0:
-            return np.zeros((0, rows, self.joints))
+            powers[k] = powers[k - 1] * u
+        out = np.zeros((len(orders), u.size, self.joints))
+        if u.size == 0:
+            return out
         cuts = np.flatnonzero(np.diff(segment)) + 1
-        if (cuts.size + 1) * _MIN_RUN_FOR_GROUPING > count:
-            result: FloatArray = np.matmul(basis, self._blocks[segment])
-            return result
-        out = np.empty((count, rows, self.joints))
-        starts = np.concatenate(([0], cuts))
-        stops = np.concatenate((cuts, [count]))
-        blocks = self._blocks
-        for lo, hi in zip(starts.tolist(), stops.tolist(), strict=True):
-            flat = basis[lo:hi].reshape(-1, size) @ blocks[segment[lo]]
-            out[lo:hi] = flat.reshape(hi - lo, rows, self.joints)
+        grouped = (cuts.size + 1) * _MIN_RUN_FOR_GROUPING <= u.size
+        starts = np.concatenate(([0], cuts)).tolist()
+        stops = np.concatenate((cuts, [u.size])).tolist()
+        for row, d in enumerate(orders):
+            if d >= size:
+                continue  # derivatives beyond the order are zero
+            blocks, basis = self._blocks(d), powers[: size - d]
+            if not grouped:  # scattered samples: one batched product over gathered blocks
+                out[row] = np.matmul(basis.T[:, None, :], blocks[segment])[:, 0, :]
+                continue
+            for lo, hi in zip(starts, stops, strict=True):
+                out[row, lo:hi] = basis[:, lo:hi].T @ blocks[segment[lo]]
         return out
 
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
