@@ -53,11 +53,13 @@ def lagrange(keys: Keyframes) -> PiecewisePolynomial:
             f"lagrange takes at most {LAGRANGE_MAX_KEYFRAMES} keyframes (got {keys.count}): a "
             "polynomial of that degree swings far between keyframes; use natural or monotone"
         )
-    # Nodes relative to the first keyframe keep the divided differences well scaled.
-    origin = keys.times_s[0]
-    nodes = np.broadcast_to(keys.times_s - origin, (keys.segments, keys.count))
-    values = np.broadcast_to(keys.poses_rad, (keys.segments, keys.count, keys.joints))
-    coeffs = taylor_at(np.array(nodes), np.array(values), keys.times_s[:-1] - origin)
+    # For each segment, the Newton form takes the nodes nearest its start first (its own
+    # keyframe exactly first), which keeps the shift to that start accurate.
+    relative = keys.times_s[None, :] - keys.times_s[:-1, None]  # (segments, keyframes)
+    order = np.argsort(np.abs(relative) + 1e-300 * np.arange(keys.count), axis=1, kind="stable")
+    nodes = np.take_along_axis(relative, order, axis=1)
+    values = keys.poses_rad[order]  # (segments, keyframes, joints)
+    coeffs = taylor_at(nodes, values, np.zeros(keys.segments))
     return PiecewisePolynomial(keys.times_s, coeffs, periodic=False)
 
 
