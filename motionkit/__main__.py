@@ -1,0 +1,5 @@
+"""``python -m motionkit`` is the ``motionkit`` command."""
+
+from motionkit.cli import main
+
+main()

@@ -1,0 +1,32 @@
+"""The README's Python examples run, in order, and its set-up commands are the ones CI uses."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def test_python_examples_run(capsys: pytest.CaptureFixture[str]) -> None:
+    blocks = re.findall(r"```python\n(.*?)```", README, flags=re.DOTALL)
+    assert blocks, "the README has no Python example"
+    namespace: dict[str, object] = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), namespace)
+    out = capsys.readouterr().out
+    assert "True" in out  # the gait is within its limits
+    assert "lower bound" in out
+
+
+def test_the_ci_script_runs_the_readme_test_command() -> None:
+    commands = re.findall(r"```sh\n(.*?)```", README, flags=re.DOTALL)
+    assert len(commands) == 2, "set-up must be two commands"
+    test_command = commands[1].strip().split("&&")[-1].strip()
+    assert test_command.endswith("python -m pytest -q")
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert "python -m pytest -q" in ci
+    assert 'pip install --quiet --disable-pip-version-check -e ".[test,plot]"' in ci
