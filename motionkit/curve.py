@@ -222,11 +222,14 @@ class PiecewisePolynomial:
             self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic
         )
 
-    def by_arc_length(self, speed_rad_s: float, knots_per_segment: int = 16) -> PiecewisePolynomial:
+    def by_arc_length(
+        self, speed_rad_s: float, knots_per_segment: int = 16, tolerance: float = 1e-3
+    ) -> PiecewisePolynomial:
         """The same joint-space path at constant joint-space speed ``speed_rad_s``.
 
         See :func:`motionkit.retime.reparameterise_by_arc_length`.
         """
+        # imported here: retiming is built on curves, not the other way round
         from motionkit.retime import reparameterise_by_arc_length
 
-        return reparameterise_by_arc_length(self, speed_rad_s, knots_per_segment)
+        return reparameterise_by_arc_length(self, speed_rad_s, knots_per_segment, tolerance)

@@ -87,6 +87,68 @@ def _segment_bounds(keys: Keyframes, limits: JointLimits) -> FloatArray:
     return result
 
 
+@dataclass(frozen=True, eq=False)
+class _Fitted:
+    keys: Keyframes
+    curve: PiecewisePolynomial
+    report: LimitReport
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.keys.times_s[-1] - self.keys.times_s[0])
+
+
+@dataclass(frozen=True, eq=False)
+class _Refitter:
+    """Fits one method's keyframes at new segment lengths and checks them exactly."""
+
+    keys: Keyframes
+    method: str
+    options: dict[str, Any]
+    limits: JointLimits
+
+    def at(self, h: FloatArray) -> _Fitted:
+        times = self.keys.times_s[0] + np.concatenate([[0.0], np.cumsum(h)])
+        keys = Keyframes(times, self.keys.poses_rad, self.keys.periodic)
+        curve = fit(keys, self.method, **self.options)
+        return _Fitted(keys, curve, check_limits(curve, self.limits))
+
+    def feasible(self, h: FloatArray) -> _Fitted | None:
+        fitted = self.at(h)
+        if not fitted.report.ok:  # rounding in the refit of a global spline: one more nudge
+            fitted = self.at(h * (1 + 1e-6))
+        return fitted if fitted.report.ok else None
+
+
+def _search(refit: _Refitter, ratios: FloatArray, uniform_h: FloatArray) -> tuple[FloatArray, int]:
+    """Per-segment lengths that beat uniform scaling, if found; and the iterations used.
+
+    Any timing scaled by its own worst ratio just fits (families are equivariant under uniform
+    time scaling), so every iterate yields a feasible candidate of known length.
+    """
+    pause = ratios <= 0
+    floor = _segment_bounds(refit.keys, refit.limits)
+    best_h, best_total = uniform_h, float(uniform_h.sum())
+    h = np.where(pause, uniform_h, refit.keys.durations_s * ratios)
+    iterations = 0
+    for iterations in range(1, _MAX_ITERATIONS + 1):  # noqa: B007 - returned
+        report = refit.at(h).report
+        need = _ratios(report, refit.limits)
+        total = float(h.sum()) * float(need.max()) * (1 + _MARGIN)
+        # a global spline's path moves when its keyframes move apart unevenly: an iterate that
+        # overshoots a position limit is no candidate (uniform scaling would not cure it)
+        overshoots = any(v.quantity == "position" for v in report.violations)
+        if not overshoots and total < best_total:
+            best_h, best_total = h * (total / float(h.sum())), total
+        if np.all(np.abs(need[~pause] - 1) < 1e-6):
+            break
+        # a damped fixed-point step towards need == 1 on every segment that moves, kept between
+        # the segment's own bound (its mean speed cannot beat the limit) and its uniformly
+        # scaled length (stretching an end segment of a global spline can feed on itself)
+        h = np.clip(h * np.where(pause, 1.0, np.clip(need, 0.5, 2.0)), floor, uniform_h)
+    return best_h, iterations
+
+
 def fit_to_limits(
     times_s: ArrayLike,
     poses_rad: ArrayLike,
@@ -120,75 +182,29 @@ def fit_to_limits(
             f"fit_to_limits moves keyframes in time, and option {timed[0]!r} (per second) would not "
             "move with them; retime a curve with explicit velocities by curve.time_scaled(factor)"
         )
-    curve = fit(keys, method, **options)
-    report = check_limits(curve, limits)
-    _incurable(report, method)
-    h0 = keys.durations_s
-    ratios = _ratios(report, limits)
-    uniform = float(ratios.max()) * (1 + _MARGIN)
-    if uniform <= 0:
+    refit = _Refitter(keys, method, dict(options), limits)
+    original = refit.at(keys.durations_s)
+    _incurable(original.report, method)
+    ratios = _ratios(original.report, limits)
+    if float(ratios.max()) <= 0:
         raise LimitError("no joint moves: there is nothing to time")
-
-    def attempt(h: FloatArray) -> tuple[Keyframes, PiecewisePolynomial, LimitReport]:
-        times = keys.times_s[0] + np.concatenate([[0.0], np.cumsum(h)])
-        trial = Keyframes(times, keys.poses_rad, keys.periodic)
-        fitted = fit(trial, method, **options)
-        return trial, fitted, check_limits(fitted, limits)
-
-    def feasible(h: FloatArray) -> tuple[Keyframes, PiecewisePolynomial, LimitReport] | None:
-        result = attempt(h)
-        if not result[2].ok:  # rounding in the refit of a global spline: one more nudge
-            result = attempt(h * (1 + 1e-6))
-        return result if result[2].ok else None
-
-    uniform_h = h0 * uniform
-    # Any timing scaled by its own worst ratio just fits (families are equivariant under
-    # uniform time scaling), so every iterate yields a feasible candidate of known length.
-    best_h, best_total = uniform_h, float(uniform_h.sum())
-    pause = ratios <= 0
-    floor = _segment_bounds(keys, limits)
-    h = h0 * np.where(pause, uniform, ratios)
-    iterations = 0
-    for iterations in range(1, _MAX_ITERATIONS + 1):  # noqa: B007 - reported below
-        trial = attempt(h)[2]
-        need = _ratios(trial, limits)
-        worst = float(need.max()) * (1 + _MARGIN)
-        # a global spline's path moves when its keyframes move apart unevenly: an iterate that
-        # overshoots a position limit is no candidate (uniform scaling would not cure it)
-        overshoots = any(v.quantity == "position" for v in trial.violations)
-        if not overshoots and float(h.sum()) * worst < best_total:
-            best_h, best_total = h * worst, float(h.sum()) * worst
-        if np.all(np.abs(need[~pause] - 1) < 1e-6):
-            break
-        # damped fixed-point step towards need == 1 on every segment that moves
-        # within [the segment's own bound (its mean speed cannot beat the limit), its length
-        # under uniform scaling]: stretching an end segment of a global spline can feed on itself
-        h = np.clip(h * np.where(pause, 1.0, np.clip(need, 0.5, 2.0)), floor, uniform_h)
-    scaled = feasible(uniform_h)
+    uniform_h = keys.durations_s * float(ratios.max()) * (1 + _MARGIN)
+    scaled = refit.feasible(uniform_h)
     if scaled is None:
         raise LimitError(
             "scaling the timing onto the limits did not pass the exact check; please report this motion"
         )
-    best = (feasible(best_h) if best_h is not uniform_h else None) or scaled
-
-    def length(result: tuple[Keyframes, PiecewisePolynomial, LimitReport]) -> float:
-        return float(result[0].times_s[-1] - result[0].times_s[0])
-
-    uniform_duration = length(scaled)
-    if length(best) > uniform_duration:
-        best = scaled
-    final_keys, final_curve, final_report = best
-    duration = length(best)
+    best_h, iterations = _search(refit, ratios, uniform_h)
+    searched = refit.feasible(best_h) if best_h is not uniform_h else None
+    best = searched if searched is not None and searched.duration_s <= scaled.duration_s else scaled
     given = np.asarray(times_s, dtype=np.float64)
-    new_times = final_keys.times_s[: given.size]
-    new_period = duration if (periodic and period_s is not None) else None
     return Retiming(
-        times_s=new_times,
-        period_s=new_period,
-        curve=final_curve,
-        report=final_report,
-        duration_s=duration,
-        uniform_duration_s=uniform_duration,
+        times_s=best.keys.times_s[: given.size],
+        period_s=best.duration_s if (periodic and period_s is not None) else None,
+        curve=best.curve,
+        report=best.report,
+        duration_s=best.duration_s,
+        uniform_duration_s=scaled.duration_s,
         lower_bound_s=float(_segment_bounds(keys, limits).sum()),
         iterations=iterations,
     )
@@ -201,6 +217,7 @@ _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 # Knots are added until the path turns by at most this much between neighbours.
 _MAX_TURN_PER_PIECE_RAD = math.radians(2.0)
 _PROBES_PER_SEGMENT = 64
+_MAX_REFINEMENTS = 12
 
 
 def _arc_grid(curve: PiecewisePolynomial, knots_per_segment: int) -> FloatArray:
@@ -219,42 +236,23 @@ def _arc_grid(curve: PiecewisePolynomial, knots_per_segment: int) -> FloatArray:
     return np.concatenate([*inner, b[-1:]])
 
 
-def reparameterise_by_arc_length(
-    curve: PiecewisePolynomial, speed_rad_s: float, knots_per_segment: int = 16
-) -> PiecewisePolynomial:
-    """The same joint-space path traversed at constant speed ``speed_rad_s`` (Euclidean norm
-    of the joint velocity vector): the lecture's curve "parameterised by arcs".
-
-    Each segment is cut into at least ``knots_per_segment`` pieces, and into more where the
-    path turns (at most 2 degrees per piece); arc length comes from 8-point
-    Gauss-Legendre quadrature on each piece; the new curve is a quintic Hermite through the
-    same points at times ``arc length / speed``, with the unit tangent times speed as velocity
-    and the curvature vector times speed squared as acceleration. It is C2 and its speed stays
-    within a small fraction of ``speed_rad_s`` (the tests measure it). A path that stops and
-    turns back on itself has no constant-speed form: that is refused.
-    """
-    speed = float(speed_rad_s)
-    if not (math.isfinite(speed) and speed > 0):
-        raise KeyframeError(f"speed_rad_s must be finite and > 0, got {speed_rad_s!r}")
-    if knots_per_segment < 1:
-        raise KeyframeError(f"knots_per_segment must be >= 1, got {knots_per_segment}")
+def _arc_curve(
+    curve: PiecewisePolynomial, grid: FloatArray, speed: float
+) -> tuple[PiecewisePolynomial, FloatArray]:
+    """Quintic Hermite through ``curve`` at ``grid`` timed by arc length; and the grid times kept."""
     b = curve.breakpoints_s
-    grid = _arc_grid(curve, knots_per_segment)
     piece = np.diff(grid)
     mids = (grid[:-1, None] + piece[:, None] * (_GAUSS_NODES + 1) / 2).ravel()
     rates = np.linalg.norm(curve(mids, 1), axis=1).reshape(piece.size, -1)
     arc = np.concatenate([[0.0], np.cumsum(rates @ _GAUSS_WEIGHTS * piece / 2)])
-    p, v, a = curve.evaluate(grid, (0, 1, 2))
-    moving = np.diff(arc) > 1e-12 * max(arc[-1], 1e-300)
+    moving = np.diff(arc) > 1e-12 * max(float(arc[-1]), 1e-300)
     if not moving.any():
         raise KeyframeError("the path has zero length: nothing to traverse")
+    p, v, a = curve.evaluate(grid, (0, 1, 2))
     norm = np.linalg.norm(v, axis=1)
-    tangent = np.zeros_like(v)
-    curvature = np.zeros_like(v)
     fast = norm > 1e-9 * max(float(norm.max()), 1e-300)
+    tangent = np.zeros_like(v)
     tangent[fast] = v[fast] / norm[fast, None]
-    along = np.einsum("nj,nj->n", a, tangent)
-    curvature[fast] = (a[fast] - along[fast, None] * tangent[fast]) / norm[fast, None] ** 2
     chords = np.diff(p, axis=0)
     for i in np.flatnonzero(~fast):
         # at a standstill the path's direction is that of the chord leaving it (or arriving)
@@ -267,7 +265,52 @@ def reparameterise_by_arc_length(
             f"the path stops and turns back near t={at:.4g} s: constant joint-space speed would need "
             "an infinite acceleration there; split the motion at that point"
         )
+    curvature = np.zeros_like(v)
+    along = np.einsum("nj,nj->n", a, tangent)
+    curvature[fast] = (a[fast] - along[fast, None] * tangent[fast]) / norm[fast, None] ** 2
     keep = np.concatenate([[True], moving])  # drop knots that add no length
-    new_times = arc[keep] / speed
-    keys = Keyframes(new_times + b[0], p[keep], curve.periodic)
-    return quintic_segments(keys, tangent[keep] * speed, curvature[keep] * speed**2)
+    keys = Keyframes(arc[keep] / speed + b[0], p[keep], curve.periodic)
+    return quintic_segments(keys, tangent[keep] * speed, curvature[keep] * speed**2), grid[keep]
+
+
+def _speed_errors(curve: PiecewisePolynomial, speed: float) -> FloatArray:
+    """Largest relative speed error inside each segment, (segments,)."""
+    b = curve.breakpoints_s
+    t = b[:-1, None] + np.diff(b)[:, None] * np.linspace(0.0625, 0.9375, 8)
+    speeds = np.linalg.norm(curve(t.ravel(), 1), axis=1).reshape(t.shape)
+    result: FloatArray = np.abs(speeds / speed - 1.0).max(axis=1)
+    return result
+
+
+def reparameterise_by_arc_length(
+    curve: PiecewisePolynomial, speed_rad_s: float, knots_per_segment: int = 16, tolerance: float = 1e-3
+) -> PiecewisePolynomial:
+    """The same joint-space path traversed at constant speed ``speed_rad_s`` (Euclidean norm
+    of the joint velocity vector): the lecture's curve "parameterised by arcs".
+
+    Each segment is cut into at least ``knots_per_segment`` pieces, and into more where the
+    path turns (at most 2 degrees per piece); arc length comes from 8-point Gauss-Legendre
+    quadrature on each piece; the new curve is a quintic Hermite through the same points at
+    times ``arc length / speed``, with the unit tangent times speed as velocity and the
+    curvature vector times speed squared as acceleration. It is C2. Pieces whose speed strays
+    more than ``tolerance`` (relative) from ``speed_rad_s`` are halved until none does. A path
+    that stops and turns back on itself has no constant-speed form: that is refused.
+    """
+    speed = float(speed_rad_s)
+    if not (math.isfinite(speed) and speed > 0):
+        raise KeyframeError(f"speed_rad_s must be finite and > 0, got {speed_rad_s!r}")
+    if knots_per_segment < 1:
+        raise KeyframeError(f"knots_per_segment must be >= 1, got {knots_per_segment}")
+    grid = _arc_grid(curve, knots_per_segment)
+    for _ in range(_MAX_REFINEMENTS):
+        arc, kept = _arc_curve(curve, grid, speed)
+        errors = _speed_errors(arc, speed)
+        bad = errors > tolerance
+        if not bad.any():
+            return arc
+        grid = np.sort(np.concatenate([grid, (kept[:-1][bad] + kept[1:][bad]) / 2]))
+    worst = int(np.argmax(errors))
+    raise KeyframeError(
+        f"could not hold the speed within {tolerance:g} near t={kept[worst]:.4g} s (off by "
+        f"{errors[worst]:.2g}): the path nearly stops and turns sharply there"
+    )

@@ -70,15 +70,22 @@ def test_lagrange_hits_every_keyframe(case: Case) -> None:
     assert np.abs(curve(case.times_s) - case.poses_rad).max() <= 1e-9
 
 
-@pytest.mark.parametrize("method", sorted(mk.METHODS))
-@given(case=cases(max_knots=LAGRANGE_MAX_KEYFRAMES))
-def test_guaranteed_class_holds_at_every_knot_and_seam(method: str, case: Case) -> None:
-    if method == "lagrange" and case.periodic:
-        return
+def _assert_guaranteed_class(method: str, case: Case) -> None:
     report = mk.continuity_report(fit(method, case))
     expected_knots = case.times_s.size - (0 if case.periodic else 2)
     assert report.knots_s.size == expected_knots
     assert np.all(report.classes >= GUARANTEED[method]), report.jumps
+
+
+@pytest.mark.parametrize("method", sorted(set(mk.METHODS) - {"lagrange"}))
+@given(case=cases())
+def test_guaranteed_class_holds_at_every_knot_and_seam(method: str, case: Case) -> None:
+    _assert_guaranteed_class(method, case)
+
+
+@given(case=cases(max_knots=LAGRANGE_MAX_KEYFRAMES, periodic=False))
+def test_lagrange_is_smooth_at_every_knot(case: Case) -> None:
+    _assert_guaranteed_class("lagrange", case)
 
 
 @pytest.mark.parametrize("method", LOOPS)

@@ -105,12 +105,12 @@ def test_by_arc_length_keeps_the_path_at_constant_speed(case: Case) -> None:
     try:
         arc = curve.by_arc_length(speed)
     except mk.KeyframeError as err:
-        assert "turns back" in str(err)
+        assert "turns back" in str(err) or "turns sharply" in str(err)
         return
     assert arc.periodic and mk.continuity_report(arc).overall == 2
     t = np.linspace(arc.start_s, arc.end_s, 4001)
     speeds = np.linalg.norm(arc(t, 1), axis=1)
-    assert np.abs(speeds / speed - 1).max() < 0.02
+    assert np.abs(speeds / speed - 1).max() < 5e-3
     # same path: each new point lies on the original curve
     original = curve(np.linspace(curve.start_s, curve.end_s, 20001))
     for q in arc(t[::40]):
