@@ -233,3 +233,34 @@ class PiecewisePolynomial:
         from motionkit.retime import reparameterise_by_arc_length
 
         return reparameterise_by_arc_length(self, speed_rad_s, knots_per_segment, tolerance)
+
+    def unrolled(self, loops: int) -> PiecewisePolynomial:
+        """``loops`` periods of a periodic curve as one open curve."""
+        if not self.periodic:
+            raise ValueError("only a periodic curve can be unrolled")
+        if loops < 1:
+            raise ValueError(f"loops must be >= 1, got {loops}")
+        inner = self.breakpoints_s[:-1] - self.start_s
+        laps = np.arange(loops)[:, None] * self.duration_s
+        breaks = np.concatenate([(inner + laps).ravel(), [loops * self.duration_s]]) + self.start_s
+        return PiecewisePolynomial(breaks, np.tile(self.coeffs, (1, loops, 1)))
+
+
+def join(curves: Sequence[PiecewisePolynomial]) -> PiecewisePolynomial:
+    """One open curve: each curve shifted in time to start where the one before ends.
+
+    The first keeps its start time; orders are padded to the highest. The joints must match.
+    """
+    if not curves:
+        raise ValueError("nothing to join")
+    if len({c.joints for c in curves}) != 1:
+        raise ValueError(f"curves to join have different joint counts: {[c.joints for c in curves]}")
+    size = max(c.order for c in curves) + 1
+    breaks, blocks = [np.array([curves[0].start_s])], []
+    for curve in curves:
+        shift = breaks[-1][-1] - curve.start_s
+        breaks.append(curve.breakpoints_s[1:] + shift)
+        padded = np.zeros((size, curve.segments, curve.joints))
+        padded[: curve.order + 1] = curve.coeffs
+        blocks.append(padded)
+    return PiecewisePolynomial(np.concatenate(breaks), np.concatenate(blocks, axis=1))

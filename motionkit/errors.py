@@ -18,3 +18,23 @@ class KeyframeError(MotionkitError, ValueError):
 
 class LimitError(MotionkitError):
     """A motion that no timing can bring inside its joint limits."""
+
+
+class ProfileError(MotionkitError):
+    """A robot or motion file that cannot be used; the message names the file and the place.
+
+    ``file``, ``keyframe`` (index) and ``joint`` (name) say where, when they apply.
+    """
+
+    def __init__(
+        self, file: str, message: str, keyframe: int | None = None, joint: str | None = None
+    ) -> None:
+        where = [file]
+        if keyframe is not None:
+            where.append(f"keyframe {keyframe}")
+        if joint is not None:
+            where.append(f"joint {joint}")
+        super().__init__(f"{': '.join(where)}: {message}")
+        self.file = file
+        self.keyframe = keyframe
+        self.joint = joint

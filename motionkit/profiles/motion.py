@@ -1,0 +1,270 @@
+"""Motion files: keyframes with an interpolation method, or a sequence of other motions.
+
+Files are in degrees and seconds; a loaded :class:`Motion` is in radians and seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.errors import KeyframeError, ProfileError
+from motionkit.families import METHODS, interpolate
+from motionkit.limits import JointLimits
+from motionkit.profiles.robot import Robot, load_robot
+from motionkit.profiles.schema import Section, suggest
+
+# File options, in degrees, and the methods that take them (at [motion] level / per keyframe).
+MOTION_OPTIONS = {
+    "tension": ("catmull-rom", "kochanek-bartels"),
+    "continuity": ("kochanek-bartels",),
+    "bias": ("kochanek-bartels",),
+    "clamp_overshoot": ("bezier",),
+    "end_velocities_deg_s": ("clamped",),
+}
+KEYFRAME_OPTIONS = {
+    "tension": ("kochanek-bartels",),
+    "continuity": ("kochanek-bartels",),
+    "bias": ("kochanek-bartels",),
+    "velocity_deg_s": ("hermite", "quintic"),
+    "acceleration_deg_s2": ("quintic",),
+    "handle_out_deg": ("bezier",),
+    "handle_in_deg": ("bezier",),
+}
+MOTION_KEYS = ("name", "robot", "method", "loop", "period_s", "joints", *MOTION_OPTIONS)
+KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS)
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """A motion from keyframes: its robot, joints, method and the curve fitted through them."""
+
+    name: str
+    path: Path
+    robot: Robot
+    joints: tuple[str, ...]
+    method: str
+    loop: bool
+    period_s: float | None
+    times_s: FloatArray
+    poses_rad: FloatArray
+    options: Mapping[str, Any] = field(repr=False)
+    fitted: PiecewisePolynomial = field(repr=False)
+
+    def curve(self) -> PiecewisePolynomial:
+        return self.fitted
+
+    @property
+    def limits(self) -> JointLimits:
+        return self.robot.limits(self.joints)
+
+    @property
+    def duration_s(self) -> float:
+        return self.fitted.duration_s
+
+
+class _Reader:
+    """State while reading one motion file: its path, its joints, its robot."""
+
+    def __init__(self, path: Path, robot: Robot, joints: tuple[str, ...]) -> None:
+        self.path, self.file, self.robot, self.joints = path, str(path), robot, joints
+
+    def vector(self, section: Section, key: str, value: object, scalar_ok: bool) -> FloatArray:
+        """Per-joint degrees: an array in ``joints`` order, a table by joint name, or (where
+        allowed) one number for every joint."""
+        count = len(self.joints)
+        if scalar_ok and isinstance(value, int | float) and not isinstance(value, bool):
+            return np.full(count, section.as_number(value, key))
+        if isinstance(value, list):
+            if len(value) != count:
+                section.fail(f"{key} has {len(value)} values for {count} joints ({', '.join(self.joints)})")
+            return np.array(
+                [section.as_number(v, key, joint=j) for v, j in zip(value, self.joints, strict=True)]
+            )
+        if isinstance(value, dict):
+            for name in value:
+                if name not in self.joints:
+                    section.fail(f"{key} names unknown joint {name!r}{suggest(name, self.joints)}")
+            missing = [j for j in self.joints if j not in value]
+            if missing:
+                section.fail(f"{key} gives no value for joint {missing[0]!r}", joint=missing[0])
+            return np.array([section.as_number(value[j], key, joint=j) for j in self.joints])
+        kinds = (
+            "a number, an array or a table by joint name"
+            if scalar_ok
+            else "an array or a table by joint name"
+        )
+        section.fail(f"{key} must be {kinds}")
+
+
+def _joints(section: Section, robot: Robot) -> tuple[str, ...]:
+    if not section.has("joints"):
+        return robot.names
+    value = section.raw("joints")
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        section.fail("joints must be a non-empty array of joint names")
+    seen: set[str] = set()
+    for name in value:
+        if name not in robot.names:
+            section.fail(
+                f"joints names {name!r}, which {robot.path} does not have{suggest(name, robot.names)}"
+            )
+        if name in seen:
+            section.fail(f"joint {name!r} is listed twice in joints", joint=name)
+        seen.add(name)
+    return tuple(value)
+
+
+def _check_options(
+    section: Section, table: Mapping[str, object], options: Mapping[str, tuple[str, ...]], method: str
+) -> None:
+    for key in table:
+        takers = options.get(key)
+        if takers is not None and method not in takers:
+            section.fail(f"{key} is an option of {', '.join(takers)}; method {method!r} does not take it")
+
+
+def _keyframes(reader: _Reader, top: Section, method: str) -> tuple[FloatArray, FloatArray, list[Section]]:
+    tables = top.tables("keyframe")
+    if len(tables) < 2:
+        top.fail(f"a motion needs at least 2 [[keyframe]] tables, found {len(tables)}")
+    times: list[float] = []
+    poses: list[FloatArray] = []
+    sections: list[Section] = []
+    for k, table in enumerate(tables):
+        section = Section(table, reader.file, f"[[keyframe]] {k}", KEYFRAME_KEYS, keyframe=k)
+        _check_options(section, section.data, KEYFRAME_OPTIONS, method)
+        t = section.number("t_s")
+        if times and not t > times[-1]:
+            section.fail(f"t_s ({t:g}) is not after keyframe {k - 1} ({times[-1]:g})")
+        pose = np.radians(reader.vector(section, "pose_deg", section.raw("pose_deg"), scalar_ok=False))
+        for j, name in enumerate(reader.joints):
+            joint = reader.robot.joint(name)
+            if not joint.min_rad - 1e-12 <= pose[j] <= joint.max_rad + 1e-12:
+                section.fail(
+                    f"pose {math.degrees(pose[j]):g} deg is outside the joint's limits "
+                    f"{math.degrees(joint.min_rad):g}..{math.degrees(joint.max_rad):g} deg",
+                    joint=name,
+                )
+        times.append(t)
+        poses.append(pose)
+        sections.append(section)
+    return np.array(times), np.array(poses), sections
+
+
+def _per_keyframe(reader: _Reader, sections: list[Section], key: str, to_rad: bool) -> FloatArray | None:
+    """A per-keyframe vector option: on every keyframe or on none."""
+    given = [s for s in sections if s.has(key)]
+    if not given:
+        return None
+    if len(given) != len(sections):
+        missing = next(s for s in sections if not s.has(key))
+        missing.fail(f"{key} is given on other keyframes but not on this one; give it on all or none")
+    rows = [reader.vector(s, key, s.raw(key), scalar_ok=True) for s in sections]
+    array = np.array(rows)
+    return np.radians(array) if to_rad else array
+
+
+def _method_options(
+    reader: _Reader, motion: Section, sections: list[Section], method: str, loop: bool
+) -> dict[str, Any]:
+    options: dict[str, Any] = {}
+    if method == "catmull-rom" and motion.has("tension"):
+        options["tension"] = motion.number("tension")
+    if method == "kochanek-bartels":
+        for key in ("tension", "continuity", "bias"):
+            default = motion.number(key) if motion.has(key) else 0.0
+            values = [s.number(key) if s.has(key) else default for s in sections]
+            options[key] = np.array(values)[:, None]
+    if method == "bezier":
+        if motion.has("clamp_overshoot"):
+            options["clamp_overshoot"] = motion.boolean("clamp_overshoot")
+        options.update(_handles(reader, sections, loop))
+    if method == "clamped" and motion.has("end_velocities_deg_s"):
+        pair = motion.raw("end_velocities_deg_s")
+        if not isinstance(pair, list) or len(pair) != 2:
+            motion.fail(
+                "end_velocities_deg_s must be [start, end], each a number, an array or a table by joint"
+            )
+        options["end_velocities_rad_s"] = tuple(
+            np.radians(reader.vector(motion, "end_velocities_deg_s", v, scalar_ok=True)) for v in pair
+        )
+    if method in ("hermite", "quintic"):
+        velocities = _per_keyframe(reader, sections, "velocity_deg_s", to_rad=True)
+        if velocities is None and method == "hermite":
+            sections[0].fail("method 'hermite' needs velocity_deg_s on every keyframe")
+        if velocities is not None:
+            options["velocities_rad_s"] = velocities
+    if method == "quintic":
+        accelerations = _per_keyframe(reader, sections, "acceleration_deg_s2", to_rad=True)
+        if accelerations is not None:
+            options["accelerations_rad_s2"] = accelerations
+    return options
+
+
+def _handles(reader: _Reader, sections: list[Section], loop: bool) -> dict[str, Any]:
+    """Bezier handles: segment i leaves keyframe i by its handle_out and reaches i+1 by its handle_in."""
+    if not any(s.has("handle_out_deg") or s.has("handle_in_deg") for s in sections):
+        return {}
+    count = len(sections)
+    segments = count if loop else count - 1
+    handles = []
+    for i in range(segments):
+        leave, reach = sections[i], sections[(i + 1) % count]
+        for section, key in ((leave, "handle_out_deg"), (reach, "handle_in_deg")):
+            if not section.has(key):
+                section.fail(f"{key} is missing; with handles, every segment needs both of its handles")
+        handles.append(
+            [
+                reader.vector(leave, "handle_out_deg", leave.raw("handle_out_deg"), scalar_ok=False),
+                reader.vector(reach, "handle_in_deg", reach.raw("handle_in_deg"), scalar_ok=False),
+            ]
+        )
+    return {"handles_rad": np.radians(np.array(handles))}
+
+
+def resolve_robot(motion: Section, path: Path) -> Robot:
+    robot_path = (path.parent / motion.string("robot")).resolve()
+    if not robot_path.exists():
+        motion.fail(f"robot file {motion.string('robot')!r} not found (looked for {robot_path})")
+    return load_robot(robot_path)
+
+
+def load_keyframe_motion(path: Path, top: Section) -> Motion:
+    """A keyframe motion from an already parsed file."""
+    motion = Section(top.raw("motion"), str(path), "[motion]", MOTION_KEYS)
+    name = motion.string("name")
+    robot = resolve_robot(motion, path)
+    method = motion.string("method", "natural")
+    if method not in METHODS:
+        motion.fail(
+            f"unknown method {method!r}{suggest(method, METHODS)}; valid methods: {', '.join(METHODS)}"
+        )
+    _check_options(
+        motion, {k: v for k, v in motion.data.items() if k in MOTION_OPTIONS}, MOTION_OPTIONS, method
+    )
+    loop = motion.boolean("loop", False)
+    period = motion.optional_positive("period_s")
+    if loop and period is None:
+        motion.fail("a looping motion (loop = true) needs period_s")
+    if not loop and period is not None:
+        motion.fail("period_s is only meaningful with loop = true")
+    reader = _Reader(path, robot, _joints(motion, robot))
+    times, poses, sections = _keyframes(reader, top, method)
+    if period is not None and not period > times[-1] - times[0]:
+        motion.fail(
+            f"period_s ({period:g}) must be longer than the time from the first to the last keyframe "
+            f"({times[-1] - times[0]:g} s): the first pose comes round again after the last keyframe"
+        )
+    options = _method_options(reader, motion, sections, method, loop)
+    try:
+        curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
+    except KeyframeError as err:
+        raise ProfileError(str(path), str(err)) from None
+    return Motion(name, path, robot, reader.joints, method, loop, period, times, poses, options, curve)

@@ -1,0 +1,173 @@
+"""``robot.toml``: the hardware — bus, and per joint its servo, mounting and limits."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motionkit.curve import FloatArray
+from motionkit.limits import JointLimits
+from motionkit.profiles.schema import Section, read_toml, suggest
+from motionkit.servo_models import ServoModel, lookup
+
+JOINT_KEYS = (
+    "name",
+    "id",
+    "model",
+    "min_deg",
+    "max_deg",
+    "max_velocity_deg_s",
+    "max_acceleration_deg_s2",
+    "max_jerk_deg_s3",
+    "offset_deg",
+    "direction",
+)
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
+MAX_ID = 252  # 253 is reserved and 254 is the broadcast id (ROBOTIS Protocol 2.0)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One joint: its servo, how the servo is mounted, and its limits (radians inside)."""
+
+    name: str
+    id: int
+    model: ServoModel
+    min_rad: float
+    max_rad: float
+    max_velocity_rad_s: float
+    max_acceleration_rad_s2: float
+    max_jerk_rad_s3: float | None
+    offset_rad: float  # the joint's zero, measured from the servo's centre
+    direction: int  # +1: joint and servo turn the same way; -1: opposite
+
+    def servo_rad(self, joint_rad: ArrayLike) -> FloatArray:
+        """Servo angle from its centre for a joint angle."""
+        return self.offset_rad + self.direction * np.asarray(joint_rad, dtype=np.float64)
+
+    def joint_rad(self, servo_rad: ArrayLike) -> FloatArray:
+        """Joint angle for a servo angle from its centre (inverse of :meth:`servo_rad`)."""
+        return self.direction * (np.asarray(servo_rad, dtype=np.float64) - self.offset_rad)
+
+    def to_ticks(self, joint_rad: ArrayLike) -> NDArray[np.int64]:
+        """Goal ticks for joint angles, rounded to the nearest tick."""
+        ticks = self.model.zero_tick + self.servo_rad(joint_rad) / self.model.rad_per_tick
+        return np.rint(ticks).astype(np.int64)
+
+    def from_ticks(self, ticks: ArrayLike) -> FloatArray:
+        """Joint angles for ticks."""
+        servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.rad_per_tick
+        return self.joint_rad(servo)
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    path: Path
+    protocol: int
+    baud: int
+    joints: tuple[Joint, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    def joint(self, name: str) -> Joint:
+        for joint in self.joints:
+            if joint.name == name:
+                return joint
+        raise KeyError(f"{self.path}: no joint {name!r}{suggest(name, self.names)}")
+
+    def limits(self, names: tuple[str, ...] | None = None) -> JointLimits:
+        """Limits of the named joints (all, in robot order, by default)."""
+        joints = [self.joint(n) for n in names] if names is not None else list(self.joints)
+        jerk = [j.max_jerk_rad_s3 for j in joints]
+        return JointLimits(
+            min_rad=np.array([j.min_rad for j in joints]),
+            max_rad=np.array([j.max_rad for j in joints]),
+            max_velocity_rad_s=np.array([j.max_velocity_rad_s for j in joints]),
+            max_acceleration_rad_s2=np.array([j.max_acceleration_rad_s2 for j in joints]),
+            max_jerk_rad_s3=None if any(v is None for v in jerk) else np.array(jerk, dtype=np.float64),
+            names=tuple(j.name for j in joints),
+        )
+
+
+def _joint(section: Section, protocol: int) -> Joint:
+    name = section.string("name")
+    if not _NAME.match(name):
+        section.fail(f"joint name {name!r} must start with a letter and hold only letters, digits, _ . -")
+    section.joint = name
+    servo_id = section.integer("id")
+    if not 0 <= servo_id <= MAX_ID:
+        section.fail(f"id {servo_id} is outside 0..{MAX_ID}")
+    model_name = section.string("model")
+    try:
+        model = lookup(model_name)
+    except KeyError as err:
+        section.fail(str(err.args[0]))
+    if model.protocol == 1 and protocol != 1:
+        section.fail(f"{model.name} speaks only Protocol 1.0, but [bus] protocol is {protocol}")
+    low, high = section.number("min_deg"), section.number("max_deg")
+    if not low < high:
+        section.fail(f"min_deg ({low:g}) must be below max_deg ({high:g})")
+    direction = section.integer("direction", 1)
+    if direction not in (1, -1):
+        section.fail(f"direction must be 1 or -1, got {direction}")
+    offset = math.radians(section.number("offset_deg") if section.has("offset_deg") else 0.0)
+    jerk = section.optional_positive("max_jerk_deg_s3")
+    joint = Joint(
+        name=name,
+        id=servo_id,
+        model=model,
+        min_rad=math.radians(low),
+        max_rad=math.radians(high),
+        max_velocity_rad_s=math.radians(section.positive("max_velocity_deg_s")),
+        max_acceleration_rad_s2=math.radians(section.positive("max_acceleration_deg_s2")),
+        max_jerk_rad_s3=None if jerk is None else math.radians(jerk),
+        offset_rad=offset,
+        direction=direction,
+    )
+    for key, value in (("min_deg", joint.min_rad), ("max_deg", joint.max_rad)):
+        servo = float(joint.servo_rad(value))
+        if not model.min_rad - 1e-9 <= servo <= model.max_rad + 1e-9:
+            span = f"{math.degrees(model.min_rad):.1f}..{math.degrees(model.max_rad):.1f} deg"
+            section.fail(
+                f"{key} {math.degrees(value):g} puts the servo at {math.degrees(servo):.1f} deg from its "
+                f"centre, beyond the {model.name}'s range {span}"
+            )
+    return joint
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Read and validate a ``robot.toml``; raises ProfileError naming the file and joint."""
+    path = Path(path)
+    file = str(path)
+    top = Section(read_toml(path, "robot file"), file, "the robot file", ("robot", "bus", "joint"))
+    robot = Section(top.raw("robot"), file, "[robot]", ("name",))
+    bus = Section(top.raw("bus"), file, "[bus]", ("protocol", "baud"))
+    protocol = bus.integer("protocol")
+    if protocol not in (1, 2):
+        bus.fail(f"protocol must be 1 or 2, got {protocol}")
+    baud = bus.integer("baud")
+    if baud <= 0:
+        bus.fail(f"baud must be > 0, got {baud}")
+    tables = top.tables("joint")
+    if not tables:
+        top.fail("no [[joint]] tables: a robot needs at least one joint")
+    joints: list[Joint] = []
+    for index, table in enumerate(tables):
+        joint = _joint(Section(table, file, f"[[joint]] {index}", JOINT_KEYS), protocol)
+        for other in joints:
+            if other.name == joint.name:
+                top.fail(f"joint name {joint.name!r} is used twice", joint=joint.name)
+            if other.id == joint.id:
+                top.fail(
+                    f"servo id {joint.id} is used by {other.name!r} and {joint.name!r}", joint=joint.name
+                )
+        joints.append(joint)
+    return Robot(robot.string("name"), path, protocol, baud, tuple(joints))

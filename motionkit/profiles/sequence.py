@@ -1,0 +1,169 @@
+"""Sequences: other motions played one after another (stand, walk x4, sit), joined smoothly.
+
+Where one part ends in the state (pose, velocity, acceleration) the next starts in, they join
+directly. Elsewhere a quintic transition moves from one state to the other: C2 at both ends,
+and as short as the limits allow unless the file gives ``transition_s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from motionkit.curve import FloatArray, PiecewisePolynomial, join
+from motionkit.errors import ProfileError
+from motionkit.families.keyframes import Keyframes
+from motionkit.families.quintic import quintic_segments
+from motionkit.limits import JointLimits, check_limits
+from motionkit.profiles.motion import Motion, load_keyframe_motion, resolve_robot
+from motionkit.profiles.robot import Robot
+from motionkit.profiles.schema import Section, read_toml
+
+SEQUENCE_MOTION_KEYS = ("name", "robot")
+PART_KEYS = ("motion", "loops", "transition_s")
+_SAME_STATE = 1e-9
+_LONGEST_TRANSITION_S = 60.0
+
+
+@dataclass(frozen=True)
+class Part:
+    motion: Motion | SequenceMotion
+    loops: int
+    transition_s: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class SequenceMotion:
+    """A sequence of motions as one open curve."""
+
+    name: str
+    path: Path
+    robot: Robot
+    joints: tuple[str, ...]
+    parts: tuple[Part, ...]
+    fitted: PiecewisePolynomial = field(repr=False)
+    loop: bool = False
+
+    def curve(self) -> PiecewisePolynomial:
+        return self.fitted
+
+    @property
+    def limits(self) -> JointLimits:
+        return self.robot.limits(self.joints)
+
+    @property
+    def duration_s(self) -> float:
+        return self.fitted.duration_s
+
+
+def _state(curve: PiecewisePolynomial, t_s: float) -> FloatArray:
+    """Position, velocity and acceleration at ``t_s``, shape (3, joints)."""
+    state: FloatArray = curve.evaluate([t_s], (0, 1, 2))[:, 0, :]
+    return state
+
+
+def transition(
+    start: FloatArray, end: FloatArray, limits: JointLimits, duration_s: float | None = None
+) -> PiecewisePolynomial:
+    """A quintic from state ``start`` to state ``end`` (each (3, joints): p, v, a).
+
+    Without ``duration_s``, the shortest that passes the exact limit check (to 1 %).
+    """
+
+    def quintic(duration: float) -> PiecewisePolynomial:
+        keys = Keyframes(np.array([0.0, duration]), np.stack([start[0], end[0]]), periodic=False)
+        return quintic_segments(keys, np.stack([start[1], end[1]]), np.stack([start[2], end[2]]))
+
+    if duration_s is not None:
+        return quintic(duration_s)
+    step = np.abs(end[0] - start[0]) / limits.max_velocity_rad_s
+    fails, duration = 0.0, max(float(step.max()), 0.02)
+    while not check_limits(quintic(duration), limits).ok:
+        fails, duration = duration, duration * 1.5
+        if duration > _LONGEST_TRANSITION_S:
+            raise ValueError(f"no transition of {_LONGEST_TRANSITION_S:g} s or less meets the limits")
+    passes = duration
+    while passes - fails > 0.01 * passes:
+        middle = 0.5 * (fails + passes)
+        if check_limits(quintic(middle), limits).ok:
+            passes = middle
+        else:
+            fails = middle
+    return quintic(passes)
+
+
+def _part_curve(part: Part, joints: tuple[str, ...]) -> PiecewisePolynomial:
+    curve = part.motion.curve()
+    order = [part.motion.joints.index(j) for j in joints]
+    curve = PiecewisePolynomial(curve.breakpoints_s, curve.coeffs[:, :, order], curve.periodic)
+    return curve.unrolled(part.loops) if curve.periodic else curve
+
+
+def _assemble(
+    path: Path, parts: list[Part], joints: tuple[str, ...], limits: JointLimits
+) -> PiecewisePolynomial:
+    pieces: list[PiecewisePolynomial] = []
+    for index, part in enumerate(parts):
+        curve = _part_curve(part, joints)
+        repeats = 1 if part.motion.loop else part.loops
+        for lap in range(repeats):
+            if pieces:
+                before, after = _state(pieces[-1], pieces[-1].end_s), _state(curve, curve.start_s)
+                given = part.transition_s if lap == 0 else None
+                if given is not None or np.abs(before - after).max() > _SAME_STATE:
+                    try:
+                        pieces.append(transition(before, after, limits, given))
+                    except ValueError as err:
+                        raise ProfileError(str(path), f"sequence entry {index}: {err}") from None
+            pieces.append(curve)
+    return join(pieces)
+
+
+def load_sequence(path: Path, top: Section, stack: tuple[Path, ...]) -> SequenceMotion:
+    from motionkit.profiles import load_any  # the loader that handles both kinds, recursively
+
+    motion = Section(top.raw("motion"), str(path), "[motion]", SEQUENCE_MOTION_KEYS)
+    robot = resolve_robot(motion, path)
+    parts: list[Part] = []
+    for index, table in enumerate(top.tables("sequence")):
+        entry = Section(table, str(path), f"[[sequence]] {index}", PART_KEYS)
+        target = (path.parent / entry.string("motion")).resolve()
+        if target in stack or target == path:
+            chain = " -> ".join(p.name for p in (*stack, path, target))
+            entry.fail(f"the sequence refers to itself: {chain}")
+        loops = entry.integer("loops", 1)
+        if loops < 1:
+            entry.fail(f"loops must be >= 1, got {loops}")
+        inner = load_any(target, (*stack, path))
+        if inner.robot.path.resolve() != robot.path.resolve():
+            entry.fail(
+                f"{entry.string('motion')} is for robot {inner.robot.path}, this sequence for {robot.path}"
+            )
+        parts.append(Part(inner, loops, entry.optional_positive("transition_s")))
+    joints = parts[0].motion.joints
+    for index, part in enumerate(parts):
+        if set(part.motion.joints) != set(joints):
+            raise ProfileError(
+                str(path), f"sequence entry {index} moves joints {part.motion.joints}, entry 0 {joints}"
+            )
+    limits = robot.limits(joints)
+    return SequenceMotion(
+        motion.string("name"), path, robot, joints, tuple(parts), _assemble(path, parts, joints, limits)
+    )
+
+
+def is_sequence(top: Section) -> bool:
+    return bool(top.tables("sequence"))
+
+
+__all__ = [
+    "Part",
+    "SequenceMotion",
+    "is_sequence",
+    "load_keyframe_motion",
+    "load_sequence",
+    "read_toml",
+    "transition",
+]

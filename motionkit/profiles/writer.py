@@ -1,0 +1,93 @@
+"""Writing motion files: the format :mod:`motionkit.profiles.motion` reads, atomically.
+
+Numbers are written with ``repr``, the shortest text that reads back to the same float, so a
+file written and read again holds exactly the values it was given.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+def number(value: float) -> str:
+    text = repr(float(value))
+    return "0.0" if text == "-0.0" else text
+
+
+def string(value: str) -> str:
+    return json.dumps(value, ensure_ascii=False)  # JSON string escapes are valid TOML
+
+
+def array(values: Iterable[float]) -> str:
+    return "[" + ", ".join(number(v) for v in values) + "]"
+
+
+@dataclass
+class MotionText:
+    """A motion file being written; ``keyframes`` rows are (t_s, pose_deg, extra keys)."""
+
+    name: str
+    robot: str
+    joints: Sequence[str]
+    method: str = "natural"
+    loop: bool = False
+    period_s: float | None = None
+    comments: list[str] = field(default_factory=list)
+    keyframes: list[tuple[float, Sequence[float], dict[str, str]]] = field(default_factory=list)
+    keyframe_comments: dict[int, str] = field(default_factory=dict)
+
+    def render(self) -> str:
+        lines = [f"# {c}" if c else "#" for c in self.comments]
+        lines += ["[motion]", f"name = {string(self.name)}", f"robot = {string(self.robot)}"]
+        lines.append(f"method = {string(self.method)}")
+        lines.append(f"loop = {'true' if self.loop else 'false'}")
+        if self.period_s is not None:
+            lines.append(f"period_s = {number(self.period_s)}")
+        lines.append("joints = [" + ", ".join(string(j) for j in self.joints) + "]")
+        for index, (t, pose, extra) in enumerate(self.keyframes):
+            lines.append("")
+            if index in self.keyframe_comments:
+                lines.append(f"# {self.keyframe_comments[index]}")
+            lines += ["[[keyframe]]", f"t_s = {number(t)}", f"pose_deg = {array(pose)}"]
+            lines += [f"{key} = {value}" for key, value in extra.items()]
+        return "\n".join(lines) + "\n"
+
+
+@dataclass
+class SequenceText:
+    """A sequence file being written; ``parts`` rows are (motion file, loops, transition_s)."""
+
+    name: str
+    robot: str
+    parts: list[tuple[str, int, float | None]]
+    comments: list[str] = field(default_factory=list)
+
+    def render(self) -> str:
+        lines = [f"# {c}" if c else "#" for c in self.comments]
+        lines += ["[motion]", f"name = {string(self.name)}", f"robot = {string(self.robot)}"]
+        for motion, loops, transition in self.parts:
+            lines += ["", "[[sequence]]", f"motion = {string(motion)}", f"loops = {loops}"]
+            if transition is not None:
+                lines.append(f"transition_s = {number(transition)}")
+        return "\n".join(lines) + "\n"
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write to a temporary file beside ``path``, then rename: a crash leaves the old file or
+    the new one, never half of either."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as out:
+            out.write(text)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise

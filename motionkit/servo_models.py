@@ -1,0 +1,139 @@
+"""Servo models as data: position range and resolution, and the control table.
+
+Protocol 2.0 models come from the dynamixel-sdk's own model files
+(``dynamixel_easy_sdk/control_table/*.model``, with ``dynamixel.model`` mapping model numbers
+to files); they are read as text, so nothing here imports the SDK. Protocol 1.0 models, which
+those files lack, come from the small table below, with figures from the ROBOTIS e-manual.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib.util
+import math
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class ServoModel:
+    """Position encoding of one servo model.
+
+    ``zero_tick`` is the tick at the servo's centre (0 rad); ``rad_per_tick`` is the resolution
+    (the model's angular range over its tick count: 360 deg / 4096 for the X series).
+    """
+
+    name: str
+    protocol: int
+    model_number: int | None
+    min_tick: int
+    max_tick: int
+    zero_tick: int
+    rad_per_tick: float
+    source: str
+    control_table: dict[str, tuple[int, int]] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def min_rad(self) -> float:
+        return (self.min_tick - self.zero_tick) * self.rad_per_tick
+
+    @property
+    def max_rad(self) -> float:
+        return (self.max_tick - self.zero_tick) * self.rad_per_tick
+
+
+# Protocol 1.0 models (ROBOTIS e-manual, "Goal Position" and model number of each): positions
+# 0..1023 over 300 deg with 512 at the centre for the AX series; MX series in Protocol 1.0
+# firmware, 0..4095 over 360 deg.
+_PROTOCOL1 = {
+    "AX-12A": (12, 1023, 512, math.radians(300.0) / 1024),
+    "AX-12W": (300, 1023, 512, math.radians(300.0) / 1024),
+    "AX-18A": (18, 1023, 512, math.radians(300.0) / 1024),
+    "MX-28-P1": (29, 4095, 2048, 2 * math.pi / 4096),
+    "MX-64-P1": (310, 4095, 2048, 2 * math.pi / 4096),
+    "MX-106-P1": (320, 4095, 2048, 2 * math.pi / 4096),
+}
+
+
+def canonical(name: str) -> str:
+    """``xl430_w250`` or ``xl430-w250`` -> ``XL430-W250``."""
+    return name.strip().upper().replace("_", "-")
+
+
+def _sdk_folder() -> Path | None:
+    spec = importlib.util.find_spec("dynamixel_easy_sdk")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    folder = Path(next(iter(spec.submodule_search_locations))) / "control_table"
+    return folder if folder.is_dir() else None
+
+
+def _parse_model_file(path: Path, name: str, number: int | None) -> ServoModel:
+    section, info = "", {}
+    table: dict[str, tuple[int, int]] = {}
+    for raw in path.read_text(encoding="utf-8").splitlines():
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("["):
+            section = line.strip("[]")
+            continue
+        cells = line.split("\t")
+        if section == "type info" and len(cells) == 2 and cells[0] != "name":
+            info[cells[0]] = float(cells[1])
+        elif section == "control table" and len(cells) == 3 and cells[0].isdigit():
+            table.setdefault(cells[2], (int(cells[0]), int(cells[1])))
+    low, high = int(info["value_of_min_radian_position"]), int(info["value_of_max_radian_position"])
+    span = info["max_radian"] - info["min_radian"]
+    if abs(span - 2 * math.pi) < 1e-6:  # the files write pi with 8 decimals
+        span = 2 * math.pi
+    resolution = span / (high - low + 1)
+    return ServoModel(
+        name=name,
+        protocol=2,
+        model_number=number,
+        min_tick=low,
+        max_tick=high,
+        zero_tick=int(info["value_of_zero_radian_position"]),
+        rad_per_tick=resolution,
+        source=f"dynamixel-sdk control_table/{path.name}",
+        control_table=table,
+    )
+
+
+@cache
+def catalogue() -> dict[str, ServoModel]:
+    """Every known model by canonical name."""
+    models: dict[str, ServoModel] = {}
+    for name, (number, top, zero, resolution) in _PROTOCOL1.items():
+        models[name] = ServoModel(
+            name, 1, number, 0, top, zero, resolution, "motionkit table (ROBOTIS e-manual)"
+        )
+    folder = _sdk_folder()
+    if folder is None:
+        return models
+    numbers: dict[str, int] = {}
+    index = folder / "dynamixel.model"
+    if index.is_file():
+        for line in index.read_text(encoding="utf-8").splitlines()[1:]:
+            text, _, file = line.partition("\t")
+            if text.strip().isdigit():
+                numbers[file.strip()] = int(text)
+    for path in sorted(folder.glob("*.model")):
+        if path.name == "dynamixel.model":
+            continue
+        name = canonical(path.stem)
+        models.setdefault(name, _parse_model_file(path, name, numbers.get(path.name)))
+    return models
+
+
+def lookup(name: str) -> ServoModel:
+    """The model called ``name`` (any case, ``-`` or ``_``); KeyError with the nearest names."""
+    models = catalogue()
+    key = canonical(name)
+    if key in models:
+        return models[key]
+    close = difflib.get_close_matches(key, models, n=3)
+    hint = f"; did you mean {', '.join(close)}?" if close else ""
+    raise KeyError(f"unknown servo model {name!r}{hint}")
