@@ -8,20 +8,48 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
-from typing import Annotated
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
 
 import typer
+
+if TYPE_CHECKING:
+    from motionkit.profiles import AnyMotion
 
 app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     help="Servo motion profiles: keyframes to smooth, limit-proven setpoint streams.",
 )
-bench_app = typer.Typer(
-    no_args_is_help=True, help="Benchmarks, each against a reference measured in the same run."
-)
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks, each against a reference measured in the same run.")
 app.add_typer(bench_app, name="bench")
+import_app = typer.Typer(no_args_is_help=True, help="Import motions from other formats into motion files.")
+app.add_typer(import_app, name="import")
+
+MotionArg = Annotated[Path, typer.Argument(help="A motion file (profiles/<robot>/<motion>.toml).", show_default=False)]
+
+
+@contextmanager
+def _bad_input_exits() -> Iterator[None]:
+    """Errors in files and arguments: one line on stderr, exit code 2, no traceback."""
+    from motionkit.errors import MotionkitError
+
+    try:
+        yield
+    except (MotionkitError, ValueError, OSError) as err:
+        typer.echo(f"motionkit: {err}", err=True)
+        raise typer.Exit(2) from None
+
+
+def _load(path: Path) -> AnyMotion:
+    from motionkit.profiles import load_motion
+
+    with _bad_input_exits():
+        return load_motion(path)
 
 
 def _version(value: bool) -> None:
@@ -66,12 +94,213 @@ def demo(
     raise typer.Exit(run_demo(rate_hz=rate, loops=loops, echo=typer.echo))
 
 
+@app.command()
+def check(
+    motion: MotionArg,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of the report.")] = False,
+) -> None:
+    """Validate a motion, report continuity per knot and the exact limit check per joint.
+
+    Exit 0: within limits; 1: a limit is broken; 2: the file (or its robot) is malformed.
+    """
+    from motionkit.profiles.report import check_document, render_check
+
+    doc = check_document(_load(motion))
+    typer.echo(json.dumps(doc, indent=2, ensure_ascii=False) if as_json else render_check(doc))
+    raise typer.Exit(0 if doc["ok"] else 1)
+
+
+@app.command()
+def info(
+    path: Annotated[Path, typer.Argument(help="A motion file or a robot.toml.", show_default=False)],
+) -> None:
+    """A summary of a robot (servos, ids, limits) or of a motion (method, duration, joints)."""
+    from motionkit.profiles import Section, load_robot, read_toml
+    from motionkit.profiles.report import render_motion, render_robot
+
+    with _bad_input_exits():
+        top = read_toml(path, "file")
+        if "joint" in top or "bus" in top:
+            typer.echo(render_robot(load_robot(path)))
+            return
+        Section(top, str(path), "the file", ("motion", "keyframe", "sequence", "robot", "bus", "joint"))
+    typer.echo(render_motion(_load(path)))
+
+
+@app.command()
+def export(
+    motion: MotionArg,
+    rate: Annotated[float, typer.Option("--rate", help="Samples per second, Hz.", show_default=False)],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="FILE.csv or FILE.npz (default: CSV on stdout).")
+    ] = None,
+    loops: Annotated[int, typer.Option(min=1, help="Periods of a looping motion to export.")] = 1,
+    derivatives: Annotated[bool, typer.Option(help="Add <joint>_deg_s and <joint>_deg_s2 columns.")] = False,
+) -> None:
+    """Sample a motion at a fixed rate: t_s, then <joint>_deg per joint (degrees)."""
+    from motionkit import export as exporter
+    from motionkit.stream import sample
+
+    if not (math.isfinite(rate) and rate > 0):
+        _bad_input(f"--rate must be a positive number of Hz, got {rate}")
+    loaded = _load(motion)
+    if loops > 1 and not loaded.loop:
+        _bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
+    if output is not None and output.suffix.lower() not in (".csv", ".npz"):
+        _bad_input(f"--output must end in .csv or .npz, got {output.name}")
+    samples = sample(loaded.curve(), rate, loops=loops)
+    if output is None:
+        typer.echo(exporter.to_csv(samples, loaded.joints, derivatives), nl=False)
+        return
+    with _bad_input_exits():
+        exporter.write(samples, loaded.joints, output, derivatives)
+    typer.echo(f"wrote {samples.t_s.size} samples of {len(loaded.joints)} joints to {output}", err=True)
+
+
+@app.command()
+def retime(
+    motion: MotionArg,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
+) -> None:
+    """Fit the keyframe times to the limits; write the motion with the new times."""
+    from motionkit.profiles import Motion
+    from motionkit.profiles.writer import render_document, write_atomically
+    from motionkit.retime import fit_to_limits
+
+    loaded = _load(motion)
+    if not isinstance(loaded, Motion):
+        _bad_input(f"{motion} is a sequence; retime the motions it plays")
+        return
+    with _bad_input_exits():
+        result = fit_to_limits(
+            loaded.times_s,
+            loaded.poses_rad,
+            loaded.limits,
+            loaded.method,
+            loaded.loop,
+            loaded.period_s,
+            **loaded.options,
+        )
+    document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
+    for table, t in zip(document["keyframe"], result.times_s.tolist(), strict=True):
+        table["t_s"] = t
+    if result.period_s is not None:
+        document["motion"]["period_s"] = result.period_s
+    if output is not None:  # the robot file, as seen from where the new file goes
+        document["motion"]["robot"] = os.path.relpath(loaded.robot.path.resolve(), output.resolve().parent)
+    old = loaded.curve().duration_s
+    comments = [
+        f"Retimed by `motionkit retime` from {motion.name}: duration {old:g} s -> {result.duration_s:.6g} s",
+        f"(uniform scaling would give {result.uniform_duration_s:.6g} s; lower bound {result.lower_bound_s:.6g} s).",
+        "Keyframe times were moved so the exact limit check passes; poses and options are unchanged.",
+    ]
+    before = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
+    text = render_document(document, comments, before)
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        with _bad_input_exits():
+            write_atomically(output, text)
+    typer.echo(
+        f"{motion}: {old:g} s -> {result.duration_s:.6g} s (uniform {result.uniform_duration_s:.6g} s, "
+        f"lower bound {result.lower_bound_s:.6g} s)" + (f"; wrote {output}" if output else ""),
+        err=True,
+    )
+
+
+@app.command()
+def plot(
+    motion: MotionArg,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Image file (.png, .svg or .pdf).")] = Path(
+        "motion.png"
+    ),
+    joints: Annotated[list[str] | None, typer.Option("--joints", help="Joints to draw (repeat the option).")] = None,
+    size: Annotated[str, typer.Option(help="Image size in pixels, WIDTHxHEIGHT.")] = "1600x1000",
+) -> None:
+    """Position, velocity and acceleration per joint against time, limits shaded, keyframes marked,
+    violations in red."""
+    from motionkit.plot import PlotUnavailable, plot_motion
+
+    try:
+        width, height = (int(v) for v in size.lower().split("x"))
+        if width < 100 or height < 100:
+            raise ValueError
+    except ValueError:
+        _bad_input(f"--size must be WIDTHxHEIGHT in pixels, at least 100x100; got {size!r}")
+        return
+    loaded = _load(motion)
+    for name in joints or []:
+        if name not in loaded.joints:
+            _bad_input(f"--joints: {name!r} is not a joint of {motion} ({', '.join(loaded.joints)})")
+    try:
+        drawn = plot_motion(loaded, output, joints, (width, height))
+    except PlotUnavailable as err:
+        typer.echo(f"motionkit: {err}", err=True)
+        raise typer.Exit(2) from None
+    more = len(loaded.joints) - len(drawn)
+    hint = f" ({more} more; choose with --joints)" if more > 0 else ""
+    typer.echo(f"wrote {output}: {len(drawn)} joints{hint}", err=True)
+
+
+@import_app.command("mtn")
+def import_mtn(
+    source: Annotated[
+        Path, typer.Argument(help="A RoboPlus Motion file (.mtn, version 1.00 or 1.01).", show_default=False)
+    ],
+    robot: Annotated[
+        Path, typer.Option("--robot", help="The robot.toml whose ids the file drives.", show_default=False)
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Folder for the motion files.", show_default=False)],
+    method: Annotated[str, typer.Option(help="Interpolation method of the motions.")] = "monotone",
+) -> None:
+    """One motion file per non-empty page (ticks to degrees through the robot's offsets and
+    directions); pages that repeat or link on with NEXT also get a .sequence.toml."""
+    from motionkit.families import METHODS
+    from motionkit.profiles import load_robot
+    from motionkit.profiles.mtn import import_mtn as run
+    from motionkit.profiles.mtn import parse_mtn
+
+    if method not in METHODS:
+        _bad_input(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
+    with _bad_input_exits():
+        report = run(parse_mtn(source), load_robot(robot), out, method)
+    typer.echo(f"{source.name}: {len(report.motions)} motions and {len(report.sequences)} sequences written to {out}")
+    for line in report.skipped:
+        typer.echo(f"skipped {line}", err=True)
+
+
+@import_app.command("csv")
+def import_csv(
+    source: Annotated[
+        Path,
+        typer.Argument(help="CSV: a t_s column, then one column per joint, degrees.", show_default=False),
+    ],
+    robot: Annotated[Path, typer.Option("--robot", help="The robot.toml the joints belong to.", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The motion file to write.", show_default=False)],
+    method: Annotated[str, typer.Option(help="Interpolation method.")] = "natural",
+    period: Annotated[float | None, typer.Option(help="Make it a loop with this period, s.")] = None,
+) -> None:
+    """A motion file from a CSV of keyframes; it is checked by loading before it is written."""
+    from motionkit.profiles import load_motion, load_robot
+    from motionkit.profiles.csv_import import motion_from_csv
+    from motionkit.profiles.writer import write_atomically
+
+    with _bad_input_exits():
+        text = motion_from_csv(source, load_robot(robot), output, method, period is not None, period).render()
+        trial = output.with_name(f".{output.name}.check.toml")
+        write_atomically(trial, text)
+        try:
+            load_motion(trial)
+        finally:
+            trial.unlink(missing_ok=True)
+        write_atomically(output, text)
+    typer.echo(f"wrote {output}")
+
+
 @bench_app.command("engine")
 def bench_engine(
     repeat: Annotated[int, typer.Option(min=1, help="Timed runs per workload (the median is reported).")] = 7,
-    as_json: Annotated[
-        bool, typer.Option("--json", help="Print one JSON object instead of a table.")
-    ] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
 ) -> None:
     """Fit and sample a 60 s, 18-joint periodic gait; stream it; check 1,000 segments exactly."""
     from motionkit.bench import engine_rows, render

@@ -66,9 +66,7 @@ class PiecewisePolynomial:
         if breaks.ndim != 1 or breaks.size < 2:
             raise ValueError(f"breakpoints_s must be 1-D with at least 2 entries, got shape {breaks.shape}")
         if coeffs.ndim != 3 or coeffs.shape[1] != breaks.size - 1 or coeffs.shape[0] < 1:
-            raise ValueError(
-                f"coeffs must have shape (order+1, {breaks.size - 1}, joints), got {coeffs.shape}"
-            )
+            raise ValueError(f"coeffs must have shape (order+1, {breaks.size - 1}, joints), got {coeffs.shape}")
         if not (np.all(np.isfinite(breaks)) and np.all(np.isfinite(coeffs))):
             raise ValueError("breakpoints_s and coeffs must be finite")
         if np.any(np.diff(breaks) <= 0):
@@ -188,9 +186,7 @@ class PiecewisePolynomial:
             outside = (t < breaks[0] - slack) | (t > breaks[-1] + slack)
             if np.any(outside):
                 bad = float(t[np.flatnonzero(outside)[0]])
-                raise ValueError(
-                    f"t_s={bad:g} is outside the curve's span [{self.start_s:g}, {self.end_s:g}] s"
-                )
+                raise ValueError(f"t_s={bad:g} is outside the curve's span [{self.start_s:g}, {self.end_s:g}] s")
         segment = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, self.segments - 1)
         return segment, t - breaks[segment]
 
@@ -218,9 +214,7 @@ class PiecewisePolynomial:
         if not (math.isfinite(factor) and factor > 0):
             raise ValueError(f"time scale factor must be finite and > 0, got {factor!r}")
         scale = factor ** -np.arange(self.order + 1, dtype=np.float64)
-        return PiecewisePolynomial(
-            self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic
-        )
+        return PiecewisePolynomial(self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic)
 
     def by_arc_length(
         self, speed_rad_s: float, knots_per_segment: int = 16, tolerance: float = 1e-3

@@ -93,8 +93,7 @@ def run_demo(rate_hz: float, loops: int, echo: Callable[[str], None]) -> int:
     verdict = "passes" if result.report.ok else "FAILS"
     echo(f"fit_to_limits: period {result.duration_s:.4f} s; exact check {verdict}")
     echo(
-        f"  for reference: uniform scaling {result.uniform_duration_s:.4f} s, "
-        f"lower bound {result.lower_bound_s:.4f} s"
+        f"  for reference: uniform scaling {result.uniform_duration_s:.4f} s, lower bound {result.lower_bound_s:.4f} s"
     )
 
     start = time.perf_counter()

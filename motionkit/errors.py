@@ -26,9 +26,7 @@ class ProfileError(MotionkitError):
     ``file``, ``keyframe`` (index) and ``joint`` (name) say where, when they apply.
     """
 
-    def __init__(
-        self, file: str, message: str, keyframe: int | None = None, joint: str | None = None
-    ) -> None:
+    def __init__(self, file: str, message: str, keyframe: int | None = None, joint: str | None = None) -> None:
         where = [file]
         if keyframe is not None:
             where.append(f"keyframe {keyframe}")

@@ -53,9 +53,7 @@ class JointLimits:
             "min_rad": lo,
             "max_rad": _as_joint_array(self.max_rad, "max_rad", joints),
             "max_velocity_rad_s": _as_joint_array(self.max_velocity_rad_s, "max_velocity_rad_s", joints),
-            "max_acceleration_rad_s2": _as_joint_array(
-                self.max_acceleration_rad_s2, "max_acceleration_rad_s2", joints
-            ),
+            "max_acceleration_rad_s2": _as_joint_array(self.max_acceleration_rad_s2, "max_acceleration_rad_s2", joints),
         }
         if self.max_jerk_rad_s3 is not None:
             arrays["max_jerk_rad_s3"] = _as_joint_array(self.max_jerk_rad_s3, "max_jerk_rad_s3", joints)
@@ -73,8 +71,7 @@ class JointLimits:
         for j in range(joints):
             if not arrays["min_rad"][j] < arrays["max_rad"][j]:
                 raise ValueError(
-                    f"min_rad of {names[j]} ({arrays['min_rad'][j]:g}) is not below max_rad "
-                    f"({arrays['max_rad'][j]:g})"
+                    f"min_rad of {names[j]} ({arrays['min_rad'][j]:g}) is not below max_rad ({arrays['max_rad'][j]:g})"
                 )
         object.__setattr__(self, "names", names)
 
@@ -84,9 +81,7 @@ class JointLimits:
 
     def bound(self, derivative: int) -> FloatArray | None:
         """Limit on ``|q^(derivative)|`` for derivatives 1..3 (jerk may be None)."""
-        return {1: self.max_velocity_rad_s, 2: self.max_acceleration_rad_s2, 3: self.max_jerk_rad_s3}[
-            derivative
-        ]
+        return {1: self.max_velocity_rad_s, 2: self.max_acceleration_rad_s2, 3: self.max_jerk_rad_s3}[derivative]
 
 
 @dataclass(frozen=True)
@@ -199,9 +194,7 @@ def _candidates(curve: PiecewisePolynomial, derivative: int) -> tuple[FloatArray
     return where, values
 
 
-def _select(
-    where: FloatArray, values: FloatArray, better: Callable[..., Any]
-) -> tuple[FloatArray, FloatArray]:
+def _select(where: FloatArray, values: FloatArray, better: Callable[..., Any]) -> tuple[FloatArray, FloatArray]:
     """The best candidate per segment and joint: a loop over the few candidates, not argmax."""
     best, at = values[..., 0].copy(), where[..., 0].copy()
     for c in range(1, values.shape[-1]):
@@ -218,9 +211,7 @@ def segment_peaks(curve: PiecewisePolynomial, derivative: int) -> tuple[FloatArr
     return peak, curve.breakpoints_s[:-1, None] + np.diff(curve.breakpoints_s)[:, None] * at
 
 
-def _overall(
-    values: FloatArray, times: FloatArray, better: Callable[..., Any]
-) -> tuple[FloatArray, FloatArray]:
+def _overall(values: FloatArray, times: FloatArray, better: Callable[..., Any]) -> tuple[FloatArray, FloatArray]:
     """Best over segments per joint: (joints,) values and times."""
     seg = np.argmax(values, axis=0) if better is np.greater else np.argmin(values, axis=0)
     cols = np.arange(values.shape[1])

@@ -191,9 +191,7 @@ def fit_to_limits(
     uniform_h = keys.durations_s * float(ratios.max()) * (1 + _MARGIN)
     scaled = refit.feasible(uniform_h)
     if scaled is None:
-        raise LimitError(
-            "scaling the timing onto the limits did not pass the exact check; please report this motion"
-        )
+        raise LimitError("scaling the timing onto the limits did not pass the exact check; please report this motion")
     best_h, iterations = _search(refit, ratios, uniform_h)
     searched = refit.feasible(best_h) if best_h is not uniform_h else None
     best = searched if searched is not None and searched.duration_s <= scaled.duration_s else scaled
@@ -236,9 +234,7 @@ def _arc_grid(curve: PiecewisePolynomial, knots_per_segment: int) -> FloatArray:
     return np.concatenate([*inner, b[-1:]])
 
 
-def _arc_curve(
-    curve: PiecewisePolynomial, grid: FloatArray, speed: float
-) -> tuple[PiecewisePolynomial, FloatArray]:
+def _arc_curve(curve: PiecewisePolynomial, grid: FloatArray, speed: float) -> tuple[PiecewisePolynomial, FloatArray]:
     """Quintic Hermite through ``curve`` at ``grid`` timed by arc length; and the grid times kept."""
     b = curve.breakpoints_s
     piece = np.diff(grid)

@@ -20,8 +20,9 @@ from pathlib import Path
 class ServoModel:
     """Position encoding of one servo model.
 
-    ``zero_tick`` is the tick at the servo's centre (0 rad); ``rad_per_tick`` is the resolution
-    (the model's angular range over its tick count: 360 deg / 4096 for the X series).
+    ``zero_tick`` is the tick at the servo's centre (0 rad); ``deg_per_tick`` is the resolution
+    (the model's angular range over its tick count: 360 / 4096 for the X series, 300 / 1024 for
+    the AX series; both exact in binary, so tick angles in degrees are exact too).
     """
 
     name: str
@@ -30,9 +31,13 @@ class ServoModel:
     min_tick: int
     max_tick: int
     zero_tick: int
-    rad_per_tick: float
+    deg_per_tick: float
     source: str
     control_table: dict[str, tuple[int, int]] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def rad_per_tick(self) -> float:
+        return math.radians(self.deg_per_tick)
 
     @property
     def min_rad(self) -> float:
@@ -47,12 +52,12 @@ class ServoModel:
 # 0..1023 over 300 deg with 512 at the centre for the AX series; MX series in Protocol 1.0
 # firmware, 0..4095 over 360 deg.
 _PROTOCOL1 = {
-    "AX-12A": (12, 1023, 512, math.radians(300.0) / 1024),
-    "AX-12W": (300, 1023, 512, math.radians(300.0) / 1024),
-    "AX-18A": (18, 1023, 512, math.radians(300.0) / 1024),
-    "MX-28-P1": (29, 4095, 2048, 2 * math.pi / 4096),
-    "MX-64-P1": (310, 4095, 2048, 2 * math.pi / 4096),
-    "MX-106-P1": (320, 4095, 2048, 2 * math.pi / 4096),
+    "AX-12A": (12, 1023, 512, 300.0 / 1024),
+    "AX-12W": (300, 1023, 512, 300.0 / 1024),
+    "AX-18A": (18, 1023, 512, 300.0 / 1024),
+    "MX-28-P1": (29, 4095, 2048, 360.0 / 4096),
+    "MX-64-P1": (310, 4095, 2048, 360.0 / 4096),
+    "MX-106-P1": (320, 4095, 2048, 360.0 / 4096),
 }
 
 
@@ -85,10 +90,10 @@ def _parse_model_file(path: Path, name: str, number: int | None) -> ServoModel:
         elif section == "control table" and len(cells) == 3 and cells[0].isdigit():
             table.setdefault(cells[2], (int(cells[0]), int(cells[1])))
     low, high = int(info["value_of_min_radian_position"]), int(info["value_of_max_radian_position"])
-    span = info["max_radian"] - info["min_radian"]
-    if abs(span - 2 * math.pi) < 1e-6:  # the files write pi with 8 decimals
-        span = 2 * math.pi
-    resolution = span / (high - low + 1)
+    span_deg = math.degrees(info["max_radian"] - info["min_radian"])
+    if abs(span_deg - 360.0) < 1e-5:  # the files write pi with 8 decimals
+        span_deg = 360.0
+    resolution = span_deg / (high - low + 1)
     return ServoModel(
         name=name,
         protocol=2,
@@ -96,7 +101,7 @@ def _parse_model_file(path: Path, name: str, number: int | None) -> ServoModel:
         min_tick=low,
         max_tick=high,
         zero_tick=int(info["value_of_zero_radian_position"]),
-        rad_per_tick=resolution,
+        deg_per_tick=resolution,
         source=f"dynamixel-sdk control_table/{path.name}",
         control_table=table,
     )
@@ -107,9 +112,7 @@ def catalogue() -> dict[str, ServoModel]:
     """Every known model by canonical name."""
     models: dict[str, ServoModel] = {}
     for name, (number, top, zero, resolution) in _PROTOCOL1.items():
-        models[name] = ServoModel(
-            name, 1, number, 0, top, zero, resolution, "motionkit table (ROBOTIS e-manual)"
-        )
+        models[name] = ServoModel(name, 1, number, 0, top, zero, resolution, "motionkit table (ROBOTIS e-manual)")
     folder = _sdk_folder()
     if folder is None:
         return models

@@ -46,9 +46,7 @@ def test_bad_keyframes(times: object, poses: object, kwargs: dict[str, object], 
 
 
 def test_unknown_method_lists_the_valid_ones_and_suggests_the_nearest() -> None:
-    with pytest.raises(
-        ValueError, match=r"unknown method 'catmul-rom' \(did you mean 'catmull-rom'\?\); valid"
-    ) as err:
+    with pytest.raises(ValueError, match=r"unknown method 'catmul-rom' \(did you mean 'catmull-rom'\?\); valid") as err:
         mk.interpolate(TIMES, POSES, "catmul-rom")
     for name in mk.METHODS:
         assert name in str(err.value)
@@ -70,9 +68,7 @@ def test_missing_required_option() -> None:
 
 
 def test_option_shapes_are_checked() -> None:
-    with pytest.raises(
-        ValueError, match=r"velocities_rad_s has shape \(4,\); expected a scalar, \(2,\) per joint"
-    ):
+    with pytest.raises(ValueError, match=r"velocities_rad_s has shape \(4,\); expected a scalar, \(2,\) per joint"):
         mk.interpolate(TIMES, POSES, "hermite", velocities_rad_s=[1, 2, 3, 4])
     with pytest.raises(ValueError, match=r"handles_rad must have shape \(2, 2, 2\)"):
         mk.interpolate(TIMES, POSES, "bezier", handles_rad=np.zeros((2, 2)))

@@ -46,9 +46,7 @@ def options_for(method: str, case: Case, rng: np.random.Generator) -> dict[str, 
 
 def fit(method: str, case: Case, seed: int = 0) -> mk.PiecewisePolynomial:
     rng = np.random.default_rng(seed)
-    return mk.interpolate(
-        case.times_s, case.poses_rad, method=method, **case.kwargs, **options_for(method, case, rng)
-    )
+    return mk.interpolate(case.times_s, case.poses_rad, method=method, **case.kwargs, **options_for(method, case, rng))
 
 
 def test_method_table_is_complete() -> None:

@@ -81,9 +81,7 @@ def test_a_known_cubic() -> None:
     assert report.max_abs_velocity_t_s[0] == pytest.approx(0.5, abs=1e-15)
     assert report.max_abs_acceleration_rad_s2[0] == pytest.approx(6.0)
     assert report.max_abs_jerk_rad_s3[0] == pytest.approx(12.0)
-    assert report.max_position_rad[0] == pytest.approx(1.0) and report.max_position_t_s[0] == pytest.approx(
-        1.0
-    )
+    assert report.max_position_rad[0] == pytest.approx(1.0) and report.max_position_t_s[0] == pytest.approx(1.0)
     assert not report.ok
     assert [(v.quantity, round(v.value, 9), v.limit) for v in report.violations] == [
         ("velocity", 1.5, 1.4),
@@ -97,9 +95,7 @@ def test_a_peak_between_samples_is_found() -> None:
     times = np.array([0.0, 0.015, 0.03])
     poses = np.array([[0.0], [0.59], [0.0]])
     curve = mk.interpolate(times, poses, "natural")
-    limits = mk.JointLimits(
-        min_rad=[-2.0], max_rad=[0.58], max_velocity_rad_s=[1e3], max_acceleration_rad_s2=[1e6]
-    )
+    limits = mk.JointLimits(min_rad=[-2.0], max_rad=[0.58], max_velocity_rad_s=[1e3], max_acceleration_rad_s2=[1e6])
     sampled = curve(np.arange(0, 0.0301, 0.01))[:, 0].max()
     report = mk.check_limits(curve, limits)
     assert sampled < 0.58 < report.max_position_rad[0] == pytest.approx(0.59)
@@ -108,9 +104,7 @@ def test_a_peak_between_samples_is_found() -> None:
 
 def test_velocity_steps_are_unbounded_accelerations() -> None:
     curve = mk.interpolate([0.0, 1.0, 2.0], [[0.0], [1.0], [0.0]], "linear")
-    limits = mk.JointLimits(
-        min_rad=[-1.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[100.0]
-    )
+    limits = mk.JointLimits(min_rad=[-1.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[100.0])
     report = mk.check_limits(curve, limits)
     assert report.max_abs_velocity_rad_s[0] == pytest.approx(1.0)
     assert np.isinf(report.max_abs_acceleration_rad_s2[0])

@@ -49,9 +49,7 @@ def test_stretching_only_where_needed_beats_uniform_scaling() -> None:
     # one fast sweep among slow moves: uniform scaling slows everything for its sake
     times = np.array([0.0, 1.0, 1.2, 2.2, 3.2])
     poses = np.array([[0.0], [0.2], [1.5], [1.6], [1.5]])
-    limits = mk.JointLimits(
-        min_rad=[-3.0], max_rad=[3.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[10.0]
-    )
+    limits = mk.JointLimits(min_rad=[-3.0], max_rad=[3.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[10.0])
     result = mk.fit_to_limits(times, poses, limits, method="quintic")
     assert result.duration_s < 0.8 * result.uniform_duration_s
     assert result.lower_bound_s <= result.duration_s
@@ -59,36 +57,26 @@ def test_stretching_only_where_needed_beats_uniform_scaling() -> None:
 
 def test_an_overshoot_names_monotone_as_the_remedy() -> None:
     times, poses = [0.0, 0.5, 1.0, 1.5], [[0.0], [1.0], [1.0], [0.0]]
-    limits = mk.JointLimits(
-        min_rad=[-0.1], max_rad=[1.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0]
-    )
+    limits = mk.JointLimits(min_rad=[-0.1], max_rad=[1.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0])
     with pytest.raises(mk.LimitError, match="time cannot cure a position overshoot: use method 'monotone'"):
         mk.fit_to_limits(times, poses, limits, method="natural")
     assert mk.fit_to_limits(times, poses, limits, method="monotone").report.ok
 
 
 def test_a_c0_method_cannot_meet_an_acceleration_limit() -> None:
-    limits = mk.JointLimits(
-        min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0]
-    )
-    with pytest.raises(
-        mk.LimitError, match=r"the velocity steps at t=0\.500 s, so the acceleration is unbounded"
-    ):
+    limits = mk.JointLimits(min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0])
+    with pytest.raises(mk.LimitError, match=r"the velocity steps at t=0\.500 s, so the acceleration is unbounded"):
         mk.fit_to_limits([0.0, 0.5, 1.0], [[0.0], [1.0], [0.0]], limits, method="linear")
 
 
 def test_options_in_per_second_units_are_refused() -> None:
-    limits = mk.JointLimits(
-        min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0]
-    )
+    limits = mk.JointLimits(min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0])
     with pytest.raises(mk.KeyframeError, match="option 'velocities_rad_s' \\(per second\\) would not move"):
         mk.fit_to_limits([0.0, 1.0], [[0.0], [1.0]], limits, method="hermite", velocities_rad_s=0.0)
 
 
 def test_a_slow_motion_is_sped_up_to_its_limits() -> None:
-    limits = mk.JointLimits(
-        min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[4.0], max_acceleration_rad_s2=[40.0]
-    )
+    limits = mk.JointLimits(min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[4.0], max_acceleration_rad_s2=[40.0])
     result = mk.fit_to_limits([0.0, 10.0, 20.0], [[0.0], [1.0], [0.0]], limits, method="clamped")
     assert result.duration_s < 5.0
     ratios = [

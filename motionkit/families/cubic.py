@@ -43,9 +43,7 @@ def solve_tridiagonal(sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: F
     return x
 
 
-def solve_cyclic_tridiagonal(
-    sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: FloatArray
-) -> FloatArray:
+def solve_cyclic_tridiagonal(sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: FloatArray) -> FloatArray:
     """Tridiagonal with wrap-around corners: ``sub[0]`` multiplies ``x[-1]``, ``sup[-1]`` ``x[0]``.
 
     Sherman-Morrison on top of :func:`solve_tridiagonal` (Numerical Recipes, 3rd ed., 2.7.2);
@@ -139,8 +137,7 @@ def _end_pair(pair: ArrayLike, joints: int) -> FloatArray:
         ends = np.stack([np.broadcast_to(np.asarray(v, dtype=np.float64), (joints,)) for v in (start, end)])
     except (TypeError, ValueError):
         raise KeyframeError(
-            f"end_velocities_rad_s must be a pair (start, end), each a scalar or {joints} values; "
-            f"got {pair!r}"
+            f"end_velocities_rad_s must be a pair (start, end), each a scalar or {joints} values; got {pair!r}"
         ) from None
     if not np.all(np.isfinite(ends)):
         raise KeyframeError("end_velocities_rad_s must be finite")

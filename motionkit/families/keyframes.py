@@ -133,14 +133,10 @@ def make_keyframes(
     bad = np.argwhere(~np.isfinite(poses))
     if bad.size:
         k, j = (int(v) for v in bad[0])
-        raise KeyframeError(
-            f"pose of keyframe {k}, joint {j} is {float(poses[k, j])!r}; poses must be finite"
-        )
+        raise KeyframeError(f"pose of keyframe {k}, joint {j} is {float(poses[k, j])!r}; poses must be finite")
     for k in range(1, times.size):
         if not times[k] > times[k - 1]:
-            raise KeyframeError(
-                f"t_s of keyframe {k} ({times[k]:g}) is not after keyframe {k - 1} ({times[k - 1]:g})"
-            )
+            raise KeyframeError(f"t_s of keyframe {k} ({times[k]:g}) is not after keyframe {k - 1} ({times[k - 1]:g})")
     if not periodic:
         if period_s is not None:
             raise KeyframeError("period_s is only meaningful with periodic=True")
@@ -160,7 +156,6 @@ def make_keyframes(
     span = float(times[-1] - times[0])
     if not (math.isfinite(period) and period > span):
         raise KeyframeError(
-            f"period_s ({period:g}) must be longer than the time from the first to the last "
-            f"keyframe ({span:g} s)"
+            f"period_s ({period:g}) must be longer than the time from the first to the last keyframe ({span:g} s)"
         )
     return Keyframes(np.r_[times, times[0] + period], np.vstack([poses, poses[:1]]), periodic=True)

@@ -46,12 +46,8 @@ def kochanek_bartels_tangents(
     hl, hr = h_left[:, None], h_right[:, None]
     with np.errstate(invalid="ignore"):
         weight = hl + hr
-        leaving = (
-            (1 - t) * (1 + c) * (1 + b) * hr * d_left + (1 - t) * (1 - c) * (1 - b) * hl * d_right
-        ) / weight
-        arriving = (
-            (1 - t) * (1 - c) * (1 + b) * hr * d_left + (1 - t) * (1 + c) * (1 - b) * hl * d_right
-        ) / weight
+        leaving = ((1 - t) * (1 + c) * (1 + b) * hr * d_left + (1 - t) * (1 - c) * (1 - b) * hl * d_right) / weight
+        arriving = ((1 - t) * (1 - c) * (1 + b) * hr * d_left + (1 - t) * (1 + c) * (1 - b) * hl * d_right) / weight
     if not keys.periodic:
         delta = keys.chord_velocities
         if keys.count == 2:
@@ -104,9 +100,7 @@ def _no_overshoot(keys: Keyframes, tangents: FloatArray) -> FloatArray:
     return m
 
 
-def bezier(
-    keys: Keyframes, handles_rad: ArrayLike | None = None, clamp_overshoot: bool = False
-) -> PiecewisePolynomial:
+def bezier(keys: Keyframes, handles_rad: ArrayLike | None = None, clamp_overshoot: bool = False) -> PiecewisePolynomial:
     """Cubic Bezier segments. Interpolating (the end control points are the keyframes).
 
     ``handles_rad``: the two inner control points of every segment, shape

@@ -14,9 +14,7 @@ from motionkit.families.basis import hermite_through
 from motionkit.families.keyframes import Keyframes
 
 
-def _harmonic_tangents(
-    h_left: FloatArray, h_right: FloatArray, d_left: FloatArray, d_right: FloatArray
-) -> FloatArray:
+def _harmonic_tangents(h_left: FloatArray, h_right: FloatArray, d_left: FloatArray, d_right: FloatArray) -> FloatArray:
     """Fritsch-Butland weighted harmonic mean; 0 at extrema and flat chords."""
     w1 = (2.0 * h_right + h_left)[:, None]
     w2 = (h_right + 2.0 * h_left)[:, None]

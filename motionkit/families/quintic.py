@@ -13,9 +13,7 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.families.keyframes import Keyframes
 
 
-def quintic_segments(
-    keys: Keyframes, velocities: FloatArray, accelerations: FloatArray
-) -> PiecewisePolynomial:
+def quintic_segments(keys: Keyframes, velocities: FloatArray, accelerations: FloatArray) -> PiecewisePolynomial:
     """Quintic Hermite coefficients from per-keyframe p, v, a, shape (keyframes, joints) each."""
     h = keys.durations_s[:, None]
     p0, p1 = keys.poses_rad[:-1], keys.poses_rad[1:]

@@ -15,12 +15,12 @@ TOP_KEYS = ("motion", "keyframe", "sequence")
 
 def load_any(path: Path, stack: tuple[Path, ...] = ()) -> AnyMotion:
     """A motion file of either kind; ``stack`` holds the sequences that led here."""
-    path = Path(path).resolve() if stack else Path(path)
+    path = Path(path)
     top = Section(read_toml(path, "motion file"), str(path), "the motion file", TOP_KEYS)
     if top.has("keyframe") and top.has("sequence"):
         top.fail("a motion has [[keyframe]] tables or [[sequence]] tables, not both")
     if top.has("sequence"):
-        return load_sequence(path.resolve(), top, stack)
+        return load_sequence(path, top, stack)
     return load_keyframe_motion(path, top)
 
 
@@ -32,4 +32,15 @@ def load_motion(path: str | Path) -> AnyMotion:
     return load_any(Path(path))
 
 
-__all__ = ["AnyMotion", "Joint", "Motion", "Robot", "SequenceMotion", "load_motion", "load_robot"]
+__all__ = [
+    "AnyMotion",
+    "Joint",
+    "Motion",
+    "Robot",
+    "Section",
+    "SequenceMotion",
+    "load_any",
+    "load_motion",
+    "load_robot",
+    "read_toml",
+]

@@ -56,6 +56,7 @@ class Motion:
     poses_rad: FloatArray
     options: Mapping[str, Any] = field(repr=False)
     fitted: PiecewisePolynomial = field(repr=False)
+    document: Mapping[str, Any] = field(repr=False)  # the parsed file, for rewriting it
 
     def curve(self) -> PiecewisePolynomial:
         return self.fitted
@@ -84,9 +85,7 @@ class _Reader:
         if isinstance(value, list):
             if len(value) != count:
                 section.fail(f"{key} has {len(value)} values for {count} joints ({', '.join(self.joints)})")
-            return np.array(
-                [section.as_number(v, key, joint=j) for v, j in zip(value, self.joints, strict=True)]
-            )
+            return np.array([section.as_number(v, key, joint=j) for v, j in zip(value, self.joints, strict=True)])
         if isinstance(value, dict):
             for name in value:
                 if name not in self.joints:
@@ -95,11 +94,7 @@ class _Reader:
             if missing:
                 section.fail(f"{key} gives no value for joint {missing[0]!r}", joint=missing[0])
             return np.array([section.as_number(value[j], key, joint=j) for j in self.joints])
-        kinds = (
-            "a number, an array or a table by joint name"
-            if scalar_ok
-            else "an array or a table by joint name"
-        )
+        kinds = "a number, an array or a table by joint name" if scalar_ok else "an array or a table by joint name"
         section.fail(f"{key} must be {kinds}")
 
 
@@ -112,9 +107,7 @@ def _joints(section: Section, robot: Robot) -> tuple[str, ...]:
     seen: set[str] = set()
     for name in value:
         if name not in robot.names:
-            section.fail(
-                f"joints names {name!r}, which {robot.path} does not have{suggest(name, robot.names)}"
-            )
+            section.fail(f"joints names {name!r}, which {robot.path} does not have{suggest(name, robot.names)}")
         if name in seen:
             section.fail(f"joint {name!r} is listed twice in joints", joint=name)
         seen.add(name)
@@ -189,9 +182,7 @@ def _method_options(
     if method == "clamped" and motion.has("end_velocities_deg_s"):
         pair = motion.raw("end_velocities_deg_s")
         if not isinstance(pair, list) or len(pair) != 2:
-            motion.fail(
-                "end_velocities_deg_s must be [start, end], each a number, an array or a table by joint"
-            )
+            motion.fail("end_velocities_deg_s must be [start, end], each a number, an array or a table by joint")
         options["end_velocities_rad_s"] = tuple(
             np.radians(reader.vector(motion, "end_velocities_deg_s", v, scalar_ok=True)) for v in pair
         )
@@ -243,12 +234,8 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
     robot = resolve_robot(motion, path)
     method = motion.string("method", "natural")
     if method not in METHODS:
-        motion.fail(
-            f"unknown method {method!r}{suggest(method, METHODS)}; valid methods: {', '.join(METHODS)}"
-        )
-    _check_options(
-        motion, {k: v for k, v in motion.data.items() if k in MOTION_OPTIONS}, MOTION_OPTIONS, method
-    )
+        motion.fail(f"unknown method {method!r}{suggest(method, METHODS)}; valid methods: {', '.join(METHODS)}")
+    _check_options(motion, {k: v for k, v in motion.data.items() if k in MOTION_OPTIONS}, MOTION_OPTIONS, method)
     loop = motion.boolean("loop", False)
     period = motion.optional_positive("period_s")
     if loop and period is None:
@@ -267,4 +254,4 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
         curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
     except KeyframeError as err:
         raise ProfileError(str(path), str(err)) from None
-    return Motion(name, path, robot, reader.joints, method, loop, period, times, poses, options, curve)
+    return Motion(name, path, robot, reader.joints, method, loop, period, times, poses, options, curve, top.data)

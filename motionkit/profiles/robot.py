@@ -45,6 +45,7 @@ class Joint:
     max_jerk_rad_s3: float | None
     offset_rad: float  # the joint's zero, measured from the servo's centre
     direction: int  # +1: joint and servo turn the same way; -1: opposite
+    offset_deg: float = 0.0  # offset_rad as the file gave it, for exact degree conversions
 
     def servo_rad(self, joint_rad: ArrayLike) -> FloatArray:
         """Servo angle from its centre for a joint angle."""
@@ -63,6 +64,11 @@ class Joint:
         """Joint angles for ticks."""
         servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.rad_per_tick
         return self.joint_rad(servo)
+
+    def degrees_from_ticks(self, ticks: ArrayLike) -> FloatArray:
+        """Joint angles in degrees for ticks, computed in degrees (exact for whole-tick offsets)."""
+        servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.deg_per_tick
+        return self.direction * (servo - self.offset_deg)
 
 
 @dataclass(frozen=True)
@@ -118,7 +124,7 @@ def _joint(section: Section, protocol: int) -> Joint:
     direction = section.integer("direction", 1)
     if direction not in (1, -1):
         section.fail(f"direction must be 1 or -1, got {direction}")
-    offset = math.radians(section.number("offset_deg") if section.has("offset_deg") else 0.0)
+    offset_deg = section.number("offset_deg") if section.has("offset_deg") else 0.0
     jerk = section.optional_positive("max_jerk_deg_s3")
     joint = Joint(
         name=name,
@@ -129,8 +135,9 @@ def _joint(section: Section, protocol: int) -> Joint:
         max_velocity_rad_s=math.radians(section.positive("max_velocity_deg_s")),
         max_acceleration_rad_s2=math.radians(section.positive("max_acceleration_deg_s2")),
         max_jerk_rad_s3=None if jerk is None else math.radians(jerk),
-        offset_rad=offset,
+        offset_rad=math.radians(offset_deg),
         direction=direction,
+        offset_deg=offset_deg,
     )
     for key, value in (("min_deg", joint.min_rad), ("max_deg", joint.max_rad)):
         servo = float(joint.servo_rad(value))
@@ -166,8 +173,6 @@ def load_robot(path: str | Path) -> Robot:
             if other.name == joint.name:
                 top.fail(f"joint name {joint.name!r} is used twice", joint=joint.name)
             if other.id == joint.id:
-                top.fail(
-                    f"servo id {joint.id} is used by {other.name!r} and {joint.name!r}", joint=joint.name
-                )
+                top.fail(f"servo id {joint.id} is used by {other.name!r} and {joint.name!r}", joint=joint.name)
         joints.append(joint)
     return Robot(robot.string("name"), path, protocol, baud, tuple(joints))

@@ -101,17 +101,15 @@ def _part_curve(part: Part, joints: tuple[str, ...]) -> PiecewisePolynomial:
     return curve.unrolled(part.loops) if curve.periodic else curve
 
 
-def _assemble(
-    path: Path, parts: list[Part], joints: tuple[str, ...], limits: JointLimits
-) -> PiecewisePolynomial:
+def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: JointLimits) -> PiecewisePolynomial:
     pieces: list[PiecewisePolynomial] = []
     for index, part in enumerate(parts):
         curve = _part_curve(part, joints)
         repeats = 1 if part.motion.loop else part.loops
-        for lap in range(repeats):
+        for _ in range(repeats):
             if pieces:
                 before, after = _state(pieces[-1], pieces[-1].end_s), _state(curve, curve.start_s)
-                given = part.transition_s if lap == 0 else None
+                given = part.transition_s
                 if given is not None or np.abs(before - after).max() > _SAME_STATE:
                     try:
                         pieces.append(transition(before, after, limits, given))
@@ -130,24 +128,20 @@ def load_sequence(path: Path, top: Section, stack: tuple[Path, ...]) -> Sequence
     for index, table in enumerate(top.tables("sequence")):
         entry = Section(table, str(path), f"[[sequence]] {index}", PART_KEYS)
         target = (path.parent / entry.string("motion")).resolve()
-        if target in stack or target == path:
+        if target in stack or target == path.resolve():
             chain = " -> ".join(p.name for p in (*stack, path, target))
             entry.fail(f"the sequence refers to itself: {chain}")
         loops = entry.integer("loops", 1)
         if loops < 1:
             entry.fail(f"loops must be >= 1, got {loops}")
-        inner = load_any(target, (*stack, path))
+        inner = load_any(target, (*stack, path.resolve()))
         if inner.robot.path.resolve() != robot.path.resolve():
-            entry.fail(
-                f"{entry.string('motion')} is for robot {inner.robot.path}, this sequence for {robot.path}"
-            )
+            entry.fail(f"{entry.string('motion')} is for robot {inner.robot.path}, this sequence for {robot.path}")
         parts.append(Part(inner, loops, entry.optional_positive("transition_s")))
     joints = parts[0].motion.joints
     for index, part in enumerate(parts):
         if set(part.motion.joints) != set(joints):
-            raise ProfileError(
-                str(path), f"sequence entry {index} moves joints {part.motion.joints}, entry 0 {joints}"
-            )
+            raise ProfileError(str(path), f"sequence entry {index} moves joints {part.motion.joints}, entry 0 {joints}")
     limits = robot.limits(joints)
     return SequenceMotion(
         motion.string("name"), path, robot, joints, tuple(parts), _assemble(path, parts, joints, limits)

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 
 def number(value: float) -> str:
@@ -25,6 +27,41 @@ def string(value: str) -> str:
 
 def array(values: Iterable[float]) -> str:
     return "[" + ", ".join(number(v) for v in values) + "]"
+
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def value(item: Any) -> str:
+    """Any value of a parsed motion file as TOML text."""
+    if isinstance(item, bool):
+        return "true" if item else "false"
+    if isinstance(item, int):
+        return str(item)
+    if isinstance(item, float):
+        return number(item)
+    if isinstance(item, str):
+        return string(item)
+    if isinstance(item, list):
+        return "[" + ", ".join(value(v) for v in item) + "]"
+    if isinstance(item, dict):
+        keys = (k if _BARE_KEY.match(k) else string(k) for k in item)
+        return "{ " + ", ".join(f"{k} = {value(v)}" for k, v in zip(keys, item.values(), strict=True)) + " }"
+    raise TypeError(f"cannot write {type(item).__name__} as TOML")
+
+
+def render_document(document: Mapping[str, Any], comments: Sequence[str], keyframe_comments: Mapping[int, str]) -> str:
+    """A parsed keyframe motion file ([motion] and [[keyframe]] tables) as TOML text."""
+    lines = [f"# {c}" if c else "#" for c in comments]
+    lines.append("[motion]")
+    lines += [f"{k} = {value(v)}" for k, v in document["motion"].items()]
+    for index, table in enumerate(document["keyframe"]):
+        lines.append("")
+        if index in keyframe_comments:
+            lines.append(f"# {keyframe_comments[index]}")
+        lines.append("[[keyframe]]")
+        lines += [f"{k} = {value(v)}" for k, v in table.items()]
+    return "\n".join(lines) + "\n"
 
 
 @dataclass

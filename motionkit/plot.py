@@ -1,0 +1,108 @@
+"""``motionkit plot``: position, velocity and acceleration per joint, with the limits shaded.
+
+matplotlib is the optional ``plot`` extra; it is imported only here, only when plotting.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from motionkit.curve import FloatArray
+from motionkit.limits import check_limits
+from motionkit.profiles import AnyMotion, Motion
+
+MAX_DEFAULT_JOINTS = 6
+_ROWS = (
+    ("position", "deg", 0),
+    ("velocity", "deg/s", 1),
+    ("acceleration", "deg/s²", 2),
+)
+
+
+class PlotUnavailable(RuntimeError):
+    """matplotlib is not installed."""
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise PlotUnavailable(
+            "plotting needs matplotlib, the 'plot' extra: pip install 'motionkit[plot]' (or pip install matplotlib)"
+        ) from None
+    return plt
+
+
+def plot_motion(
+    motion: AnyMotion, out: Path, joints: Sequence[str] | None = None, size_px: tuple[int, int] = (1600, 1000)
+) -> list[str]:
+    """Draw the motion to ``out`` (PNG, SVG or PDF by suffix); returns the joints drawn."""
+    plt = _pyplot()
+    chosen = list(joints) if joints else list(motion.joints[:MAX_DEFAULT_JOINTS])
+    curve = motion.curve()
+    limits = motion.limits
+    report = check_limits(curve, limits)
+    t = np.linspace(curve.start_s, curve.end_s, max(2000, 40 * curve.segments))
+    values = np.degrees(curve.evaluate(t, (0, 1, 2)))
+    dpi = 100
+    fig, axes = plt.subplots(
+        3, len(chosen), figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi, sharex=True, squeeze=False
+    )
+    bounds = {
+        0: (np.degrees(limits.min_rad), np.degrees(limits.max_rad)),
+        1: (-np.degrees(limits.max_velocity_rad_s), np.degrees(limits.max_velocity_rad_s)),
+        2: (-np.degrees(limits.max_acceleration_rad_s2), np.degrees(limits.max_acceleration_rad_s2)),
+    }
+    for col, name in enumerate(chosen):
+        j = motion.joints.index(name)
+        for row, (quantity, unit, d) in enumerate(_ROWS):
+            ax = axes[row][col]
+            series = values[d][:, j]
+            ax.plot(t, series, color="tab:blue", linewidth=1.2)
+            _shade_limits(ax, float(bounds[d][0][j]), float(bounds[d][1][j]), series)
+            if d == 0 and isinstance(motion, Motion):
+                _mark_keyframes(ax, motion, j)
+            for v in report.violations:
+                if v.joint == name and v.quantity == quantity:
+                    shown = float(np.degrees(v.value)) if math.isfinite(v.value) else float(series.max())
+                    ax.plot([v.t_s], [shown], "o", color="red", markersize=7, zorder=5)
+            if col == 0:
+                ax.set_ylabel(f"{quantity} [{unit}]")
+            if row == 0:
+                ax.set_title(name, fontsize=10)
+            if row == 2:
+                ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+    verdict = "within limits" if report.ok else f"{len(report.violations)} limit violation(s), in red"
+    fig.suptitle(f"{motion.name} ({motion.path.name}): {verdict}", fontsize=12)
+    fig.tight_layout()
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return chosen
+
+
+def _shade_limits(ax, low: float, high: float, series: FloatArray) -> None:  # type: ignore[no-untyped-def]
+    """Grey beyond the limits, a dashed line at each."""
+    span = max(high - low, float(np.ptp(series)), 1e-9)
+    top = max(high, float(series.max())) + 0.15 * span
+    bottom = min(low, float(series.min())) - 0.15 * span
+    ax.axhspan(high, top, color="0.85", zorder=0)
+    ax.axhspan(bottom, low, color="0.85", zorder=0)
+    ax.axhline(high, color="0.5", linestyle="--", linewidth=0.8)
+    ax.axhline(low, color="0.5", linestyle="--", linewidth=0.8)
+    ax.set_ylim(bottom, top)
+
+
+def _mark_keyframes(ax, motion: Motion, joint: int) -> None:  # type: ignore[no-untyped-def]
+    times, poses = motion.times_s, np.degrees(motion.poses_rad[:, joint])
+    if motion.loop and motion.period_s is not None:
+        times, poses = np.r_[times, times[0] + motion.period_s], np.r_[poses, poses[0]]
+    ax.plot(times, poses, "o", color="tab:orange", markersize=4, zorder=4)

@@ -1,0 +1,164 @@
+"""What ``motionkit check`` and ``motionkit info`` print: one structure, as text or JSON.
+
+Reports are in degrees and seconds, like the files.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from motionkit.continuity import continuity_report
+from motionkit.limits import LimitReport, check_limits
+from motionkit.profiles import AnyMotion, Motion, Robot
+
+UNITS = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
+
+
+def _deg(value: float) -> float | str:
+    """Degrees for a report; an unbounded value stays visible as the string "inf"."""
+    return "inf" if math.isinf(value) else float(np.degrees(value))
+
+
+def check_document(motion: AnyMotion) -> dict[str, Any]:
+    """Everything ``check`` reports, as plain data (for ``--json`` and for the text)."""
+    curve = motion.curve()
+    limits = motion.limits
+    report: LimitReport = check_limits(curve, limits)
+    continuity = continuity_report(curve)
+    joints = []
+    for j, name in enumerate(motion.joints):
+        entry: dict[str, Any] = {
+            "name": name,
+            "min_position_deg": _deg(report.min_position_rad[j]),
+            "max_position_deg": _deg(report.max_position_rad[j]),
+            "max_abs_velocity_deg_s": _deg(report.max_abs_velocity_rad_s[j]),
+            "max_abs_acceleration_deg_s2": _deg(report.max_abs_acceleration_rad_s2[j]),
+            "max_abs_jerk_deg_s3": _deg(report.max_abs_jerk_rad_s3[j]),
+            "limits": {
+                "min_deg": _deg(limits.min_rad[j]),
+                "max_deg": _deg(limits.max_rad[j]),
+                "max_velocity_deg_s": _deg(limits.max_velocity_rad_s[j]),
+                "max_acceleration_deg_s2": _deg(limits.max_acceleration_rad_s2[j]),
+            },
+            # how much of each limit is left, as a fraction of it (negative: broken)
+            "margins": {
+                "position": float(
+                    min(
+                        report.min_position_rad[j] - limits.min_rad[j],
+                        limits.max_rad[j] - report.max_position_rad[j],
+                    )
+                    / (limits.max_rad[j] - limits.min_rad[j])
+                ),
+                "velocity": float(1 - report.max_abs_velocity_rad_s[j] / limits.max_velocity_rad_s[j]),
+                "acceleration": float(1 - report.max_abs_acceleration_rad_s2[j] / limits.max_acceleration_rad_s2[j]),
+            },
+        }
+        if limits.max_jerk_rad_s3 is not None:
+            entry["limits"]["max_jerk_deg_s3"] = _deg(limits.max_jerk_rad_s3[j])
+            entry["margins"]["jerk"] = float(1 - report.max_abs_jerk_rad_s3[j] / limits.max_jerk_rad_s3[j])
+        joints.append(entry)
+    return {
+        "file": str(motion.path),
+        "name": motion.name,
+        "robot": str(motion.robot.path),
+        "method": motion.method if isinstance(motion, Motion) else "sequence",
+        "loop": motion.loop,
+        "duration_s": curve.duration_s,
+        "ok": report.ok,
+        "joints": joints,
+        "violations": [
+            {
+                "joint": v.joint,
+                "quantity": v.quantity,
+                "t_s": v.t_s,
+                "value": _deg(v.value),
+                "limit": _deg(v.limit),
+                "unit": UNITS[v.quantity],
+            }
+            for v in report.violations
+        ],
+        "continuity": [
+            {
+                "t_s": float(t),
+                "class": continuity.label(k),
+                "seam": bool(curve.periodic and k == len(continuity.knots_s) - 1),
+            }
+            for k, t in enumerate(continuity.knots_s)
+        ],
+        "continuity_class": continuity.label(),
+    }
+
+
+def _fmt(value: float | str, digits: int = 1) -> str:
+    return value if isinstance(value, str) else f"{value:.{digits}f}"
+
+
+def render_check(doc: dict[str, Any]) -> str:
+    kind = f"loop of {doc['duration_s']:g} s" if doc["loop"] else f"{doc['duration_s']:g} s"
+    lines = [f"{doc['file']}: {doc['name']!r}, {len(doc['joints'])} joints, {doc['method']}, {kind}"]
+    knots = doc["continuity"]
+    classes = sorted({k["class"] for k in knots})
+    if len(classes) <= 1:
+        where = f"at all {len(knots)} knots" + (" (seam included)" if doc["loop"] else "")
+        lines.append(f"continuity: {doc['continuity_class']} {where}")
+    else:
+        lines.append(f"continuity: {doc['continuity_class']} overall; knots below C2:")
+        lines += [
+            f"  t={k['t_s']:.4f} s  {k['class']}{'  (seam)' if k['seam'] else ''}" for k in knots if k["class"] != "C2"
+        ]
+    head = ("joint", "min", "max", "|v| max", "limit", "margin", "|a| max", "limit", "margin")
+    lines.append("{:18} {:>8} {:>8}  {:>8} {:>6} {:>6}  {:>9} {:>7} {:>6}".format(*head))
+    for j in doc["joints"]:
+        lim, mar = j["limits"], j["margins"]
+        lines.append(
+            f"{j['name']:18} {_fmt(j['min_position_deg']):>8} {_fmt(j['max_position_deg']):>8}  "
+            f"{_fmt(j['max_abs_velocity_deg_s']):>8} {_fmt(lim['max_velocity_deg_s'], 0):>6} {mar['velocity']:>6.0%}  "
+            f"{_fmt(j['max_abs_acceleration_deg_s2']):>9} {_fmt(lim['max_acceleration_deg_s2'], 0):>7} "
+            f"{mar['acceleration']:>6.0%}"
+        )
+    lines.append("(degrees, deg/s, deg/s^2; exact extremes over continuous time, not samples)")
+    if doc["ok"]:
+        lines.append("OK: every joint stays within its position, velocity and acceleration limits")
+    else:
+        lines.append(f"LIMITS VIOLATED ({len(doc['violations'])}):")
+        for v in doc["violations"]:
+            lines.append(
+                f"  {v['joint']}: {v['quantity']} {_fmt(v['value'])} {v['unit']} at t={v['t_s']:.4f} s, "
+                f"limit {_fmt(v['limit'])}"
+            )
+    return "\n".join(lines)
+
+
+def render_robot(robot: Robot) -> str:
+    lines = [
+        f"{robot.path}: robot {robot.name!r}, {len(robot.joints)} joints, "
+        f"Protocol {robot.protocol}.0 at {robot.baud} baud",
+        f"{'joint':18} {'id':>3} {'model':12} {'min':>8} {'max':>8} {'v max':>7} {'a max':>7} {'offset':>7} {'dir':>4}",
+    ]
+    for j in robot.joints:
+        lines.append(
+            f"{j.name:18} {j.id:>3} {j.model.name:12} {math.degrees(j.min_rad):>8.1f} {math.degrees(j.max_rad):>8.1f} "
+            f"{math.degrees(j.max_velocity_rad_s):>7.0f} {math.degrees(j.max_acceleration_rad_s2):>7.0f} "
+            f"{math.degrees(j.offset_rad):>7.1f} {j.direction:>4}"
+        )
+    lines.append("(degrees, deg/s, deg/s^2)")
+    return "\n".join(lines)
+
+
+def render_motion(motion: AnyMotion) -> str:
+    curve = motion.curve()
+    lines = [f"{motion.path}: motion {motion.name!r} for robot {motion.robot.name!r} ({motion.robot.path})"]
+    if isinstance(motion, Motion):
+        shape = f"loop, period {motion.period_s:g} s" if motion.loop else f"{curve.duration_s:g} s, rest to rest"
+        lines.append(f"method {motion.method}, {motion.times_s.size} keyframes, {shape}")
+    else:
+        lines.append(f"sequence of {len(motion.parts)} parts, {curve.duration_s:.3f} s in all:")
+        for part in motion.parts:
+            transition = f", transition {part.transition_s:g} s" if part.transition_s else ""
+            lines.append(f"  {part.motion.path.name} x{part.loops}{transition}")
+    lines.append(f"joints ({len(motion.joints)}): {', '.join(motion.joints)}")
+    lines.append(f"continuity {continuity_report(curve).label()}, {curve.segments} segments of order {curve.order}")
+    return "\n".join(lines)
