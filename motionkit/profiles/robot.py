@@ -65,6 +65,11 @@ class Joint:
         servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.rad_per_tick
         return self.joint_rad(servo)
 
+    def ticks_from_degrees(self, joint_deg: ArrayLike) -> NDArray[np.int64]:
+        """Ticks for joint angles in degrees (the inverse of :meth:`degrees_from_ticks`)."""
+        servo = self.offset_deg + self.direction * np.asarray(joint_deg, dtype=np.float64)
+        return np.rint(self.model.zero_tick + servo / self.model.deg_per_tick).astype(np.int64)
+
     def degrees_from_ticks(self, ticks: ArrayLike) -> FloatArray:
         """Joint angles in degrees for ticks, computed in degrees (exact for whole-tick offsets)."""
         servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.deg_per_tick
@@ -168,7 +173,8 @@ def load_robot(path: str | Path) -> Robot:
         top.fail("no [[joint]] tables: a robot needs at least one joint")
     joints: list[Joint] = []
     for index, table in enumerate(tables):
-        joint = _joint(Section(table, file, f"[[joint]] {index}", JOINT_KEYS), protocol)
+        known = table.get("name") if isinstance(table, dict) and isinstance(table.get("name"), str) else None
+        joint = _joint(Section(table, file, f"[[joint]] {index}", JOINT_KEYS, joint=known), protocol)
         for other in joints:
             if other.name == joint.name:
                 top.fail(f"joint name {joint.name!r} is used twice", joint=joint.name)
