@@ -11,7 +11,8 @@ ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
 
-def test_python_examples_run(capsys: pytest.CaptureFixture[str]) -> None:
+def test_python_examples_run(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)  # the examples name files relative to the repository
     blocks = re.findall(r"```python\n(.*?)```", README, flags=re.DOTALL)
     assert blocks, "the README has no Python example"
     namespace: dict[str, object] = {}
@@ -24,6 +25,7 @@ def test_python_examples_run(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_the_ci_script_runs_the_readme_test_command() -> None:
     commands = re.findall(r"```sh\n(.*?)```", README, flags=re.DOTALL)
+    commands = [c for c in commands if c.startswith("python3 -m venv")]
     assert len(commands) == 2, "set-up must be two commands"
     test_command = commands[1].strip().split("&&")[-1].strip()
     assert test_command.endswith("python -m pytest -q")
