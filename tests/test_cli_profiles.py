@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -233,7 +234,7 @@ def test_import_csv_refuses_an_unknown_column(tmp_path: Path) -> None:
 
 def test_import_mtn_reports_what_it_wrote(tmp_path: Path) -> None:
     source = ROOT.parent / "shared" / "data" / "mtn" / "bio_prm_humanoidtypea_en.mtn"
-    if not source.exists():
+    if not source.exists() and not os.environ.get("CI"):
         pytest.skip("shared/data is not beside this checkout")
     robot = ROOT / "profiles" / "bioloid" / "robot.toml"
     result = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(robot), "--out", str(tmp_path)])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
@@ -17,7 +18,10 @@ DATA = ROOT.parent / "shared" / "data" / "mtn"
 PREMIUM = DATA / "bio_prm_humanoidtypea_en.mtn"
 GP = DATA / "bio_gp_humanoid_kr.mtn"
 ROBOT = ROOT / "profiles" / "bioloid" / "robot.toml"
-needs_data = pytest.mark.skipif(not PREMIUM.exists(), reason="shared/data is not beside this checkout")
+# CI always has shared/ beside the clone, so there a missing file fails rather than skips
+needs_data = pytest.mark.skipif(
+    not PREMIUM.exists() and not os.environ.get("CI"), reason="shared/data is not beside this checkout"
+)
 
 
 @needs_data
