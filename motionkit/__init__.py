@@ -7,6 +7,8 @@ The engine, top to bottom::
     check_limits(curve, JointLimits(...))         -> LimitReport   (exact, not sampled)
     fit_to_limits(times_s, poses_rad, limits)     -> Retiming
     stream(curve, rate_hz) / sample(curve, rate_hz)
+
+and from files: ``load_robot("robot.toml")``, ``load_motion("tripod.toml").curve()``.
 """
 
 from motionkit.continuity import ContinuityReport, continuity_report
@@ -14,6 +16,7 @@ from motionkit.curve import PiecewisePolynomial
 from motionkit.errors import KeyframeError, LimitError, MotionkitError
 from motionkit.families import INTERPOLATING, METHODS, interpolate, method_options
 from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
+from motionkit.profiles import load_motion, load_robot
 from motionkit.retime import Retiming, fit_to_limits
 from motionkit.stream import Samples, Setpoint, sample, stream
 
@@ -37,6 +40,8 @@ __all__ = [
     "continuity_report",
     "fit_to_limits",
     "interpolate",
+    "load_motion",
+    "load_robot",
     "method_options",
     "sample",
     "stream",
