@@ -30,6 +30,11 @@ def expectations(path: Path) -> dict[str, str]:
     return found
 
 
+def copy_robot(folder: Path) -> None:
+    """The corpus's good two-joint robot, beside a motion written in ``folder``."""
+    (folder / "robot.toml").write_text((MALFORMED / "robot.toml").read_text(encoding="utf-8"), encoding="utf-8")
+
+
 def test_the_corpus_covers_every_error_class() -> None:
     assert len(CORPUS) >= 40
 
@@ -85,7 +90,7 @@ def test_fuzzed_documents_load_or_fail_with_a_profile_error(
     tmp_path_factory: pytest.TempPathFactory, motion: dict[str, object], keyframes: list[dict[str, object]]
 ) -> None:
     folder = tmp_path_factory.mktemp("fuzz")
-    (folder / "robot.toml").write_text((MALFORMED / "robot.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    copy_robot(folder)
     path = folder / "motion.toml"
     path.write_text(render(motion, keyframes), encoding="utf-8")
     try:
@@ -125,7 +130,7 @@ def test_load_motion_gives_its_robot_curve_and_limits() -> None:
 
 
 def test_poses_as_tables_by_joint_name_and_per_keyframe_options(tmp_path: Path) -> None:
-    (tmp_path / "robot.toml").write_text((MALFORMED / "robot.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    copy_robot(tmp_path)
     path = tmp_path / "tcb.toml"
     path.write_text(
         """[motion]
@@ -155,7 +160,7 @@ pose_deg = [0.0, 10.0]
 
 
 def test_bezier_handles_and_quintic_rest_from_files(tmp_path: Path) -> None:
-    (tmp_path / "robot.toml").write_text((MALFORMED / "robot.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    copy_robot(tmp_path)
     path = tmp_path / "bezier.toml"
     path.write_text(
         """[motion]

@@ -41,8 +41,27 @@ MOTION_KEYS = ("name", "robot", "method", "loop", "period_s", "joints", *MOTION_
 KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS)
 
 
+class Playable:
+    """What every loaded motion offers: its curve, its joints' limits, its duration."""
+
+    fitted: PiecewisePolynomial
+    robot: Robot
+    joints: tuple[str, ...]
+
+    def curve(self) -> PiecewisePolynomial:
+        return self.fitted
+
+    @property
+    def limits(self) -> JointLimits:
+        return self.robot.limits(self.joints)
+
+    @property
+    def duration_s(self) -> float:
+        return self.fitted.duration_s
+
+
 @dataclass(frozen=True, eq=False)
-class Motion:
+class Motion(Playable):
     """A motion from keyframes: its robot, joints, method and the curve fitted through them."""
 
     name: str
@@ -57,17 +76,6 @@ class Motion:
     options: Mapping[str, Any] = field(repr=False)
     fitted: PiecewisePolynomial = field(repr=False)
     document: Mapping[str, Any] = field(repr=False)  # the parsed file, for rewriting it
-
-    def curve(self) -> PiecewisePolynomial:
-        return self.fitted
-
-    @property
-    def limits(self) -> JointLimits:
-        return self.robot.limits(self.joints)
-
-    @property
-    def duration_s(self) -> float:
-        return self.fitted.duration_s
 
 
 class _Reader:

@@ -17,7 +17,7 @@ from motionkit.errors import ProfileError
 from motionkit.families.keyframes import Keyframes
 from motionkit.families.quintic import quintic_segments
 from motionkit.limits import JointLimits, check_limits
-from motionkit.profiles.motion import Motion, load_keyframe_motion, resolve_robot
+from motionkit.profiles.motion import Motion, Playable, load_keyframe_motion, resolve_robot
 from motionkit.profiles.robot import Robot
 from motionkit.profiles.schema import Section, read_toml
 
@@ -35,7 +35,7 @@ class Part:
 
 
 @dataclass(frozen=True, eq=False)
-class SequenceMotion:
+class SequenceMotion(Playable):
     """A sequence of motions as one open curve."""
 
     name: str
@@ -45,17 +45,6 @@ class SequenceMotion:
     parts: tuple[Part, ...]
     fitted: PiecewisePolynomial = field(repr=False)
     loop: bool = False
-
-    def curve(self) -> PiecewisePolynomial:
-        return self.fitted
-
-    @property
-    def limits(self) -> JointLimits:
-        return self.robot.limits(self.joints)
-
-    @property
-    def duration_s(self) -> float:
-        return self.fitted.duration_s
 
 
 def _state(curve: PiecewisePolynomial, t_s: float) -> FloatArray:

@@ -64,6 +64,11 @@ def render_document(document: Mapping[str, Any], comments: Sequence[str], keyfra
     return "\n".join(lines) + "\n"
 
 
+def _head(comments: Sequence[str], name: str, robot: str) -> list[str]:
+    lines = [f"# {c}" if c else "#" for c in comments]
+    return [*lines, "[motion]", f"name = {string(name)}", f"robot = {string(robot)}"]
+
+
 @dataclass
 class MotionText:
     """A motion file being written; ``keyframes`` rows are (t_s, pose_deg, extra keys)."""
@@ -79,8 +84,7 @@ class MotionText:
     keyframe_comments: dict[int, str] = field(default_factory=dict)
 
     def render(self) -> str:
-        lines = [f"# {c}" if c else "#" for c in self.comments]
-        lines += ["[motion]", f"name = {string(self.name)}", f"robot = {string(self.robot)}"]
+        lines = _head(self.comments, self.name, self.robot)
         lines.append(f"method = {string(self.method)}")
         lines.append(f"loop = {'true' if self.loop else 'false'}")
         if self.period_s is not None:
@@ -105,8 +109,7 @@ class SequenceText:
     comments: list[str] = field(default_factory=list)
 
     def render(self) -> str:
-        lines = [f"# {c}" if c else "#" for c in self.comments]
-        lines += ["[motion]", f"name = {string(self.name)}", f"robot = {string(self.robot)}"]
+        lines = _head(self.comments, self.name, self.robot)
         for motion, loops, transition in self.parts:
             lines += ["", "[[sequence]]", f"motion = {string(motion)}", f"loops = {loops}"]
             if transition is not None:
