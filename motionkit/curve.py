@@ -156,7 +156,7 @@ class PiecewisePolynomial:
         powers[0] = 1.0
         for k in range(1, size):
             powers[k] = powers[k - 1] * u
-        out = np.zeros((len(orders), u.size, self.joints))
+        out = np.empty((len(orders), u.size, self.joints))
         if u.size == 0:
             return out
         cuts = np.flatnonzero(np.diff(segment)) + 1
@@ -165,13 +165,14 @@ class PiecewisePolynomial:
         stops = np.concatenate((cuts, [u.size])).tolist()
         for row, d in enumerate(orders):
             if d >= size:
-                continue  # derivatives beyond the order are zero
+                out[row] = 0.0  # derivatives beyond the order vanish
+                continue
             blocks, basis = self._blocks(d), powers[: size - d]
             if not grouped:  # scattered samples: one batched product over gathered blocks
                 out[row] = np.matmul(basis.T[:, None, :], blocks[segment])[:, 0, :]
                 continue
             for lo, hi in zip(starts, stops, strict=True):
-                out[row, lo:hi] = basis[:, lo:hi].T @ blocks[segment[lo]]
+                np.matmul(basis[:, lo:hi].T, blocks[segment[lo]], out=out[row, lo:hi])
         return out
 
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
