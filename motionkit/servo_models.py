@@ -61,6 +61,44 @@ _PROTOCOL1 = {
 }
 
 
+# The AX series' control table (Protocol 1.0), which the SDK's model files lack: name ->
+# (address, size), from the ROBOTIS e-manual (AX-12A "Control Table"); EEPROM below address 24.
+AX_CONTROL_TABLE = {
+    "Model Number": (0, 2),
+    "Firmware Version": (2, 1),
+    "ID": (3, 1),
+    "Baud Rate": (4, 1),
+    "Return Delay Time": (5, 1),
+    "CW Angle Limit": (6, 2),
+    "CCW Angle Limit": (8, 2),
+    "Temperature Limit": (11, 1),
+    "Min Voltage Limit": (12, 1),
+    "Max Voltage Limit": (13, 1),
+    "Max Torque": (14, 2),
+    "Status Return Level": (16, 1),
+    "Alarm LED": (17, 1),
+    "Shutdown": (18, 1),
+    "Torque Enable": (24, 1),
+    "LED": (25, 1),
+    "CW Compliance Margin": (26, 1),
+    "CCW Compliance Margin": (27, 1),
+    "CW Compliance Slope": (28, 1),
+    "CCW Compliance Slope": (29, 1),
+    "Goal Position": (30, 2),
+    "Moving Speed": (32, 2),
+    "Torque Limit": (34, 2),
+    "Present Position": (36, 2),
+    "Present Speed": (38, 2),
+    "Present Load": (40, 2),
+    "Present Voltage": (42, 1),
+    "Present Temperature": (43, 1),
+    "Registered": (44, 1),
+    "Moving": (46, 1),
+    "Lock": (47, 1),
+    "Punch": (48, 2),
+}
+
+
 def canonical(name: str) -> str:
     """``xl430_w250`` or ``xl430-w250`` -> ``XL430-W250``."""
     return name.strip().upper().replace("_", "-")
@@ -112,7 +150,10 @@ def catalogue() -> dict[str, ServoModel]:
     """Every known model by canonical name."""
     models: dict[str, ServoModel] = {}
     for name, (number, top, zero, resolution) in _PROTOCOL1.items():
-        models[name] = ServoModel(name, 1, number, 0, top, zero, resolution, "motionkit table (ROBOTIS e-manual)")
+        table = AX_CONTROL_TABLE if name.startswith("AX") else {}
+        models[name] = ServoModel(
+            name, 1, number, 0, top, zero, resolution, "motionkit table (ROBOTIS e-manual)", table
+        )
     folder = _sdk_folder()
     if folder is None:
         return models

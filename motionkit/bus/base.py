@@ -1,0 +1,105 @@
+"""The bus interface every implementation keeps, its state type, and its errors.
+
+Radians at the interface, ticks only inside. A bus is a context manager::
+
+    with bus:                       # open: ping every joint, check models and limits
+        bus.torque(True)
+        bus.write_goals(positions_rad)
+        state = bus.read_state()    # positions, velocities, hardware errors
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from motionkit.curve import FloatArray
+from motionkit.errors import MotionkitError
+
+
+class BusError(MotionkitError):
+    """Anything a bus could not do."""
+
+
+class CommError(BusError):
+    """No answer, or a garbled one, after the bus's retries."""
+
+    def __init__(self, message: str, servo_id: int | None = None, instruction: str = "", attempts: int = 0) -> None:
+        super().__init__(message)
+        self.servo_id, self.instruction, self.attempts = servo_id, instruction, attempts
+
+
+class ServoError(BusError):
+    """A servo answered with an error: its hardware error status, or a refused instruction."""
+
+    def __init__(self, message: str, servo_id: int, bits: int = 0) -> None:
+        super().__init__(message)
+        self.servo_id, self.bits = servo_id, bits
+
+
+# Hardware Error Status (address 70 on the X series), bit by bit: what it means and what to do.
+# ROBOTIS e-manual, X series "Hardware Error Status"; a reboot (or power cycle) clears them.
+HARDWARE_ERRORS = {
+    0: ("input voltage error", "check the supply voltage against the servo's range"),
+    2: ("overheating error", "let the servo cool; reduce its load or duty"),
+    3: ("motor encoder error", "the encoder failed: the servo needs service"),
+    4: ("electrical shock error", "check the wiring and the supply; the circuit saw a shock"),
+    5: ("overload error", "the load exceeds the servo's torque: lighten it or lower the acceleration"),
+}
+
+
+def describe_hardware_error(bits: int) -> str:
+    """Words for a Hardware Error Status byte, with what to do; reboot clears it."""
+    found = [f"{name} ({remedy})" for bit, (name, remedy) in HARDWARE_ERRORS.items() if bits & (1 << bit)]
+    if not found:
+        return f"unknown hardware error bits 0x{bits:02x}"
+    return "; ".join(found) + "; a reboot clears it once the cause is gone"
+
+
+@dataclass(frozen=True)
+class ServoInfo:
+    """What a ping tells: the servo's id, its model and its firmware."""
+
+    servo_id: int
+    model: str
+    model_number: int
+    firmware: int
+
+
+@dataclass(frozen=True)
+class BusState:
+    """Present state of every joint, in the bus's joint order; arrays are (joints,).
+
+    ``hardware_errors`` holds each servo's error bits (0: none), or is None where the model
+    cannot report them. ``t_s`` is the bus's own clock at the read.
+    """
+
+    t_s: float
+    positions_rad: FloatArray
+    velocities_rad_s: FloatArray
+    hardware_errors: tuple[int, ...]
+
+
+@runtime_checkable
+class ServoBus(Protocol):
+    """The six things a player needs from servos."""
+
+    def __enter__(self) -> ServoBus: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
+    def ping(self) -> tuple[ServoInfo, ...]:
+        """Ask every configured joint's servo who it is."""
+        ...
+
+    def torque(self, enabled: bool) -> None:
+        """Torque on (holding goals) or off (limp) for every joint."""
+        ...
+
+    def write_goals(self, positions_rad: FloatArray) -> None:
+        """Goal position of every joint, in one bus transaction where the bus allows."""
+        ...
+
+    def read_state(self) -> BusState:
+        """Present position, velocity and hardware error status of every joint."""
+        ...

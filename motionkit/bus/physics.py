@@ -1,0 +1,138 @@
+"""A servo model: the X series position controller driving a DC motor through its gearbox.
+
+Per servo: the position PID of the X series as the ROBOTIS e-manual defines it
+(``KPP = P/128``, ``KPI = I/65536``, ``KPD = D/16``, error in encoder pulses, output in PWM
+units where 885 is 100 %), saturated by the PWM limit; then a motor whose torque at the output
+falls linearly from the stall torque to zero at the no-load speed (the datasheet's two points,
+scaled by the PWM duty), driving an inertia against viscous and Coulomb friction. Fixed-step
+integration at 1 kHz (the controller's own rate), vectorised over servos.
+
+Datasheet figures are cited per model; inertia and friction are not in the datasheets and are
+estimates (a rotor of about 1e-7 kg m^2 seen through the gear ratio squared, plus a light link).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from motionkit.curve import FloatArray
+
+RPM = 2 * math.pi / 60
+PWM_FULL = 885.0  # PWM Limit at 100 % (e-manual, X series: 0.113 % per unit)
+
+
+@dataclass(frozen=True)
+class MotorSpec:
+    stall_torque_nm: float
+    no_load_speed_rad_s: float
+    supply_v: float
+    inertia_kg_m2: float  # estimate, at the output shaft
+    viscous_nm_s: float  # estimate
+    coulomb_nm: float  # estimate
+    gains: tuple[int, int, int]  # Position P, I, D register defaults
+    source: str
+
+
+MOTORS = {
+    "XL430-W250": MotorSpec(
+        1.5,
+        61 * RPM,
+        12.0,
+        4e-3,
+        2e-3,
+        0.01,
+        (640, 0, 4000),
+        "e-manual XL430-W250: 1.5 N.m stall, 61 rev/min no load at 12 V; gear ratio 258.5; gains 640/0/4000",
+    ),
+    "XM430-W350": MotorSpec(
+        4.1,
+        46 * RPM,
+        12.0,
+        1.2e-2,
+        4e-3,
+        0.02,
+        (800, 0, 0),
+        "e-manual XM430-W350: 4.1 N.m stall, 46 rev/min no load at 12 V; gear ratio 353.5; gains 800/0/0",
+    ),
+    "XL330-M288": MotorSpec(
+        0.52,
+        103 * RPM,
+        5.0,
+        1e-3,
+        5e-4,
+        0.005,
+        (400, 0, 0),
+        "e-manual XL330-M288: 0.52 N.m stall, 103 rev/min no load at 5 V; gear ratio 288.4; gains 400/0/0",
+    ),
+    "AX-12A": MotorSpec(
+        1.5,
+        59 * RPM,
+        12.0,
+        4e-3,
+        2e-3,
+        0.01,
+        (640, 0, 0),
+        "e-manual AX-12A: 1.5 N.m stall, 59 rev/min no load at 12 V; its compliance control is modelled as P",
+    ),
+}
+
+
+def motor_for(model: str) -> MotorSpec:
+    """The model's spec; an unlisted model is modelled as the XL430-W250 it most resembles."""
+    return MOTORS.get(model, MOTORS["XL430-W250"])
+
+
+class ServoPhysics:
+    """State and integration of a chain of servos; angles in radians from each servo's centre."""
+
+    STEP_S = 1e-3
+
+    def __init__(self, models: list[str], rad_per_tick: FloatArray, positions_rad: FloatArray) -> None:
+        specs = [motor_for(m) for m in models]
+        self.stall = np.array([s.stall_torque_nm for s in specs])
+        self.no_load = np.array([s.no_load_speed_rad_s for s in specs])
+        self.inertia = np.array([s.inertia_kg_m2 for s in specs])
+        self.viscous = np.array([s.viscous_nm_s for s in specs])
+        self.coulomb = np.array([s.coulomb_nm for s in specs])
+        gains = np.array([s.gains for s in specs], dtype=np.float64)
+        self.kpp, self.kpi, self.kpd = gains[:, 0] / 128, gains[:, 1] / 65536, gains[:, 2] / 16
+        self.pwm_limit = np.full(len(specs), PWM_FULL)
+        self.rad_per_tick = np.asarray(rad_per_tick, dtype=np.float64)
+        self.position = np.array(positions_rad, dtype=np.float64)
+        self.velocity = np.zeros(len(specs))
+        self.goal = self.position.copy()
+        self.torque_on = np.zeros(len(specs), dtype=bool)
+        self.integral = np.zeros(len(specs))
+        self.last_error = np.zeros(len(specs))
+        self.load = np.zeros(len(specs))
+        self.steps = 0  # time is counted in whole controller periods, so it never drifts
+
+    @property
+    def t_s(self) -> float:
+        return self.steps * self.STEP_S
+
+    def step(self) -> None:
+        """One 1 ms controller period."""
+        dt = self.STEP_S
+        error = (self.goal - self.position) / self.rad_per_tick  # pulses
+        self.integral = np.where(self.torque_on, self.integral + error, 0.0)
+        rate = (error - self.last_error) / (dt * 1e3)  # pulses per ms
+        self.last_error = error
+        pwm = self.kpp * error + self.kpi * self.integral + self.kpd * rate
+        duty = np.where(self.torque_on, np.clip(pwm, -self.pwm_limit, self.pwm_limit) / PWM_FULL, 0.0)
+        drive = self.stall * (duty - self.velocity / self.no_load)
+        # an unpowered motor is shorted through its driver: it brakes, as a real servo does
+        drive = np.where(self.torque_on, drive, -self.stall * self.velocity / self.no_load)
+        friction = self.viscous * self.velocity + self.coulomb * np.tanh(self.velocity / 0.05)
+        self.velocity = self.velocity + dt * (drive - friction) / self.inertia
+        self.position = self.position + dt * self.velocity
+        self.load = drive / self.stall
+        self.steps += 1
+
+    def advance_to(self, t_s: float) -> None:
+        target = math.floor(t_s / self.STEP_S + 1e-9)
+        while self.steps < target:
+            self.step()

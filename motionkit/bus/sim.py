@@ -1,0 +1,112 @@
+"""SimBus: the servo model in-process, on the bus interface, in fast-forward time.
+
+A real bus that ships in the package: scripts and CI can play against it with no hardware. Time
+advances only when asked (``advance``), or follows an injected clock, so a minute of motion
+simulates as fast as the CPU allows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from motionkit.bus.base import BusError, BusState, ServoError, ServoInfo, describe_hardware_error
+from motionkit.bus.physics import ServoPhysics
+from motionkit.curve import FloatArray
+from motionkit.profiles.robot import Robot
+
+FIRMWARE = 52  # what the simulated servos report
+
+
+class SimBus:
+    """The servo model behind :class:`~motionkit.bus.base.ServoBus`.
+
+    ``start_rad`` is where the joints rest at the start (default: each joint's zero, or the
+    middle of its range when zero is outside it). With ``clock`` (a callable returning seconds),
+    every call first simulates up to the clock's time; otherwise call :meth:`advance`.
+    """
+
+    def __init__(
+        self, robot: Robot, start_rad: ArrayLike | None = None, clock: Callable[[], float] | None = None
+    ) -> None:
+        self.robot = robot
+        joints = robot.joints
+        if start_rad is None:
+            start = np.array([0.0 if j.min_rad <= 0.0 <= j.max_rad else 0.5 * (j.min_rad + j.max_rad) for j in joints])
+        else:
+            start = np.asarray(start_rad, dtype=np.float64)
+        servo = np.array([float(j.servo_rad(q)) for j, q in zip(joints, start, strict=True)])
+        self.physics = ServoPhysics(
+            [j.model.name for j in joints], np.array([j.model.rad_per_tick for j in joints]), servo
+        )
+        self.clock = clock
+        self.errors = np.zeros(len(joints), dtype=np.int64)
+        self.is_open = False
+        self.goals_sent = 0
+
+    # ------------------------------------------------------------------ the ServoBus side
+    def __enter__(self) -> SimBus:
+        self.is_open = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.is_open = False
+
+    def ping(self) -> tuple[ServoInfo, ...]:
+        self._ready()
+        return tuple(ServoInfo(j.id, j.model.name, j.model.model_number or 0, FIRMWARE) for j in self.robot.joints)
+
+    def torque(self, enabled: bool) -> None:
+        self._ready()
+        self.physics.torque_on[:] = enabled
+        if enabled:  # hold where the servo is, as a real one does when torque comes on
+            self.physics.goal = self.physics.position.copy()
+
+    def write_goals(self, positions_rad: FloatArray) -> None:
+        self._ready()
+        goals = np.asarray(positions_rad, dtype=np.float64)
+        if goals.shape != (len(self.robot.joints),) or not np.all(np.isfinite(goals)):
+            raise BusError(f"write_goals needs {len(self.robot.joints)} finite positions, got {goals.shape}")
+        for joint, goal in zip(self.robot.joints, goals, strict=True):
+            if not joint.min_rad - 1e-9 <= goal <= joint.max_rad + 1e-9:
+                raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
+        faulted = np.flatnonzero(self.errors)
+        if faulted.size:
+            joint = self.robot.joints[int(faulted[0])]
+            raise ServoError(
+                f"joint {joint.name} (id {joint.id}): {describe_hardware_error(int(self.errors[faulted[0]]))}",
+                joint.id,
+                int(self.errors[faulted[0]]),
+            )
+        ticks = np.array([int(j.to_ticks(q)) for j, q in zip(self.robot.joints, goals, strict=True)])
+        zero = np.array([j.model.zero_tick for j in self.robot.joints])
+        self.physics.goal = (ticks - zero) * self.physics.rad_per_tick  # quantised, as on the wire
+        self.goals_sent += 1
+
+    def read_state(self) -> BusState:
+        self._ready()
+        physics = self.physics
+        ticks = np.rint(physics.position / physics.rad_per_tick)  # the encoder's resolution
+        servo = ticks * physics.rad_per_tick
+        positions = np.array([float(j.joint_rad(s)) for j, s in zip(self.robot.joints, servo, strict=True)])
+        velocities = np.array([j.direction * v for j, v in zip(self.robot.joints, physics.velocity, strict=True)])
+        return BusState(physics.t_s, positions, velocities, tuple(int(e) for e in self.errors))
+
+    # ------------------------------------------------------------------- simulation side
+    def advance(self, seconds: float) -> None:
+        """Simulate ``seconds`` more (fast-forward: as fast as the CPU allows)."""
+        self.physics.advance_to(self.physics.t_s + seconds)
+
+    def raise_hardware_error(self, joint: str, bits: int) -> None:
+        """Make a servo report a hardware error (and drop its torque, as the real one does)."""
+        index = self.robot.names.index(joint)
+        self.errors[index] = bits
+        self.physics.torque_on[index] = False
+
+    def _ready(self) -> None:
+        if not self.is_open:
+            raise BusError("the bus is not open: use it in a `with` block")
+        if self.clock is not None:
+            self.physics.advance_to(self.clock())

@@ -1,0 +1,204 @@
+"""Dynamixel packets on the wire: Protocol 2.0 (CRC-16, byte stuffing) and Protocol 1.0 (checksum).
+
+Both directions, for the emulator (which parses instructions and writes status packets) and for
+tests (which check our bytes against the e-manual's example packets and the SDK's). Parsers are
+incremental: feed bytes as they arrive, take whole packets out; garbage and corrupt packets are
+skipped by resynchronising on the next header, so no input can hang or crash them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+HEADER2 = b"\xff\xff\xfd\x00"
+HEADER1 = b"\xff\xff"
+BROADCAST_ID = 0xFE
+MAX_PACKET = 1024 + 16  # the SDK's RXPACKET_MAX_LEN, plus the header
+
+# Protocol 2.0 instructions (ROBOTIS e-manual, Protocol 2.0 "Instruction")
+PING, READ, WRITE, REG_WRITE, ACTION, FACTORY_RESET, REBOOT, CLEAR = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x10
+STATUS = 0x55
+SYNC_READ, SYNC_WRITE, FAST_SYNC_READ, BULK_READ, BULK_WRITE, FAST_BULK_READ = 0x82, 0x83, 0x8A, 0x92, 0x93, 0x9A
+INSTRUCTION_NAMES = {
+    PING: "ping",
+    READ: "read",
+    WRITE: "write",
+    REG_WRITE: "reg_write",
+    ACTION: "action",
+    FACTORY_RESET: "factory_reset",
+    REBOOT: "reboot",
+    CLEAR: "clear",
+    STATUS: "status",
+    SYNC_READ: "sync_read",
+    SYNC_WRITE: "sync_write",
+    FAST_SYNC_READ: "fast_sync_read",
+    BULK_READ: "bulk_read",
+    BULK_WRITE: "bulk_write",
+    FAST_BULK_READ: "fast_bulk_read",
+}
+# Protocol 1.0 sync write (ping, read, write, reg write and action share the 2.0 codes)
+SYNC_WRITE_1 = 0x83
+
+
+def _crc_table() -> list[int]:
+    table = []
+    for byte in range(256):
+        crc = byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x8005) if crc & 0x8000 else crc << 1
+        table.append(crc & 0xFFFF)
+    return table
+
+
+_CRC_TABLE = _crc_table()
+
+
+def crc16(data: Iterable[int], crc: int = 0) -> int:
+    """CRC-16 of Protocol 2.0 (polynomial 0x8005, initial 0, not reflected)."""
+    for byte in data:
+        crc = ((crc << 8) ^ _CRC_TABLE[((crc >> 8) ^ byte) & 0xFF]) & 0xFFFF
+    return crc
+
+
+def stuff(body: bytes) -> bytes:
+    """Insert 0xFD after every FF FF FD inside a packet body, so it cannot pass for a header."""
+    out = bytearray()
+    run = 0
+    for byte in body:
+        out.append(byte)
+        if byte == 0xFF:
+            run += 1
+        elif byte == 0xFD and run >= 2:
+            out.append(0xFD)
+            run = 0
+        else:
+            run = 0
+    return bytes(out)
+
+
+def unstuff(body: bytes) -> bytes:
+    return body.replace(b"\xff\xff\xfd\xfd", b"\xff\xff\xfd")
+
+
+def packet2(
+    servo_id: int, instruction: int, params: bytes = b"", error: int | None = None, stuffed: bool = True
+) -> bytes:
+    """A Protocol 2.0 instruction packet, or a status packet when ``error`` is given."""
+    body = bytes([instruction]) + (bytes([error]) if error is not None else b"") + params
+    if stuffed:
+        body = stuff(body)
+    head = HEADER2 + bytes([servo_id]) + (len(body) + 2).to_bytes(2, "little")
+    crc = crc16(head + body)
+    return head + body + crc.to_bytes(2, "little")
+
+
+def packet1(servo_id: int, instruction: int, params: bytes = b"", error: int | None = None) -> bytes:
+    """A Protocol 1.0 packet: FF FF ID LENGTH INSTRUCTION|ERROR PARAMS CHECKSUM."""
+    code = error if error is not None else instruction
+    body = bytes([servo_id, len(params) + 2, code]) + params
+    return HEADER1 + body + bytes([(~sum(body)) & 0xFF])
+
+
+@dataclass(frozen=True)
+class Packet:
+    """A parsed packet. ``params`` are unstuffed; ``error`` is set for status packets only."""
+
+    protocol: int
+    servo_id: int
+    instruction: int
+    params: bytes
+    error: int | None = None
+    raw: bytes = b""
+
+
+@dataclass(frozen=True)
+class Corrupt:
+    """Bytes that looked like a packet for ``servo_id`` but failed their CRC or checksum."""
+
+    servo_id: int
+    raw: bytes
+
+
+class Parser2:
+    """Incremental Protocol 2.0 parser; ``status=True`` for status packets (an error byte)."""
+
+    def __init__(self, status: bool = False) -> None:
+        self.buffer = bytearray()
+        self.status = status
+
+    def feed(self, data: bytes) -> list[Packet | Corrupt]:
+        self.buffer += data
+        out: list[Packet | Corrupt] = []
+        while True:
+            start = self.buffer.find(HEADER2[:3])
+            if start < 0:
+                del self.buffer[: max(0, len(self.buffer) - 2)]  # a header may straddle the next read
+                return out
+            del self.buffer[:start]
+            if len(self.buffer) < 7:
+                return out
+            if self.buffer[3] != 0x00:  # FF FF FD FD is stuffing, anything else is not a header
+                del self.buffer[0]
+                continue
+            length = int.from_bytes(self.buffer[5:7], "little")
+            if length < 3 or length + 7 > MAX_PACKET:
+                del self.buffer[0]
+                continue
+            total = 7 + length
+            if len(self.buffer) < total:
+                return out
+            raw = bytes(self.buffer[:total])
+            if crc16(raw[:-2]) != int.from_bytes(raw[-2:], "little"):
+                out.append(Corrupt(raw[4], raw))
+                del self.buffer[0]  # resynchronise: the real header may be inside
+                continue
+            del self.buffer[:total]
+            body = unstuff(raw[7:-2])
+            if self.status:
+                if len(body) < 2:
+                    continue
+                out.append(Packet(2, raw[4], body[0], bytes(body[2:]), body[1], raw))
+            else:
+                out.append(Packet(2, raw[4], body[0], bytes(body[1:]), None, raw))
+
+
+class Parser1:
+    """Incremental Protocol 1.0 parser (instruction packets, or status packets)."""
+
+    def __init__(self, status: bool = False) -> None:
+        self.buffer = bytearray()
+        self.status = status
+
+    def feed(self, data: bytes) -> list[Packet | Corrupt]:
+        self.buffer += data
+        out: list[Packet | Corrupt] = []
+        while True:
+            start = self.buffer.find(HEADER1)
+            if start < 0:
+                del self.buffer[: max(0, len(self.buffer) - 1)]
+                return out
+            del self.buffer[:start]
+            if len(self.buffer) < 4:
+                return out
+            if self.buffer[2] == 0xFF:  # FF FF FF: the header starts one byte later
+                del self.buffer[0]
+                continue
+            length = self.buffer[3]
+            if length < 2:
+                del self.buffer[0]
+                continue
+            total = 4 + length
+            if len(self.buffer) < total:
+                return out
+            raw = bytes(self.buffer[:total])
+            if (~sum(raw[2:-1])) & 0xFF != raw[-1]:
+                out.append(Corrupt(raw[2], raw))
+                del self.buffer[0]
+                continue
+            del self.buffer[:total]
+            code, params = raw[4], bytes(raw[5:-1])
+            if self.status:
+                out.append(Packet(1, raw[2], STATUS, params, code, raw))
+            else:
+                out.append(Packet(1, raw[2], code, params, None, raw))
