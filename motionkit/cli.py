@@ -297,6 +297,64 @@ def import_csv(
     typer.echo(f"wrote {output}")
 
 
+def _hardware_error(text: str) -> tuple[int, int, float]:
+    """``ID:BITS@SECONDS``, e.g. ``5:0x20@2.0``: servo 5 reports an overload 2 s in."""
+    try:
+        head, _, at = text.partition("@")
+        servo_id, _, bits = head.partition(":")
+        return int(servo_id), int(bits, 0), float(at or 0.0)
+    except ValueError:
+        _bad_input(f"--hardware-error takes ID:BITS@SECONDS (e.g. 5:0x20@2.0), got {text!r}")
+        raise
+
+
+@app.command()
+def emulate(
+    robot: Annotated[Path, typer.Option("--robot", help="The robot.toml whose servos to emulate.", show_default=False)],
+    baud: Annotated[int | None, typer.Option(help="Baud rate (default: the robot's).")] = None,
+    trace: Annotated[
+        Path | None, typer.Option(help="Write every instruction received, decoded, to this JSONL file.")
+    ] = None,
+    drop: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies to drop.")] = 0.0,
+    corrupt: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies whose CRC to corrupt.")] = 0.0,
+    silence: Annotated[list[int] | None, typer.Option(help="A servo id that never answers (repeatable).")] = None,
+    hardware_error: Annotated[
+        list[str] | None, typer.Option(help="ID:BITS@SECONDS: raise a hardware error then (repeatable).")
+    ] = None,
+    start_deg: Annotated[str | None, typer.Option(help="Comma-separated start pose, degrees, robot order.")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the fault injection.")] = 0,
+    wire_time: Annotated[bool, typer.Option(help="Let packets take their time on the line.")] = True,
+) -> None:
+    """Serve a chain of emulated servos on a pseudo-terminal; prints its device path first."""
+    from dataclasses import replace
+
+    from motionkit.emulator.chain import Faults
+    from motionkit.emulator.server import serve
+    from motionkit.profiles import load_robot
+
+    with _bad_input_exits():
+        loaded = load_robot(robot)
+    if baud is not None:
+        if baud <= 0:
+            _bad_input(f"--baud must be > 0, got {baud}")
+        loaded = replace(loaded, baud=baud)
+    start = None
+    if start_deg is not None:
+        try:
+            start = [math.radians(float(v)) for v in start_deg.split(",")]
+        except ValueError:
+            _bad_input(f"--start-deg must be numbers separated by commas, got {start_deg!r}")
+        if start is None or len(start) != len(loaded.joints):
+            _bad_input(f"--start-deg needs {len(loaded.joints)} angles, one per joint")
+    faults = Faults(
+        drop, corrupt, frozenset(silence or ()), tuple(_hardware_error(h) for h in hardware_error or ()), seed
+    )
+    typer.echo(
+        f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True
+    )
+    serve(loaded, faults, trace, wire_time, start, announce=sys.stdout)
+
+
 @bench_app.command("engine")
 def bench_engine(
     repeat: Annotated[int, typer.Option(min=1, help="Timed runs per workload (the median is reported).")] = 7,

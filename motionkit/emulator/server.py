@@ -1,0 +1,100 @@
+"""The emulator process: a chain of servos on a pseudo-terminal, in real time.
+
+It prints the device path on its first line of output, then serves until SIGINT or SIGTERM.
+Packets take their wire time (10 bits a byte at the robot's baud rate) in both directions, and
+each servo waits its Return Delay Time before answering, so timing measured against the
+emulator means what it would mean on a real bus. Keep it in its own process: in a thread of the
+client, the SDK's busy polling and the interpreter's switching would distort that timing.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import os
+import pty
+import select
+import signal
+import time
+import tty
+from pathlib import Path
+from typing import IO
+
+from motionkit.bus import wire
+from motionkit.emulator.chain import Faults, ServoChain, decode, wire_time_s
+from motionkit.profiles.robot import Robot
+
+_SPIN_S = 0.002  # the last stretch before a reply is due is spun, not slept
+_SYNC_S = 0.005  # physics is brought up to date at least this often
+
+
+class _Stop(Exception):
+    pass
+
+
+def serve(
+    robot: Robot,
+    faults: Faults | None = None,
+    trace: Path | None = None,
+    wire_time: bool = True,
+    start_rad: list[float] | None = None,
+    announce: IO[str] | None = None,
+) -> None:
+    """Open a pty, announce its device path, and answer on it until stopped."""
+    master, slave = pty.openpty()
+    tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
+    path = os.ttyname(slave)
+    chain = ServoChain(robot, start_rad, faults)
+    parser = wire.Parser2() if robot.protocol == 2 else wire.Parser1()
+    baud = robot.baud if wire_time else 0
+    log = trace.open("w", encoding="utf-8", buffering=1) if trace else None
+
+    def stop(*_: object) -> None:
+        raise _Stop
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    if announce is not None:
+        announce.write(f"{path}\n")
+        announce.flush()
+    epoch = time.monotonic()
+    line_free = 0.0
+    due: list[tuple[float, int, bytes]] = []
+    order = 0
+    try:
+        while True:
+            now = time.monotonic() - epoch
+            wait = _SYNC_S if not due else max(0.0, min(_SYNC_S, due[0][0] - now - _SPIN_S))
+            ready, _, _ = select.select([master], [], [], wait)
+            now = time.monotonic() - epoch
+            if ready:
+                data = os.read(master, 65536)
+                for packet in parser.feed(data):
+                    arrived = max(now, line_free) + wire_time_s(len(packet.raw), baud)
+                    line_free = arrived
+                    if log is not None:
+                        log.write(
+                            json.dumps(
+                                {"t_s": round(now, 6), "protocol": robot.protocol, **decode(packet, robot.protocol)}
+                            )
+                            + "\n"
+                        )
+                    for reply in chain.handle(packet, arrived):
+                        at = arrived + reply.delay_s + wire_time_s(len(reply.data), baud)
+                        line_free = max(line_free, at)
+                        order += 1
+                        heapq.heappush(due, (at, order, reply.data))
+            else:
+                chain.sync(now)
+            while due and due[0][0] - (time.monotonic() - epoch) <= _SPIN_S:
+                at, _, data = heapq.heappop(due)
+                while time.monotonic() - epoch < at:
+                    pass
+                os.write(master, data)
+    except _Stop:
+        pass
+    finally:
+        if log is not None:
+            log.close()
+        os.close(master)
+        os.close(slave)
