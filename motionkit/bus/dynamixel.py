@@ -1,0 +1,289 @@
+"""DynamixelBus: real servos (or the emulator) through the official dynamixel-sdk.
+
+Protocol 2.0 (X series) and 1.0 (AX series). Goals go out in one Sync Write (Bulk Write when
+the models' goal fields differ); state comes back by Fast Sync Read, else Sync Read, else one
+read per servo (the AX series has no sync read). SDK result codes become our exceptions in one
+place, :meth:`DynamixelBus._check`, with the servo id, the instruction and the attempt count.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from motionkit.bus.base import BusError, BusState, CommError, ServoError, ServoInfo, describe_hardware_error
+from motionkit.curve import FloatArray
+from motionkit.profiles.robot import Joint, Robot
+from motionkit.servo_models import catalogue
+
+RETRIES = 3
+BROADCAST = 0xFE
+AX_SPEED_RAD_S = 0.111 * 2 * np.pi / 60  # Present Speed unit (e-manual, AX-12A)
+X_VELOCITY_RAD_S = 0.229 * 2 * np.pi / 60  # Present Velocity unit (e-manual, X series)
+
+
+def latency_timer_ms(port: str) -> int | None:
+    """The USB serial adapter's latency timer, where Linux exposes it."""
+    name = Path(os.path.realpath(port)).name
+    node = Path("/sys/bus/usb-serial/devices") / name / "latency_timer"
+    try:
+        return int(node.read_text().strip())
+    except (OSError, ValueError):
+        return None
+
+
+class DynamixelBus:
+    """Servos of ``robot`` on serial ``port``; see the module docstring.
+
+    ``return_delay_us`` is written to every servo at open (0 by default: answer at once, the
+    servo's own default is 500 us); ``None`` leaves it. ``notes`` says what open found and did.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        port: str,
+        baud: int | None = None,
+        retries: int = RETRIES,
+        return_delay_us: int | None = 0,
+    ) -> None:
+        self.robot, self.port_name = robot, port
+        self.baud = baud or robot.baud
+        self.retries = retries
+        self.return_delay_us = return_delay_us
+        self.notes: list[str] = []
+        self.port: Any = None
+        self.handler: Any = None
+        self.protocol = robot.protocol
+        self.fast_read = self.protocol == 2
+
+    # -------------------------------------------------------------------- open / close
+    def __enter__(self) -> DynamixelBus:
+        from dynamixel_sdk import PacketHandler, PortHandler
+
+        self.port = PortHandler(self.port_name)
+        try:
+            opened = self.port.openPort()
+        except Exception as err:  # pyserial raises SerialException, OSError or ValueError
+            raise BusError(f"cannot open {self.port_name}: {err}") from None
+        if not opened:
+            raise BusError(f"cannot open {self.port_name}")
+        try:
+            fcntl.flock(self.port.ser.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.port.closePort()
+            raise BusError(f"port busy: another program (another motionkit?) has {self.port_name} open") from None
+        if not self.port.setBaudRate(self.baud):
+            self.close()
+            raise BusError(f"{self.baud} baud is not a rate the SDK can set")
+        self.handler = PacketHandler(float(self.protocol))
+        try:
+            self._check_chain()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self.port is not None and self.port.is_open:
+            self.port.closePort()
+
+    def _check_chain(self) -> None:
+        latency = latency_timer_ms(self.port_name)
+        if latency is not None and latency > 1:
+            node = f"/sys/bus/usb-serial/devices/{Path(os.path.realpath(self.port_name)).name}/latency_timer"
+            self.notes.append(
+                f"warning: the USB adapter's latency timer is {latency} ms, which caps the loop rate; "
+                f"fix: echo 1 | sudo tee {node}"
+            )
+        by_number = {m.model_number: m for m in catalogue().values() if m.protocol == self.protocol}
+        for info, joint in zip(self.ping(), self.robot.joints, strict=True):
+            if info.model != joint.model.name:
+                raise BusError(
+                    f"joint {joint.name}: id {joint.id} answered as {info.model}, robot.toml says {joint.model.name}"
+                )
+            self._check_position_limits(joint)
+        del by_number
+        if self.return_delay_us is not None:
+            self._set_return_delay(self.return_delay_us)
+
+    def _check_position_limits(self, joint: Joint) -> None:
+        table = joint.model.control_table
+        if "Max Position Limit" in table:
+            high, low = self._read(joint, "Max Position Limit"), self._read(joint, "Min Position Limit")
+        elif "CCW Angle Limit" in table:
+            high, low = self._read(joint, "CCW Angle Limit"), self._read(joint, "CW Angle Limit")
+        else:
+            return
+        for name, value in (("min_deg", joint.min_rad), ("max_deg", joint.max_rad)):
+            tick = int(joint.to_ticks(value))
+            if not low <= tick <= high:
+                raise BusError(
+                    f"joint {joint.name}: {name} {np.degrees(value):.1f} is tick {tick}, outside the servo's own "
+                    f"position limits {low}..{high}; widen them on the servo or narrow robot.toml"
+                )
+
+    def _set_return_delay(self, micros: int) -> None:
+        value = min(254, max(0, micros // 2))
+        changed = []
+        for joint in self.robot.joints:
+            if self._read(joint, "Return Delay Time") == value:
+                continue
+            if self._read(joint, "Torque Enable"):
+                self.notes.append(f"joint {joint.name}: torque is on, so its Return Delay Time was left as it is")
+                continue
+            self._write(joint, "Return Delay Time", value)
+            changed.append(joint.name)
+        if changed:
+            self.notes.append(f"set Return Delay Time to {value * 2} us on {len(changed)} servo(s)")
+
+    # ---------------------------------------------------------------- one place for errors
+    def _check(self, result: int, error: int, servo_id: int | None, instruction: str, attempt: int) -> None:
+        if result != 0:
+            where = f"id {servo_id}" if servo_id is not None else "the bus"
+            raise CommError(
+                f"{where}: {instruction} failed after {attempt} attempt(s): {self.handler.getTxRxResult(result)}"
+                + (
+                    f"; is id {servo_id} powered and at {self.baud} baud? try `motionkit scan`"
+                    if result == -3001
+                    else ""
+                ),
+                servo_id,
+                instruction,
+                attempt,
+            )
+        if error & 0x7F:
+            raise ServoError(
+                f"id {servo_id}: {instruction} refused: {self.handler.getRxPacketError(error)}", servo_id or 0, error
+            )
+
+    def _retry(self, servo_id: int | None, instruction: str, call: Any) -> Any:
+        for attempt in range(1, self.retries + 1):
+            value, result, error = call()
+            if result == 0 or attempt == self.retries:
+                self._check(result, error, servo_id, instruction, attempt)
+                return value, error
+        raise AssertionError("unreachable")
+
+    def _read(self, joint: Joint, name: str) -> int:
+        address, size = joint.model.control_table[name]
+        reader = {1: self.handler.read1ByteTxRx, 2: self.handler.read2ByteTxRx, 4: self.handler.read4ByteTxRx}[size]
+        value, _ = self._retry(joint.id, f"read {name}", lambda: reader(self.port, joint.id, address))
+        return int(value)
+
+    def _write(self, joint: Joint, name: str, value: int) -> None:
+        address, size = joint.model.control_table[name]
+        writer = {1: self.handler.write1ByteTxRx, 2: self.handler.write2ByteTxRx, 4: self.handler.write4ByteTxRx}[size]
+        self._retry(joint.id, f"write {name}", lambda: (None, *writer(self.port, joint.id, address, value)))
+
+    # ------------------------------------------------------------------ the ServoBus side
+    def ping(self) -> tuple[ServoInfo, ...]:
+        names = {(m.protocol, m.model_number): m.name for m in catalogue().values()}
+        found = []
+        for joint in self.robot.joints:
+            number, _ = self._retry(joint.id, "ping", lambda j=joint: self.handler.ping(self.port, j.id))
+            firmware = self._read(joint, "Firmware Version")
+            found.append(
+                ServoInfo(joint.id, names.get((self.protocol, number), f"model {number}"), int(number), firmware)
+            )
+        return tuple(found)
+
+    def torque(self, enabled: bool) -> None:
+        self._sync_write("Torque Enable", [1 if enabled else 0] * len(self.robot.joints))
+
+    def write_goals(self, positions_rad: FloatArray) -> None:
+        goals = np.asarray(positions_rad, dtype=np.float64)
+        if goals.shape != (len(self.robot.joints),) or not np.all(np.isfinite(goals)):
+            raise BusError(f"write_goals needs {len(self.robot.joints)} finite positions, got shape {goals.shape}")
+        for joint, goal in zip(self.robot.joints, goals, strict=True):
+            if not joint.min_rad - 1e-9 <= goal <= joint.max_rad + 1e-9:
+                raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
+        self._sync_write("Goal Position", [int(j.to_ticks(g)) for j, g in zip(self.robot.joints, goals, strict=True)])
+
+    def _sync_write(self, name: str, values: list[int]) -> None:
+        from dynamixel_sdk import GroupBulkWrite, GroupSyncWrite
+
+        fields = {j.model.control_table[name] for j in self.robot.joints}
+        if len(fields) == 1:
+            address, size = next(iter(fields))
+            group = GroupSyncWrite(self.port, self.handler, address, size)
+            for joint, value in zip(self.robot.joints, values, strict=True):
+                group.addParam(joint.id, (value % (1 << (8 * size))).to_bytes(size, "little"))
+        else:
+            group = GroupBulkWrite(self.port, self.handler)
+            for joint, value in zip(self.robot.joints, values, strict=True):
+                address, size = joint.model.control_table[name]
+                group.addParam(joint.id, address, size, (value % (1 << (8 * size))).to_bytes(size, "little"))
+        result = group.txPacket()
+        self._check(result, 0, None, f"sync write {name}", 1)
+
+    def read_state(self) -> BusState:
+        import time
+
+        raw = self._read_x_state() if self.protocol == 2 else [self._read_ax_state(j) for j in self.robot.joints]
+        positions, velocities, errors = [], [], []
+        for joint, (ticks, velocity, alert) in zip(self.robot.joints, raw, strict=True):
+            positions.append(float(joint.from_ticks(ticks)))
+            velocities.append(joint.direction * velocity)
+            bits = self._read(joint, "Hardware Error Status") if alert and joint.model.protocol == 2 else 0
+            errors.append(bits)
+        return BusState(time.monotonic(), np.array(positions), np.array(velocities), tuple(errors))
+
+    def _read_x_state(self) -> list[tuple[int, float, bool]]:
+        """Present Velocity and Present Position (128..135) of every servo in one transaction."""
+        from dynamixel_sdk import COMM_SUCCESS
+
+        address, length = 128, 8
+        ids = [j.id for j in self.robot.joints]
+        for attempt in range(1, self.retries + 1):
+            result = self.handler.syncReadTx(self.port, address, length, ids, len(ids), self.fast_read)
+            if result != COMM_SUCCESS:
+                if attempt == self.retries:
+                    self._check(result, 0, None, "sync read", attempt)
+                continue
+            if self.fast_read:
+                data, result, _ = self.handler.fastSyncReadRx(self.port, BROADCAST, (length + 4) * len(ids))
+                if result == COMM_SUCCESS and len(data) == (length + 4) * len(ids):
+                    blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
+                    if [b[1] for b in blocks] == ids:
+                        return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks]
+                    result = -3002
+            else:
+                out, failed = [], 0
+                for servo_id in ids:
+                    data, result, error = self.handler.readRx(self.port, servo_id, length)
+                    if result != COMM_SUCCESS:
+                        failed = servo_id
+                        break
+                    out.append(self._x_fields(bytes(data), error))
+                if not failed:
+                    return out
+            if attempt == self.retries:
+                self._check(result, 0, None, "fast sync read" if self.fast_read else "sync read", attempt)
+        raise AssertionError("unreachable")
+
+    @staticmethod
+    def _x_fields(data: bytes, error: int) -> tuple[int, float, bool]:
+        velocity = int.from_bytes(data[0:4], "little", signed=True) * X_VELOCITY_RAD_S
+        position = int.from_bytes(data[4:8], "little", signed=True)
+        return position, velocity, bool(error & 0x80)
+
+    def _read_ax_state(self, joint: Joint) -> tuple[int, float, bool]:
+        """Present Position and Present Speed (36..39) of one AX servo (no sync read there)."""
+        data, error = self._retry(joint.id, "read", lambda: self.handler.readTxRx(self.port, joint.id, 36, 4))
+        position = data[0] | (data[1] << 8)
+        speed = data[2] | (data[3] << 8)
+        velocity = (speed & 0x3FF) * AX_SPEED_RAD_S * (-1 if speed & 0x400 else 1)
+        if error & 0x7F:
+            raise ServoError(f"joint {joint.name} (id {joint.id}): status error bits 0x{error:02x}", joint.id, error)
+        return position, velocity, False
+
+
+__all__ = ["DynamixelBus", "describe_hardware_error", "latency_timer_ms"]
