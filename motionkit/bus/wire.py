@@ -15,6 +15,7 @@ HEADER2 = b"\xff\xff\xfd\x00"
 HEADER1 = b"\xff\xff"
 BROADCAST_ID = 0xFE
 MAX_PACKET = 1024 + 16  # the SDK's RXPACKET_MAX_LEN, plus the header
+MAX_PACKET_1 = 143  # the AX series' receive buffer (e-manual, AX-12A)
 
 # Protocol 2.0 instructions (ROBOTIS e-manual, Protocol 2.0 "Instruction")
 PING, READ, WRITE, REG_WRITE, ACTION, FACTORY_RESET, REBOOT, CLEAR = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x10
@@ -120,7 +121,24 @@ class Corrupt:
     raw: bytes
 
 
-class Parser2:
+class _Incremental:
+    buffer: bytearray
+
+    def feed(self, data: bytes) -> list[Packet | Corrupt]:
+        raise NotImplementedError  # pragma: no cover - each protocol defines it
+
+    def idle(self) -> list[Packet | Corrupt]:
+        """The line went quiet: a partial packet in the buffer will never complete (its length
+        byte was noise). Drop it byte by byte, re-scanning, until what is left could still be a
+        packet's start."""
+        out: list[Packet | Corrupt] = []
+        while len(self.buffer) > 1:
+            del self.buffer[0]
+            out += self.feed(b"")
+        return out
+
+
+class Parser2(_Incremental):
     """Incremental Protocol 2.0 parser; ``status=True`` for status packets (an error byte)."""
 
     def __init__(self, status: bool = False) -> None:
@@ -163,7 +181,7 @@ class Parser2:
                 out.append(Packet(2, raw[4], body[0], bytes(body[1:]), None, raw))
 
 
-class Parser1:
+class Parser1(_Incremental):
     """Incremental Protocol 1.0 parser (instruction packets, or status packets)."""
 
     def __init__(self, status: bool = False) -> None:
@@ -185,7 +203,7 @@ class Parser1:
                 del self.buffer[0]
                 continue
             length = self.buffer[3]
-            if length < 2:
+            if length < 2 or length + 4 > MAX_PACKET_1:
                 del self.buffer[0]
                 continue
             total = 4 + length

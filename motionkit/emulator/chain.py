@@ -65,6 +65,7 @@ class ServoChain:
         self.watchdog_tripped = np.zeros(len(joints), dtype=bool)
         self.raised: set[tuple[int, int, float]] = set()
         self.goal_name = "Goal Position"
+        self.levels = [regs.get("Status Return Level") for regs in self.registers]
         self.sync(0.0)
 
     # -------------------------------------------------------------------- physics
@@ -133,6 +134,8 @@ class ServoChain:
             if packet.servo_id in self.index and self._speaks(packet.servo_id, wire.WRITE):
                 return [self._status(packet.servo_id, error=CRC_ERROR if self.protocol == 2 else P1_CHECKSUM_BIT)]
             return []
+        # a servo answers by the Status Return Level it had when the instruction arrived
+        self.levels = [regs.get("Status Return Level") for regs in self.registers]
         targets = [packet.servo_id] if packet.servo_id in self.index else list(self.index)
         for servo_id in targets:
             self.last_heard[self.index[servo_id]] = t_s
@@ -169,7 +172,7 @@ class ServoChain:
         """Status Return Level: 0 answers only ping, 1 ping and read, 2 everything."""
         if servo_id in self.faults.silent_ids:
             return False
-        level = self.registers[self.index[servo_id]].get("Status Return Level")
+        level = self.levels[self.index[servo_id]]
         if instruction == wire.PING:
             return True
         if instruction in (wire.READ, wire.SYNC_READ, wire.FAST_SYNC_READ, wire.BULK_READ):

@@ -86,6 +86,12 @@ def serve(
                         heapq.heappush(due, (at, order, reply.data))
             else:
                 chain.sync(now)
+                for packet in parser.idle():  # a quiet line ends any partial packet
+                    for reply in chain.handle(packet, now):
+                        order += 1
+                        heapq.heappush(
+                            due, (now + reply.delay_s + wire_time_s(len(reply.data), baud), order, reply.data)
+                        )
             while due and due[0][0] - (time.monotonic() - epoch) <= _SPIN_S:
                 at, _, data = heapq.heappop(due)
                 while time.monotonic() - epoch < at:

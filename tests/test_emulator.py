@@ -1,0 +1,153 @@
+"""The real dynamixel-sdk against the emulator on a pseudo-terminal, instruction by instruction."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from dynamixel_sdk import (
+    COMM_RX_TIMEOUT,
+    COMM_SUCCESS,
+    GroupBulkRead,
+    GroupBulkWrite,
+    GroupSyncRead,
+    GroupSyncWrite,
+    PacketHandler,
+    PortHandler,
+)
+
+from motionkit.emulator import Emulator, EmulatorError
+
+ROOT = Path(__file__).resolve().parent.parent
+HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
+BIOLOID = ROOT / "profiles" / "bioloid" / "robot.toml"
+TORQUE, GOAL, PRESENT, RETURN_DELAY, SRL, HW_ERROR = 64, 116, 132, 9, 68, 70
+
+
+@pytest.fixture(scope="module")
+def x_chain(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[PortHandler, PacketHandler, Path]]:
+    trace = tmp_path_factory.mktemp("emu") / "trace.jsonl"
+    with Emulator(HEXAPOD, trace=trace, extra=["--hardware-error", "18:0x20@0"]) as emu:
+        port = PortHandler(emu.port)
+        assert port.openPort() and port.setBaudRate(1_000_000)
+        yield port, PacketHandler(2.0), trace
+        port.closePort()
+
+
+def test_ping_and_broadcast_ping(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    port, ph, _ = x_chain
+    assert ph.ping(port, 1) == (1060, COMM_SUCCESS, 0)
+    found, result = ph.broadcastPing(port)
+    assert result == COMM_SUCCESS and sorted(found) == list(range(1, 19))
+    assert found[3] == [1060, 52]
+    assert ph.ping(port, 40)[1] == COMM_RX_TIMEOUT  # nobody there
+
+
+def test_read_write_and_the_eeprom_lock(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    port, ph, _ = x_chain
+    assert ph.read2ByteTxRx(port, 2, 0) == (1060, COMM_SUCCESS, 0)  # model number
+    assert ph.read1ByteTxRx(port, 2, RETURN_DELAY)[0] == 250  # the e-manual's default
+    assert ph.write1ByteTxRx(port, 2, RETURN_DELAY, 10) == (COMM_SUCCESS, 0)
+    assert ph.read1ByteTxRx(port, 2, RETURN_DELAY)[0] == 10
+    assert ph.write1ByteTxRx(port, 2, TORQUE, 1) == (COMM_SUCCESS, 0)
+    assert ph.write1ByteTxRx(port, 2, RETURN_DELAY, 0) == (COMM_SUCCESS, 7)  # access error: torque is on
+    assert ph.write4ByteTxRx(port, 2, PRESENT, 5) == (COMM_SUCCESS, 7)  # read-only
+    assert ph.write1ByteTxRx(port, 2, TORQUE, 0) == (COMM_SUCCESS, 0)
+
+
+def test_reg_write_waits_for_action(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    port, ph, _ = x_chain
+    assert ph.regWriteTxRx(port, 3, 65, 1, [1]) == (COMM_SUCCESS, 0)  # LED
+    assert ph.read1ByteTxRx(port, 3, 65)[0] == 0
+    assert ph.read1ByteTxRx(port, 3, 69)[0] == 1  # Registered Instruction
+    ph.action(port, 0xFE)
+    assert ph.read1ByteTxRx(port, 3, 65)[0] == 1
+
+
+def test_sync_write_then_sync_read_fast_sync_read_and_bulk_read(
+    x_chain: tuple[PortHandler, PacketHandler, Path],
+) -> None:
+    port, ph, _ = x_chain
+    writer = GroupSyncWrite(port, ph, 65, 1)
+    for servo_id in (4, 5, 6):
+        writer.addParam(servo_id, bytes([1]))
+    assert writer.txPacket() == COMM_SUCCESS
+    reader = GroupSyncRead(port, ph, 65, 1)
+    for servo_id in (4, 5, 6):
+        reader.addParam(servo_id)
+    assert reader.txRxPacket() == COMM_SUCCESS
+    assert [reader.getData(i, 65, 1) for i in (4, 5, 6)] == [1, 1, 1]
+    assert reader.fastSyncRead() == COMM_SUCCESS
+    assert [reader.getData(i, 65, 1) for i in (4, 5, 6)] == [1, 1, 1]
+    bulk = GroupBulkRead(port, ph)
+    assert bulk.addParam(4, 0, 2) and bulk.addParam(5, 65, 1)
+    assert bulk.txRxPacket() == COMM_SUCCESS
+    assert bulk.getData(4, 0, 2) == 1060 and bulk.getData(5, 65, 1) == 1
+
+
+def test_bulk_write(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    port, ph, _ = x_chain
+    bulk = GroupBulkWrite(port, ph)
+    assert bulk.addParam(7, 65, 1, bytes([1])) and bulk.addParam(8, 84, 2, (700).to_bytes(2, "little"))
+    assert bulk.txPacket() == COMM_SUCCESS
+    assert ph.read1ByteTxRx(port, 7, 65)[0] == 1 and ph.read2ByteTxRx(port, 8, 84)[0] == 700
+
+
+def test_a_hardware_error_sets_the_alert_bit_and_reboot_clears_it(
+    x_chain: tuple[PortHandler, PacketHandler, Path],
+) -> None:
+    port, ph, _ = x_chain
+    bits, result, error = ph.read1ByteTxRx(port, 18, HW_ERROR)
+    assert (bits, result) == (0x20, COMM_SUCCESS) and error & 0x80  # overload, alert
+    assert ph.reboot(port, 18)[0] == COMM_SUCCESS
+    assert ph.read1ByteTxRx(port, 18, HW_ERROR) == (0, COMM_SUCCESS, 0)
+
+
+def test_status_return_level_zero_answers_only_ping(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    port, ph, _ = x_chain
+    assert ph.write1ByteTxRx(port, 9, SRL, 0) == (COMM_SUCCESS, 0)  # answered: it arrived at level 2
+    assert ph.write1ByteTxRx(port, 9, 65, 1)[0] == COMM_RX_TIMEOUT
+    assert ph.read1ByteTxRx(port, 9, 65)[1] == COMM_RX_TIMEOUT
+    assert ph.ping(port, 9)[1] == COMM_SUCCESS
+    ph.write1ByteTxOnly(port, 9, SRL, 2)  # not answered: it arrived at level 0
+    assert ph.read1ByteTxRx(port, 9, 65) == (1, COMM_SUCCESS, 0)
+
+
+def test_the_trace_holds_every_instruction_decoded(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    port, ph, trace = x_chain
+    writer = GroupSyncWrite(port, ph, GOAL, 4)
+    writer.addParam(10, (2100).to_bytes(4, "little"))
+    writer.addParam(11, (1990).to_bytes(4, "little"))
+    assert writer.txPacket() == COMM_SUCCESS
+    ph.ping(port, 1)  # the trace is written as packets arrive
+    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    sync = [r for r in records if r["instruction"] == "sync_write" and r.get("address") == GOAL]
+    assert sync[-1]["values"] == {"10": 2100, "11": 1990} and sync[-1]["length"] == 4
+    assert all(r["t_s"] >= 0 for r in records)
+    assert {"ping", "read", "write", "reg_write", "action", "sync_read", "fast_sync_read", "bulk_read", "reboot"} <= {
+        r["instruction"] for r in records
+    }
+
+
+def test_protocol_1_ax12(tmp_path: Path) -> None:
+    with Emulator(BIOLOID) as emu:
+        port, ph = PortHandler(emu.port), PacketHandler(1.0)
+        assert port.openPort() and port.setBaudRate(1_000_000)
+        assert ph.ping(port, 1) == (12, COMM_SUCCESS, 0)  # the SDK reads the model number
+        assert ph.read2ByteTxRx(port, 1, 8) == (1023, COMM_SUCCESS, 0)  # CCW Angle Limit
+        assert ph.write1ByteTxRx(port, 2, 24, 1) == (COMM_SUCCESS, 0)  # torque on
+        writer = GroupSyncWrite(port, ph, 30, 2)
+        writer.addParam(2, (600).to_bytes(2, "little"))
+        assert writer.txPacket() == COMM_SUCCESS
+        assert ph.read2ByteTxRx(port, 2, 30) == (600, COMM_SUCCESS, 0)
+        assert ph.write1ByteTxRx(port, 2, 5, 0)[1] == 0x08  # EEPROM with torque on: range error bit
+        port.closePort()
+
+
+def test_a_bad_robot_file_stops_the_emulator_with_its_message(tmp_path: Path) -> None:
+    bad = tmp_path / "robot.toml"
+    bad.write_text("[robot]\nname = 1\n", encoding="utf-8")
+    with pytest.raises(EmulatorError, match="robot.toml: missing key 'bus' in the robot file"), Emulator(bad):
+        pass
