@@ -149,5 +149,5 @@ def test_protocol_1_ax12(tmp_path: Path) -> None:
 def test_a_bad_robot_file_stops_the_emulator_with_its_message(tmp_path: Path) -> None:
     bad = tmp_path / "robot.toml"
     bad.write_text("[robot]\nname = 1\n", encoding="utf-8")
-    with pytest.raises(EmulatorError, match="robot.toml: missing key 'bus' in the robot file"), Emulator(bad):
+    with pytest.raises(EmulatorError, match=r"robot\.toml: missing key 'bus' in the robot file"), Emulator(bad):
         pass

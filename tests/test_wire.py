@@ -60,14 +60,14 @@ class CapturePort:
         self.is_using = False
         self.sent = b""
 
-    def clearPort(self) -> None:  # noqa: N802 - the SDK's name
+    def clearPort(self) -> None:
         pass
 
-    def writePort(self, packet: list[int]) -> int:  # noqa: N802
+    def writePort(self, packet: list[int]) -> int:
         self.sent = bytes(packet)
         return len(packet)
 
-    def setPacketTimeout(self, length: int) -> None:  # noqa: N802
+    def setPacketTimeout(self, length: int) -> None:
         pass
 
 
