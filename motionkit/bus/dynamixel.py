@@ -72,14 +72,14 @@ class DynamixelBus:
             raise BusError(f"cannot open {self.port_name}: {err}") from None
         if not opened:
             raise BusError(f"cannot open {self.port_name}")
+        if not self.port.setBaudRate(self.baud):  # (the SDK reopens the port here)
+            self.close()
+            raise BusError(f"{self.baud} baud is not a rate the SDK can set")
         try:
             fcntl.flock(self.port.ser.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             self.port.closePort()
             raise BusError(f"port busy: another program (another motionkit?) has {self.port_name} open") from None
-        if not self.port.setBaudRate(self.baud):
-            self.close()
-            raise BusError(f"{self.baud} baud is not a rate the SDK can set")
         self.handler = PacketHandler(float(self.protocol))
         try:
             self._check_chain()

@@ -2,7 +2,7 @@
 
 Per servo: the position PID of the X series as the ROBOTIS e-manual defines it
 (``KPP = P/128``, ``KPI = I/65536``, ``KPD = D/16``, error in encoder pulses, output in PWM
-units where 885 is 100 %), saturated by the PWM limit; then a motor whose torque at the output
+units where 885 is 100 %; the D term acts on the measured speed), saturated by the PWM limit; then a motor whose torque at the output
 falls linearly from the stall torque to zero at the no-load speed (the datasheet's two points,
 scaled by the PWM duty), driving an inertia against viscous and Coulomb friction. Fixed-step
 integration at 1 kHz (the controller's own rate), vectorised over servos.
@@ -106,7 +106,7 @@ class ServoPhysics:
         self.goal = self.position.copy()
         self.torque_on = np.zeros(len(specs), dtype=bool)
         self.integral = np.zeros(len(specs))
-        self.last_error = np.zeros(len(specs))
+        self.last_position = self.position.copy()
         self.load = np.zeros(len(specs))
         self.steps = 0  # time is counted in whole controller periods, so it never drifts
 
@@ -119,8 +119,9 @@ class ServoPhysics:
         dt = self.STEP_S
         error = (self.goal - self.position) / self.rad_per_tick  # pulses
         self.integral = np.where(self.torque_on, self.integral + error, 0.0)
-        rate = (error - self.last_error) / (dt * 1e3)  # pulses per ms
-        self.last_error = error
+        # D acts on the measured motion, not on the error, so a new goal gives no kick
+        rate = -(self.position - self.last_position) / self.rad_per_tick / (dt * 1e3)  # pulses per ms
+        self.last_position = self.position.copy()
         pwm = self.kpp * error + self.kpi * self.integral + self.kpd * rate
         duty = np.where(self.torque_on, np.clip(pwm, -self.pwm_limit, self.pwm_limit) / PWM_FULL, 0.0)
         drive = self.stall * (duty - self.velocity / self.no_load)

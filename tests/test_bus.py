@@ -1,0 +1,188 @@
+"""One contract for every bus (SimBus; DynamixelBus through the real SDK to the emulator), the
+faults each must report, and the servo model's step response."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import motionkit as mk
+from motionkit.bus.base import BusError, CommError, ServoBus, ServoError, describe_hardware_error
+from motionkit.bus.dynamixel import DynamixelBus
+from motionkit.bus.physics import PWM_FULL, MOTORS, ServoPhysics
+from motionkit.bus.sim import SimBus
+from motionkit.emulator import Emulator
+
+ROOT = Path(__file__).resolve().parent.parent
+HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
+BIOLOID = ROOT / "profiles" / "bioloid" / "robot.toml"
+
+
+@contextmanager
+def sim_bus(path: Path) -> Iterator[tuple[ServoBus, Callable[[float], None]]]:
+    bus = SimBus(mk.load_robot(path))
+    with bus:
+        yield bus, bus.advance
+
+
+@contextmanager
+def emulated_bus(path: Path) -> Iterator[tuple[ServoBus, Callable[[float], None]]]:
+    with Emulator(path) as emu, DynamixelBus(mk.load_robot(path), emu.port) as bus:
+        yield bus, time.sleep
+
+
+BUSES = {
+    "sim-hexapod": lambda: sim_bus(HEXAPOD),
+    "emulator-hexapod": lambda: emulated_bus(HEXAPOD),
+    "emulator-bioloid-protocol1": lambda: emulated_bus(BIOLOID),
+}
+
+
+@pytest.mark.parametrize("make", BUSES.values(), ids=BUSES.keys())
+def test_every_bus_keeps_the_contract(make: Callable[[], object]) -> None:
+    with make() as (bus, wait):  # type: ignore[attr-defined]
+        assert isinstance(bus, ServoBus)
+        robot = bus.robot
+        infos = bus.ping()
+        assert [i.servo_id for i in infos] == [j.id for j in robot.joints]
+        assert [i.model for i in infos] == [j.model.name for j in robot.joints]
+        start = bus.read_state()
+        assert start.positions_rad.shape == (len(robot.joints),) and start.hardware_errors == (0,) * len(robot.joints)
+        bus.torque(True)
+        goal = start.positions_rad.copy()
+        goal[0] += np.radians(10.0)
+        goal[1] -= np.radians(5.0)
+        bus.write_goals(goal)
+        for _ in range(60):  # the servo moves in its own time; poll, a bounded number of times
+            wait(0.05)
+            state = bus.read_state()
+            if np.abs(state.positions_rad[:2] - goal[:2]).max() < np.radians(1.5):
+                break
+        assert np.abs(state.positions_rad[:2] - goal[:2]).max() < np.radians(1.5)
+        assert np.abs(state.positions_rad[2:] - start.positions_rad[2:]).max() < np.radians(1.0)
+        outside = goal.copy()
+        outside[0] = robot.joints[0].max_rad + 0.1
+        with pytest.raises(BusError, match=f"joint {robot.joints[0].name}: goal .* is outside its limits; not sent"):
+            bus.write_goals(outside)
+        with pytest.raises(BusError, match="finite positions"):
+            bus.write_goals(np.full(len(robot.joints), np.nan))
+        bus.torque(False)
+
+
+def test_simbus_step_response_matches_its_linear_model() -> None:
+    # a 1 deg step on an XL430-W250: small enough that the PWM never saturates
+    spec = MOTORS["XL430-W250"]
+    rpt = 2 * np.pi / 4096
+    physics = ServoPhysics(["XL430-W250"], np.array([rpt]), np.array([0.0]))
+    physics.coulomb[:] = 0.0  # linear: no Coulomb friction
+    physics.torque_on[:] = True
+    step = np.radians(1.0)
+    physics.goal[:] = step
+    times, angles = [], []
+    for _ in range(400):
+        physics.step()
+        times.append(physics.t_s)
+        angles.append(physics.position[0])
+    assert np.abs(physics.kpp[0] * step / rpt) < PWM_FULL  # the controller stayed linear
+    # theta'' + c theta' + k theta = k * step, from the same parameters
+    kpp, kpd = spec.gains[0] / 128, spec.gains[2] / 16
+    k = spec.stall_torque_nm * kpp / (PWM_FULL * rpt * spec.inertia_kg_m2)
+    c = (
+        spec.stall_torque_nm * (kpd / (PWM_FULL * rpt * 1e3) + 1 / spec.no_load_speed_rad_s) + spec.viscous_nm_s
+    ) / spec.inertia_kg_m2
+    poles = np.roots([1.0, c, k])
+    t = np.array(times)
+    a, b = poles
+    linear = step * (1 + (b * np.exp(a * t) - a * np.exp(b * t)) / (a - b)).real
+    assert np.abs(np.array(angles) - linear).max() < 0.03 * step
+    # and the dominant time constant, read off the simulation, is the model's
+    tau = -1 / max(poles.real)
+    t63 = t[np.argmax(np.array(angles) >= (1 - np.exp(-1)) * step)]
+    assert t63 == pytest.approx(tau, rel=0.25)
+
+
+def test_simbus_runs_faster_than_real_time_and_reports_injected_errors() -> None:
+    bus = SimBus(mk.load_robot(HEXAPOD))
+    with bus:
+        bus.torque(True)
+        bus.advance(2.0)
+        assert bus.read_state().t_s == pytest.approx(2.0)
+        bus.raise_hardware_error("femur_lf", 0x20)
+        assert bus.read_state().hardware_errors[1] == 0x20
+        with pytest.raises(ServoError, match="joint femur_lf \\(id 2\\): overload error") as caught:
+            bus.write_goals(np.zeros(18))
+        assert caught.value.servo_id == 2 and caught.value.bits == 0x20
+    assert "reboot clears it" in describe_hardware_error(0x24) and "overheating" in describe_hardware_error(0x24)
+    with pytest.raises(BusError, match="not open"):
+        bus.read_state()
+
+
+def test_a_silent_servo_fails_the_open_with_its_id_and_the_attempts() -> None:
+    with Emulator(HEXAPOD, extra=["--silence", "7"]) as emu:
+        with pytest.raises(CommError, match="id 7: ping failed after 3 attempt\\(s\\).*try `motionkit scan`") as caught:
+            DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
+        assert (caught.value.servo_id, caught.value.attempts, caught.value.instruction) == (7, 3, "ping")
+
+
+def test_dropped_replies_are_retried_then_reported(tmp_path: Path) -> None:
+    trace = tmp_path / "trace.jsonl"
+    with Emulator(HEXAPOD, trace=trace, extra=["--drop", "1.0"]) as emu:
+        with pytest.raises(CommError, match="id 1: ping failed after 3 attempt") as caught:
+            DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
+        assert caught.value.attempts == 3
+    pings = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    assert [p["instruction"] for p in pings] == ["ping"] * 3  # three tries went out, no more
+
+
+def test_corrupt_replies_are_reported_as_such() -> None:
+    with Emulator(HEXAPOD, extra=["--corrupt", "1.0"]) as emu:
+        with pytest.raises(CommError, match="after 3 attempt\\(s\\): \\[TxRxResult\\] Incorrect status packet"):
+            DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
+
+
+def test_a_hardware_error_shows_in_the_state_and_in_words() -> None:
+    with (
+        Emulator(HEXAPOD, extra=["--hardware-error", "5:0x20@0"]) as emu,
+        DynamixelBus(mk.load_robot(HEXAPOD), emu.port) as bus,
+    ):
+        state = bus.read_state()
+        assert state.hardware_errors[4] == 0x20 and sum(state.hardware_errors) == 0x20
+        assert describe_hardware_error(state.hardware_errors[4]).startswith("overload error")
+
+
+def test_a_wrong_model_is_refused_at_open(tmp_path: Path) -> None:
+    wrong = tmp_path / "robot.toml"
+    wrong.write_text(
+        HEXAPOD.read_text(encoding="utf-8").replace('model = "XL430-W250"', 'model = "XM430-W350"', 5), encoding="utf-8"
+    )
+    with Emulator(HEXAPOD) as emu:
+        with pytest.raises(BusError, match="joint coxa_lf: id 1 answered as XL430-W250, robot.toml says XM430-W350"):
+            DynamixelBus(mk.load_robot(wrong), emu.port).__enter__()
+
+
+def test_limits_beyond_the_servos_own_are_refused(tmp_path: Path) -> None:
+    with Emulator(HEXAPOD) as emu:
+        from dynamixel_sdk import PacketHandler, PortHandler
+
+        port = PortHandler(emu.port)
+        port.openPort()
+        PacketHandler(2.0).write4ByteTxRx(port, 1, 48, 2300)  # Max Position Limit of coxa_lf
+        port.closePort()
+        with pytest.raises(
+            BusError, match="joint coxa_lf: max_deg 60.0 is tick 2731, outside the servo's own position limits 0..2300"
+        ):
+            DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
+
+
+def test_a_second_bus_on_the_same_port_is_told_it_is_busy() -> None:
+    robot = mk.load_robot(HEXAPOD)
+    with Emulator(HEXAPOD) as emu, DynamixelBus(robot, emu.port) as first:
+        assert first.notes == ["set Return Delay Time to 0 us on 18 servo(s)"]
+        with pytest.raises(BusError, match="port busy: another program \\(another motionkit\\?\\) has .* open"):
+            DynamixelBus(robot, emu.port).__enter__()
