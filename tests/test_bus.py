@@ -15,7 +15,7 @@ import pytest
 import motionkit as mk
 from motionkit.bus.base import BusError, CommError, ServoBus, ServoError, describe_hardware_error
 from motionkit.bus.dynamixel import DynamixelBus
-from motionkit.bus.physics import PWM_FULL, MOTORS, ServoPhysics
+from motionkit.bus.physics import MOTORS, PWM_FULL, ServoPhysics
 from motionkit.bus.sim import SimBus
 from motionkit.emulator import Emulator
 
@@ -141,9 +141,9 @@ def test_dropped_replies_are_retried_then_reported(tmp_path: Path) -> None:
 
 
 def test_corrupt_replies_are_reported_as_such() -> None:
-    with Emulator(HEXAPOD, extra=["--corrupt", "1.0"]) as emu:
-        with pytest.raises(CommError, match="after 3 attempt\\(s\\): \\[TxRxResult\\] Incorrect status packet"):
-            DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
+    corrupt = pytest.raises(CommError, match="after 3 attempt\\(s\\): \\[TxRxResult\\] Incorrect status packet")
+    with Emulator(HEXAPOD, extra=["--corrupt", "1.0"]) as emu, corrupt:
+        DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
 
 
 def test_a_hardware_error_shows_in_the_state_and_in_words() -> None:
@@ -161,9 +161,9 @@ def test_a_wrong_model_is_refused_at_open(tmp_path: Path) -> None:
     wrong.write_text(
         HEXAPOD.read_text(encoding="utf-8").replace('model = "XL430-W250"', 'model = "XM430-W350"', 5), encoding="utf-8"
     )
-    with Emulator(HEXAPOD) as emu:
-        with pytest.raises(BusError, match="joint coxa_lf: id 1 answered as XL430-W250, robot.toml says XM430-W350"):
-            DynamixelBus(mk.load_robot(wrong), emu.port).__enter__()
+    refused = pytest.raises(BusError, match="joint coxa_lf: id 1 answered as XL430-W250, robot.toml says XM430-W350")
+    with Emulator(HEXAPOD) as emu, refused:
+        DynamixelBus(mk.load_robot(wrong), emu.port).__enter__()
 
 
 def test_limits_beyond_the_servos_own_are_refused(tmp_path: Path) -> None:

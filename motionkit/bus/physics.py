@@ -2,10 +2,11 @@
 
 Per servo: the position PID of the X series as the ROBOTIS e-manual defines it
 (``KPP = P/128``, ``KPI = I/65536``, ``KPD = D/16``, error in encoder pulses, output in PWM
-units where 885 is 100 %; the D term acts on the measured speed), saturated by the PWM limit; then a motor whose torque at the output
-falls linearly from the stall torque to zero at the no-load speed (the datasheet's two points,
-scaled by the PWM duty), driving an inertia against viscous and Coulomb friction. Fixed-step
-integration at 1 kHz (the controller's own rate), vectorised over servos.
+units where 885 is 100 %; the D term acts on the measured speed), saturated by the PWM limit;
+then a motor whose torque at the output falls linearly from the stall torque to zero at the
+no-load speed (the datasheet's two points, scaled by the PWM duty), driving an inertia against
+viscous and Coulomb friction. Fixed-step integration at 1 kHz (the controller's own rate),
+vectorised over servos.
 
 Datasheet figures are cited per model; inertia and friction are not in the datasheets and are
 estimates (a rotor of about 1e-7 kg m^2 seen through the gear ratio squared, plus a light link).
