@@ -188,3 +188,78 @@ def render(rows: list[Row]) -> str:
             f"{row.target:11} {verdict:6}  ({row.reference_name})"
         )
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------- the bus
+def sync_write_bytes(servos: int, size: int = 4) -> int:
+    """Protocol 2.0 Sync Write of ``size``-byte goals: 14 + (1 + size) per servo."""
+    return 14 + (1 + size) * servos
+
+
+def fast_read_bytes(servos: int, size: int) -> tuple[int, int]:
+    """Fast Sync Read of ``size`` bytes: (instruction out, status back)."""
+    return 14 + servos, 8 + (size + 4) * servos
+
+
+def ceiling_s(servos: int, baud: int, read_size: int | None) -> float:
+    """Wire time of one cycle at 10 bits a byte, return delay 0."""
+    size = sync_write_bytes(servos)
+    if read_size is not None:
+        out, back = fast_read_bytes(servos, read_size)
+        size += out + back
+    return size * 10 / baud
+
+
+@dataclass(frozen=True)
+class BusRow:
+    baud: int
+    workload: str
+    cycles_per_s: float
+    ceiling_per_s: float
+    host_overhead_us: float
+
+    @property
+    def fraction(self) -> float:
+        return self.cycles_per_s / self.ceiling_per_s
+
+
+def bus_rows(robot_path: str, bauds: tuple[int, ...] = (1_000_000, 4_000_000), seconds: float = 2.0) -> list[BusRow]:
+    """Cycles per second against the emulated chain, beside the wire-time ceiling."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+    from motionkit.profiles import load_robot
+
+    robot = load_robot(robot_path)
+    rows = []
+    servos = len(robot.joints)
+    for baud in bauds:
+        with Emulator(robot_path, extra=["--baud", str(baud)]) as emu, DynamixelBus(robot, emu.port, baud=baud) as bus:
+            goals = bus.read_state().positions_rad
+            for name, read in (("sync write", False), ("sync write + fast sync read", True)):
+                time.sleep(0.1)  # let the line drain what the last measurement queued
+                bus.read_state()
+                count, start = 0, time.perf_counter()
+                while time.perf_counter() - start < seconds:
+                    bus.write_goals(goals)
+                    if read:
+                        bus.read_state()
+                    count += 1
+                cycle = (time.perf_counter() - start) / count
+                wire = ceiling_s(servos, baud, 8 if read else None)
+                rows.append(BusRow(baud, name, 1 / cycle, 1 / wire, (cycle - wire) * 1e6))
+    return rows
+
+
+def render_bus(rows: list[BusRow]) -> str:
+    lines = [f"{'baud':>9}  {'workload':28} {'cycles/s':>9} {'ceiling':>8} {'of it':>6} {'host us/cycle':>13}"]
+    for r in rows:
+        lines.append(
+            f"{r.baud:>9}  {r.workload:28} {r.cycles_per_s:>9.0f} {r.ceiling_per_s:>8.0f} {r.fraction:>6.0%} "
+            f"{r.host_overhead_us:>13.0f}"
+        )
+    lines.append(
+        "(ceiling: the packets' wire time at 10 bits a byte, return delay 0; the read is Present Velocity and "
+        "Present Position, 8 bytes a servo. Over a pseudo-terminal a write never waits for the line, so a "
+        "write-only 'ceiling' is the host's, not the wire's.)"
+    )
+    return "\n".join(lines)

@@ -389,6 +389,22 @@ def bench_engine(
     raise typer.Exit(1 if any(r.passed is False for r in rows) else 0)
 
 
+@bench_app.command("bus")
+def bench_bus(
+    robot: Annotated[Path, typer.Option("--robot", help="Robot whose chain to emulate.")] = Path(
+        "profiles/hexapod/robot.toml"
+    ),
+    seconds: Annotated[float, typer.Option(min=0.2, help="Seconds of cycles per measurement.")] = 2.0,
+    baud: Annotated[list[int] | None, typer.Option(help="Baud rates to measure (repeatable).")] = None,
+) -> None:
+    """Sync write, and sync write + fast sync read, on the emulated chain, beside the wire ceiling."""
+    from motionkit.bench import bus_rows, render_bus
+
+    with _bad_input_exits():
+        rows = bus_rows(str(robot), tuple(baud or (1_000_000, 4_000_000)), seconds)
+    typer.echo(render_bus(rows))
+
+
 def _bad_input(message: str) -> None:
     typer.echo(f"motionkit: {message}", err=True)
     raise typer.Exit(2)

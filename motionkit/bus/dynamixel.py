@@ -60,6 +60,15 @@ class DynamixelBus:
         self.handler: Any = None
         self.protocol = robot.protocol
         self.fast_read = self.protocol == 2
+        joints = robot.joints
+        # the unit conversions of every joint as arrays: the cycle converts all at once
+        self._zero = np.array([j.model.zero_tick for j in joints], dtype=np.float64)
+        self._rad_per_tick = np.array([j.model.rad_per_tick for j in joints])
+        self._direction = np.array([j.direction for j in joints], dtype=np.float64)
+        self._offset = np.array([j.offset_rad for j in joints])
+        self._low = np.array([j.min_rad for j in joints]) - 1e-9
+        self._high = np.array([j.max_rad for j in joints]) + 1e-9
+        self._ids = [j.id for j in joints]
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
@@ -202,25 +211,31 @@ class DynamixelBus:
         goals = np.asarray(positions_rad, dtype=np.float64)
         if goals.shape != (len(self.robot.joints),) or not np.all(np.isfinite(goals)):
             raise BusError(f"write_goals needs {len(self.robot.joints)} finite positions, got shape {goals.shape}")
-        for joint, goal in zip(self.robot.joints, goals, strict=True):
-            if not joint.min_rad - 1e-9 <= goal <= joint.max_rad + 1e-9:
-                raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
-        self._sync_write("Goal Position", [int(j.to_ticks(g)) for j, g in zip(self.robot.joints, goals, strict=True)])
+        outside = np.flatnonzero((goals < self._low) | (goals > self._high))
+        if outside.size:
+            joint = self.robot.joints[int(outside[0])]
+            goal = goals[outside[0]]
+            raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
+        ticks = np.rint(self._zero + (self._offset + self._direction * goals) / self._rad_per_tick).astype(np.int64)
+        self._sync_write("Goal Position", ticks.tolist())
 
     def _sync_write(self, name: str, values: list[int]) -> None:
-        from dynamixel_sdk import GroupBulkWrite, GroupSyncWrite
+        from dynamixel_sdk import GroupBulkWrite
 
         fields = {j.model.control_table[name] for j in self.robot.joints}
         if len(fields) == 1:
             address, size = next(iter(fields))
-            group = GroupSyncWrite(self.port, self.handler, address, size)
-            for joint, value in zip(self.robot.joints, values, strict=True):
-                group.addParam(joint.id, (value % (1 << (8 * size))).to_bytes(size, "little"))
-        else:
-            group = GroupBulkWrite(self.port, self.handler)
-            for joint, value in zip(self.robot.joints, values, strict=True):
-                address, size = joint.model.control_table[name]
-                group.addParam(joint.id, address, size, (value % (1 << (8 * size))).to_bytes(size, "little"))
+            params: list[int] = []
+            for servo_id, value in zip(self._ids, values, strict=True):
+                params.append(servo_id)
+                params += (value % (1 << (8 * size))).to_bytes(size, "little")
+            result = self.handler.syncWriteTxOnly(self.port, address, size, params, len(params))
+            self._check(result, 0, None, f"sync write {name}", 1)
+            return
+        group = GroupBulkWrite(self.port, self.handler)  # the models' fields differ
+        for joint, value in zip(self.robot.joints, values, strict=True):
+            address, size = joint.model.control_table[name]
+            group.addParam(joint.id, address, size, (value % (1 << (8 * size))).to_bytes(size, "little"))
         result = group.txPacket()
         self._check(result, 0, None, f"sync write {name}", 1)
 
@@ -228,13 +243,14 @@ class DynamixelBus:
         import time
 
         raw = self._read_x_state() if self.protocol == 2 else [self._read_ax_state(j) for j in self.robot.joints]
-        positions, velocities, errors = [], [], []
-        for joint, (ticks, velocity, alert) in zip(self.robot.joints, raw, strict=True):
-            positions.append(float(joint.from_ticks(ticks)))
-            velocities.append(joint.direction * velocity)
-            bits = self._read(joint, "Hardware Error Status") if alert and joint.model.protocol == 2 else 0
-            errors.append(bits)
-        return BusState(time.monotonic(), np.array(positions), np.array(velocities), tuple(errors))
+        ticks = np.array([r[0] for r in raw], dtype=np.float64)
+        positions = self._direction * ((ticks - self._zero) * self._rad_per_tick - self._offset)
+        velocities = self._direction * np.array([r[1] for r in raw])
+        errors = tuple(
+            self._read(joint, "Hardware Error Status") if r[2] and joint.model.protocol == 2 else 0
+            for joint, r in zip(self.robot.joints, raw, strict=True)
+        )
+        return BusState(time.monotonic(), positions, velocities, errors)
 
     def _read_x_state(self) -> list[tuple[int, float, bool]]:
         """Present Velocity and Present Position (128..135) of every servo in one transaction."""

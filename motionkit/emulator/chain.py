@@ -66,27 +66,42 @@ class ServoChain:
         self.raised: set[tuple[int, int, float]] = set()
         self.goal_name = "Goal Position"
         self.levels = [regs.get("Status Return Level") for regs in self.registers]
+        self.published = False
         self.sync(0.0)
 
     # -------------------------------------------------------------------- physics
     def sync(self, t_s: float) -> None:
-        """Simulate to ``t_s``; present values into the registers, goals and torque out."""
+        """Simulate to ``t_s``."""
         self._faults_due(t_s)
         self._watchdogs(t_s)
         self.physics.advance_to(t_s)
+        self.published = False
+
+    def publish(self) -> None:
+        """Present values into the registers (before anything reads them)."""
+        if self.published:
+            return
+        self.published = True
+        physics = self.physics
+        ticks = np.rint(self.zero + physics.position / self.rad_per_tick).astype(int).tolist()
+        moving = (np.abs(physics.velocity) > 0.02).tolist()
+        if self.protocol == 2:
+            velocity = np.rint(physics.velocity / X_VELOCITY_UNIT).astype(int).tolist()
+            load = np.rint(1000 * physics.load).astype(int).tolist()
+            tick_ms = int(physics.t_s * 1000) % 32768
+            for k, regs in enumerate(self.registers):
+                regs.set("Present Position", ticks[k])
+                regs.set("Present Velocity", velocity[k])
+                regs.set("Present Load", load[k])
+                regs.set("Realtime Tick", tick_ms)
+                regs.set("Moving", int(moving[k]))
+            return
+        speed = np.minimum(1023, np.rint(np.abs(physics.velocity) / AX_SPEED_UNIT)).astype(int).tolist()
+        backwards = (physics.velocity < 0).tolist()
         for k, regs in enumerate(self.registers):
-            ticks = round(self.zero[k] + self.physics.position[k] / self.rad_per_tick[k])
-            if self.protocol == 2:
-                regs.set("Present Position", ticks)
-                regs.set("Present Velocity", round(self.physics.velocity[k] / X_VELOCITY_UNIT))
-                regs.set("Present Load", round(1000 * self.physics.load[k]))
-                if regs.has("Realtime Tick"):
-                    regs.set("Realtime Tick", int(t_s * 1000) % 32768)
-            else:
-                regs.set("Present Position", max(0, min(1023, ticks)))
-                speed = min(1023, round(abs(self.physics.velocity[k]) / AX_SPEED_UNIT))
-                regs.set("Present Speed", speed | (1024 if self.physics.velocity[k] < 0 else 0))
-            regs.set("Moving", int(abs(self.physics.velocity[k]) > 0.02))
+            regs.set("Present Position", max(0, min(1023, ticks[k])))
+            regs.set("Present Speed", speed[k] | (1024 if backwards[k] else 0))
+            regs.set("Moving", int(moving[k]))
 
     def _apply_registers(self, k: int) -> None:
         regs = self.registers[k]
@@ -128,12 +143,19 @@ class ServoChain:
 
     # ------------------------------------------------------------------- instructions
     def handle(self, packet: wire.Packet | wire.Corrupt, t_s: float) -> list[Reply]:
-        """Carry out one instruction packet that arrived at ``t_s``; the status packets to send."""
-        self.sync(t_s)
+        """Carry out one instruction packet that arrived at ``t_s``; the status packets to send.
+
+        Physics is not advanced here (the server does that when the line is quiet, off the reply
+        path): present values are those of the last controller period, as on a real servo.
+        """
+        self._faults_due(t_s)
+        self._watchdogs(t_s)
         if isinstance(packet, wire.Corrupt):
             if packet.servo_id in self.index and self._speaks(packet.servo_id, wire.WRITE):
                 return [self._status(packet.servo_id, error=CRC_ERROR if self.protocol == 2 else P1_CHECKSUM_BIT)]
             return []
+        if packet.instruction in (wire.READ, wire.SYNC_READ, wire.FAST_SYNC_READ, wire.BULK_READ):
+            self.publish()
         # a servo answers by the Status Return Level it had when the instruction arrived
         self.levels = [regs.get("Status Return Level") for regs in self.registers]
         targets = [packet.servo_id] if packet.servo_id in self.index else list(self.index)
@@ -345,11 +367,13 @@ class ServoChain:
             return []
         total = 1 + len(ids) * (length + 4)
         out = bytearray(wire.HEADER2 + bytes([wire.BROADCAST_ID]) + total.to_bytes(2, "little") + bytes([wire.STATUS]))
+        crc, done = 0, 0
         for servo_id in ids:
             out.append(self._error_byte(servo_id, 0))
             out.append(servo_id)
             out += self.registers[self.index[servo_id]].read(address, length) or bytes(length)
-            out += wire.crc16(out).to_bytes(2, "little")
+            crc, done = wire.crc16(out[done:], crc), len(out)  # the CRC so far, carried on
+            out += crc.to_bytes(2, "little")
         reply = Reply(ids[0], self._delay(ids[0]), bytes(out))
         kept = self._filter([reply], wire.READ)
         return kept

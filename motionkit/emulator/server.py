@@ -25,7 +25,12 @@ from motionkit.emulator.chain import Faults, ServoChain, decode, wire_time_s
 from motionkit.profiles.robot import Robot
 
 _SPIN_S = 0.002  # the last stretch before a reply is due is spun, not slept
-_SYNC_S = 0.005  # physics is brought up to date at least this often
+_SYNC_S = 0.005  # the longest the loop sleeps
+_LAG_S = 0.001  # physics is let lag the clock by this much before it catches up
+# The line is read no further ahead than this: a host that writes faster than the line carries
+# its bytes fills the pty's buffer and is held up, as a real adapter's buffer would hold it.
+_READ_AHEAD_S = 0.001
+_CHUNK = 256
 
 
 class _Stop(Exception):
@@ -65,10 +70,13 @@ def serve(
         while True:
             now = time.monotonic() - epoch
             wait = _SYNC_S if not due else max(0.0, min(_SYNC_S, due[0][0] - now - _SPIN_S))
-            ready, _, _ = select.select([master], [], [], wait)
+            listen = line_free <= now + _READ_AHEAD_S
+            if not listen:
+                wait = max(0.0, min(wait, line_free - now - _READ_AHEAD_S))
+            ready, _, _ = select.select([master] if listen else [], [], [], wait)
             now = time.monotonic() - epoch
             if ready:
-                data = os.read(master, 65536)
+                data = os.read(master, _CHUNK)
                 for packet in parser.feed(data):
                     arrived = max(now, line_free) + wire_time_s(len(packet.raw), baud)
                     line_free = arrived
@@ -84,8 +92,7 @@ def serve(
                         line_free = max(line_free, at)
                         order += 1
                         heapq.heappush(due, (at, order, reply.data))
-            else:
-                chain.sync(now)
+            elif listen:
                 for packet in parser.idle():  # a quiet line ends any partial packet
                     for reply in chain.handle(packet, now):
                         order += 1
@@ -97,6 +104,10 @@ def serve(
                 while time.monotonic() - epoch < at:
                     pass
                 os.write(master, data)
+            now = time.monotonic() - epoch
+            # physics catches up off the reply path: when it lags and no reply is due soon
+            if now - chain.physics.t_s > _LAG_S and (not due or due[0][0] - now > _LAG_S):
+                chain.sync(now)
     except _Stop:
         pass
     finally:
