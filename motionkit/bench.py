@@ -259,7 +259,7 @@ def render_bus(rows: list[BusRow]) -> str:
         )
     lines.append(
         "(ceiling: the packets' wire time at 10 bits a byte, return delay 0; the read is Present Velocity and "
-        "Present Position, 8 bytes a servo. Over a pseudo-terminal a write never waits for the line, so a "
-        "write-only 'ceiling' is the host's, not the wire's.)"
+        "Present Position, 8 bytes a servo. 'host us/cycle' is the cycle's time beyond the wire's: the host's "
+        "work and the emulator's turnaround together.)"
     )
     return "\n".join(lines)

@@ -309,6 +309,33 @@ def _hardware_error(text: str) -> tuple[int, int, float]:
 
 
 @app.command()
+def scan(
+    port: Annotated[str | None, typer.Option(help="Serial port to scan (default: list the ports).")] = None,
+    baud: Annotated[list[int] | None, typer.Option(help="Baud rate to try (repeatable).")] = None,
+    protocol: Annotated[int, typer.Option(min=1, max=2, help="Dynamixel protocol, 1 or 2.")] = 2,
+) -> None:
+    """List serial ports; or ping every id on one and show model, firmware, return delay, errors,
+    the latency timer and the highest loop rate the chain allows."""
+    from motionkit.bus import scan as scanner
+
+    if port is None:
+        ports = scanner.serial_ports()
+        if not ports:
+            typer.echo("no serial ports found; is the adapter plugged in? To try without hardware:")
+            typer.echo("  motionkit emulate --robot profiles/hexapod/robot.toml   (prints a port to scan)")
+            return
+        for device, description, latency in ports:
+            timer = f", latency timer {latency} ms" if latency is not None else ""
+            typer.echo(f"{device}  {description}{timer}")
+        return
+    bauds = baud or ([1_000_000, 57_600] if protocol == 2 else [1_000_000])
+    with _bad_input_exits():
+        found = scanner.scan(port, bauds, protocol, progress=lambda m: typer.echo(m, err=True))
+    typer.echo(scanner.render(port, found, protocol))
+    raise typer.Exit(0 if found else 1)
+
+
+@app.command()
 def emulate(
     robot: Annotated[Path, typer.Option("--robot", help="The robot.toml whose servos to emulate.", show_default=False)],
     baud: Annotated[int | None, typer.Option(help="Baud rate (default: the robot's).")] = None,

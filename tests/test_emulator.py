@@ -151,3 +151,19 @@ def test_a_bad_robot_file_stops_the_emulator_with_its_message(tmp_path: Path) ->
     bad.write_text("[robot]\nname = 1\n", encoding="utf-8")
     with pytest.raises(EmulatorError, match=r"robot\.toml: missing key 'bus' in the robot file"), Emulator(bad):
         pass
+
+
+def test_the_bus_watchdog_stops_a_servo_that_hears_nothing(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
+    import time
+
+    port, ph, _ = x_chain
+    servo, watchdog = 12, 98
+    assert ph.write1ByteTxRx(port, servo, TORQUE, 1) == (COMM_SUCCESS, 0)
+    assert ph.write1ByteTxRx(port, servo, watchdog, 5) == (COMM_SUCCESS, 0)  # 5 x 20 ms
+    assert ph.write4ByteTxRx(port, servo, GOAL, 2100) == (COMM_SUCCESS, 0)  # heard in time
+    time.sleep(0.3)  # silence, longer than the watchdog (it trips on the next packet at the latest)
+    assert ph.write4ByteTxRx(port, servo, GOAL, 2200) == (COMM_SUCCESS, 4)  # refused
+    assert ph.read1ByteTxRx(port, servo, watchdog)[0] == 0xFF  # -1: expired
+    assert ph.write1ByteTxRx(port, servo, watchdog, 0) == (COMM_SUCCESS, 0)  # clears it
+    assert ph.write4ByteTxRx(port, servo, GOAL, 2200) == (COMM_SUCCESS, 0)
+    assert ph.write1ByteTxRx(port, servo, TORQUE, 0) == (COMM_SUCCESS, 0)

@@ -1,0 +1,54 @@
+"""scan, emulate and bench bus from the command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from motionkit.cli import app
+from motionkit.emulator import Emulator
+
+ROOT = Path(__file__).resolve().parent.parent
+HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
+runner = CliRunner()
+
+
+def test_scan_finds_every_servo_of_the_emulated_chain() -> None:
+    with Emulator(HEXAPOD) as emu:
+        result = runner.invoke(app, ["scan", "--port", emu.port, "--baud", "1000000"])
+    assert result.exit_code == 0, result.output
+    rows = [line for line in result.stdout.splitlines() if "XL430-W250" in line]
+    assert len(rows) == 18 and rows[0].split()[:2] == ["1", "1000000"]
+    assert "500 us" in rows[0] and rows[0].endswith("none")
+    assert "18 servo(s) at 1000000 baud" in result.stdout and "347 with return delay 0" in result.stdout
+
+
+def test_scan_at_a_baud_where_nobody_answers_exits_1() -> None:
+    silent = [arg for i in range(1, 19) for arg in ("--silence", str(i))]
+    with Emulator(HEXAPOD, extra=silent) as emu:
+        result = runner.invoke(app, ["scan", "--port", emu.port, "--baud", "1000000"])
+    assert result.exit_code == 1 and "no servo answered" in result.stdout
+
+
+def test_scan_without_a_port_lists_ports() -> None:
+    result = runner.invoke(app, ["scan"])
+    assert result.exit_code == 0
+    assert result.stdout.strip()  # ports, or the advice to use the emulator
+
+
+def test_emulate_refuses_bad_arguments() -> None:
+    result = runner.invoke(app, ["emulate", "--robot", "no/such/robot.toml"])
+    assert result.exit_code == 2 and "robot file not found" in result.stderr
+    result = runner.invoke(app, ["emulate", "--robot", str(HEXAPOD), "--hardware-error", "five"])
+    assert result.exit_code == 2 and "--hardware-error takes ID:BITS@SECONDS" in result.stderr
+    result = runner.invoke(app, ["emulate", "--robot", str(HEXAPOD), "--start-deg", "1,2"])
+    assert result.exit_code == 2 and "--start-deg needs 18 angles" in result.stderr
+
+
+def test_bench_bus_reports_every_row_beside_its_ceiling() -> None:
+    result = runner.invoke(app, ["bench", "bus", "--seconds", "0.3", "--baud", "1000000"])
+    assert result.exit_code == 0, result.output
+    lines = [line.split() for line in result.stdout.splitlines() if line.strip().startswith("1000000")]
+    assert len(lines) == 2
+    assert lines[0][4] == "962" and lines[1][-3] == "278"  # the ceilings, from packet sizes
