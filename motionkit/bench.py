@@ -251,15 +251,80 @@ def bus_rows(robot_path: str, bauds: tuple[int, ...] = (1_000_000, 4_000_000), s
 
 
 def render_bus(rows: list[BusRow]) -> str:
-    lines = [f"{'baud':>9}  {'workload':28} {'cycles/s':>9} {'ceiling':>8} {'of it':>6} {'host us/cycle':>13}"]
+    lines = [f"{'baud':>9}  {'workload':28} {'cycles/s':>9} {'ceiling':>8} {'of it':>6} {'beyond wire us':>14}"]
     for r in rows:
         lines.append(
             f"{r.baud:>9}  {r.workload:28} {r.cycles_per_s:>9.0f} {r.ceiling_per_s:>8.0f} {r.fraction:>6.0%} "
-            f"{r.host_overhead_us:>13.0f}"
+            f"{r.host_overhead_us:>14.0f}"
         )
     lines.append(
         "(ceiling: the packets' wire time at 10 bits a byte, return delay 0; the read is Present Velocity and "
-        "Present Position, 8 bytes a servo. 'host us/cycle' is the cycle's time beyond the wire's: the host's "
+        "Present Position, 8 bytes a servo. 'beyond wire' is the cycle's time beyond the wire's: the host's "
         "work and the emulator's turnaround together.)"
     )
     return "\n".join(lines)
+
+
+class LoopbackPort:
+    """An in-memory port that answers every instruction at once with a status recorded from the
+    emulator's chain: what is left of a cycle's time is the host's own work (SDK and motionkit)."""
+
+    def __init__(self, robot_path: str) -> None:
+        from motionkit.bus import wire
+        from motionkit.emulator.chain import ServoChain
+        from motionkit.profiles import load_robot
+
+        self.chain = ServoChain(load_robot(robot_path))
+        self.parser = wire.Parser2()
+        self.replies: dict[bytes, bytes] = {}  # instruction -> recorded answer
+        self.queue = bytearray()
+        self.is_using = False
+        self.is_open = True
+
+    def clearPort(self) -> None:
+        self.queue.clear()
+
+    def writePort(self, packet: list[int]) -> int:
+        raw = bytes(packet)
+        if raw not in self.replies:
+            answers = [r.data for p in self.parser.feed(raw) for r in self.chain.handle(p, 0.0)]
+            self.replies[raw] = b"".join(answers)
+        self.queue += self.replies[raw]
+        return len(raw)
+
+    def readPort(self, length: int) -> bytes:
+        chunk = bytes(self.queue[:length])
+        del self.queue[:length]
+        return chunk
+
+    def setPacketTimeout(self, length: int) -> None:
+        pass
+
+    def setPacketTimeoutMillis(self, msec: float) -> None:
+        pass
+
+    def isPacketTimeout(self) -> bool:
+        return not self.queue
+
+    def closePort(self) -> None:
+        self.is_open = False
+
+
+def host_cycle_us(robot_path: str, cycles: int = 2000) -> float:
+    """The host's own time for one write_goals + read_state, the port answering instantly."""
+    from dynamixel_sdk import PacketHandler
+
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.profiles import load_robot
+
+    robot = load_robot(robot_path)
+    bus = DynamixelBus(robot, "loopback")
+    bus.port, bus.handler = LoopbackPort(robot_path), PacketHandler(2.0)
+    goals = np.zeros(len(robot.joints))
+
+    def cycle() -> None:
+        for _ in range(cycles):
+            bus.write_goals(goals)
+            bus.read_state()
+
+    return best_of(cycle, 3) / cycles * 1e6

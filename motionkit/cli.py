@@ -350,6 +350,7 @@ def emulate(
     ] = None,
     start_deg: Annotated[str | None, typer.Option(help="Comma-separated start pose, degrees, robot order.")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the fault injection.")] = 0,
+    firmware: Annotated[int, typer.Option(min=1, max=255, help="Firmware version the servos report.")] = 52,
     wire_time: Annotated[bool, typer.Option(help="Let packets take their time on the line.")] = True,
 ) -> None:
     """Serve a chain of emulated servos on a pseudo-terminal; prints its device path first."""
@@ -379,7 +380,7 @@ def emulate(
     typer.echo(
         f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True
     )
-    serve(loaded, faults, trace, wire_time, start, announce=sys.stdout)
+    serve(loaded, faults, trace, wire_time, start, announce=sys.stdout, firmware=firmware)
 
 
 @bench_app.command("engine")
@@ -425,11 +426,17 @@ def bench_bus(
     baud: Annotated[list[int] | None, typer.Option(help="Baud rates to measure (repeatable).")] = None,
 ) -> None:
     """Sync write, and sync write + fast sync read, on the emulated chain, beside the wire ceiling."""
-    from motionkit.bench import bus_rows, render_bus
+    from motionkit.bench import bus_rows, host_cycle_us, render_bus
 
     with _bad_input_exits():
         rows = bus_rows(str(robot), tuple(baud or (1_000_000, 4_000_000)), seconds)
+        host = host_cycle_us(str(robot))
     typer.echo(render_bus(rows))
+    verdict = "met" if host <= 250 else "MISSED"
+    typer.echo(
+        f"host work per write + fast sync read cycle, the port answering at once: {host:.0f} us "
+        f"(target <= 250 us: {verdict})"
+    )
 
 
 def _bad_input(message: str) -> None:

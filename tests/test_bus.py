@@ -186,3 +186,28 @@ def test_a_second_bus_on_the_same_port_is_told_it_is_busy() -> None:
         assert first.notes == ["set Return Delay Time to 0 us on 18 servo(s)"]
         with pytest.raises(BusError, match="port busy: another program \\(another motionkit\\?\\) has .* open"):
             DynamixelBus(robot, emu.port).__enter__()
+
+
+def test_old_firmware_without_fast_sync_read_falls_back_to_sync_read(tmp_path: Path) -> None:
+    trace = tmp_path / "trace.jsonl"
+    with (
+        Emulator(HEXAPOD, trace=trace, extra=["--firmware", "44"]) as emu,
+        DynamixelBus(mk.load_robot(HEXAPOD), emu.port) as bus,
+    ):
+        assert not bus.fast_read
+        assert any("firmware v44, without Fast Sync Read" in n for n in bus.notes)
+        state = bus.read_state()
+        assert state.positions_rad.shape == (18,)
+    kinds = [json.loads(line)["instruction"] for line in trace.read_text(encoding="utf-8").splitlines()]
+    assert "sync_read" in kinds and "fast_sync_read" not in kinds
+
+
+def test_return_delay_time_is_honoured_and_set_to_zero_at_open(tmp_path: Path) -> None:
+    trace = tmp_path / "trace.jsonl"
+    with Emulator(HEXAPOD, trace=trace) as emu, DynamixelBus(mk.load_robot(HEXAPOD), emu.port) as bus:
+        bus.read_state()
+    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    first_ping = next(r for r in records if r["instruction"] == "ping")
+    assert first_ping["replies"][0]["after_us"] == 500.0  # the default: 250 x 2 us
+    last = [r for r in records if r["instruction"] == "fast_sync_read"][-1]
+    assert last["replies"][0]["after_us"] == 0.0  # after open set it to 0

@@ -135,3 +135,35 @@ def test_parsers_never_crash_or_hang_and_resynchronise(noise: bytes, cut: int) -
         good = [p for p in out if isinstance(p, wire.Packet) and p.raw == valid]
         assert good, "the valid packet after the noise was not found"
         assert len(parser.buffer) <= len(stream)
+
+
+class ScriptedPort:
+    """A port that answers the SDK's reads from a script of bytes, then times out."""
+
+    def __init__(self, data: bytes) -> None:
+        self.data, self.is_using, self.polls = bytearray(data), True, 0
+
+    def readPort(self, length: int) -> list[int]:
+        self.polls += 1
+        chunk = bytes(self.data[: min(length, 5)])
+        del self.data[: len(chunk)]
+        return list(chunk)
+
+    def isPacketTimeout(self) -> bool:
+        return self.polls > 5000  # a bounded stand-in for the SDK's clock
+
+
+@given(noise=st.binary(max_size=300))
+def test_the_sdks_status_parser_survives_noise_and_finds_the_packet(noise: bytes) -> None:
+    status = wire.packet2(3, wire.STATUS, b"\x2a\x00", error=0)
+    for data in (noise, noise + status):
+        port = ScriptedPort(data)
+        packet, result = PacketHandler(2.0).rxPacket(port, False)
+        assert result in (0, -3001, -3002)  # success, timeout or corrupt: never an exception
+        assert port.polls <= 5001 + len(data)  # bounded
+        if result == 0:  # what it found is a whole, valid status packet
+            assert bytes(packet[:4]) == wire.HEADER2 and wire.crc16(bytes(packet[:-2])) == int.from_bytes(
+                bytes(packet[-2:]), "little"
+            )
+    if b"\xff\xff\xfd" not in noise:  # nothing in the noise can pass for a header: the status is found
+        assert (result, bytes(packet)) == (0, status)

@@ -21,6 +21,7 @@ from motionkit.profiles.robot import Joint, Robot
 from motionkit.servo_models import catalogue
 
 RETRIES = 3
+FAST_READ_FIRMWARE = 45  # Fast Sync Read needs X series firmware v45 or later (e-manual, Protocol 2.0)
 BROADCAST = 0xFE
 AX_SPEED_RAD_S = 0.111 * 2 * np.pi / 60  # Present Speed unit (e-manual, AX-12A)
 X_VELOCITY_RAD_S = 0.229 * 2 * np.pi / 60  # Present Velocity unit (e-manual, X series)
@@ -112,14 +113,20 @@ class DynamixelBus:
                 f"warning: the USB adapter's latency timer is {latency} ms, which caps the loop rate; "
                 f"fix: echo 1 | sudo tee {node}"
             )
-        by_number = {m.model_number: m for m in catalogue().values() if m.protocol == self.protocol}
-        for info, joint in zip(self.ping(), self.robot.joints, strict=True):
+        infos = self.ping()
+        for info, joint in zip(infos, self.robot.joints, strict=True):
             if info.model != joint.model.name:
                 raise BusError(
                     f"joint {joint.name}: id {joint.id} answered as {info.model}, robot.toml says {joint.model.name}"
                 )
             self._check_position_limits(joint)
-        del by_number
+        old = [i for i in infos if i.firmware < FAST_READ_FIRMWARE]
+        if self.protocol == 2 and old:
+            self.fast_read = False
+            self.notes.append(
+                f"id {old[0].servo_id} has firmware v{old[0].firmware}, without Fast Sync Read "
+                f"(v{FAST_READ_FIRMWARE}+): reading state by Sync Read"
+            )
         if self.return_delay_us is not None:
             self._set_return_delay(self.return_delay_us)
 

@@ -19,6 +19,7 @@ from motionkit.profiles.robot import Robot
 CRC_ERROR = 3
 INSTRUCTION_ERROR = 2
 P1_CHECKSUM_BIT, P1_INSTRUCTION_BIT, P1_RANGE_BIT = 0x10, 0x40, 0x08
+FAST_READ_FIRMWARE = 45  # Fast Sync Read needs X series firmware v45 or later (e-manual, Protocol 2.0)
 X_VELOCITY_UNIT = 0.229 * RPM  # rad/s per unit of Present Velocity (e-manual, X series)
 AX_SPEED_UNIT = 0.111 * RPM  # rad/s per unit of Present Speed (e-manual, AX-12A)
 
@@ -48,13 +49,15 @@ class Reply:
 
 
 class ServoChain:
-    def __init__(self, robot: Robot, start_rad: list[float] | None = None, faults: Faults | None = None) -> None:
+    def __init__(
+        self, robot: Robot, start_rad: list[float] | None = None, faults: Faults | None = None, firmware: int = 52
+    ) -> None:
         self.robot = robot
         self.protocol = robot.protocol
         self.faults = faults or Faults()
         joints = robot.joints
         self.index = {j.id: k for k, j in enumerate(joints)}
-        self.registers = [Registers(j.model, j.id) for j in joints]
+        self.registers = [Registers(j.model, j.id, firmware) for j in joints]
         start = start_rad or [0.0 if j.min_rad <= 0.0 <= j.max_rad else 0.5 * (j.min_rad + j.max_rad) for j in joints]
         servo = np.array([float(j.servo_rad(q)) for j, q in zip(joints, start, strict=True)])
         self.rad_per_tick = np.array([j.model.rad_per_tick for j in joints])
@@ -154,6 +157,10 @@ class ServoChain:
             if packet.servo_id in self.index and self._speaks(packet.servo_id, wire.WRITE):
                 return [self._status(packet.servo_id, error=CRC_ERROR if self.protocol == 2 else P1_CHECKSUM_BIT)]
             return []
+        if packet.instruction == wire.FAST_SYNC_READ and any(
+            r.get("Firmware Version") < FAST_READ_FIRMWARE for r in self.registers
+        ):
+            packet = wire.Packet(packet.protocol, packet.servo_id, 0xFF, packet.params)  # unknown to old firmware
         if packet.instruction in (wire.READ, wire.SYNC_READ, wire.FAST_SYNC_READ, wire.BULK_READ):
             self.publish()
         # a servo answers by the Status Return Level it had when the instruction arrived

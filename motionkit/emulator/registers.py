@@ -87,7 +87,7 @@ AX_READ_ONLY = (
     "Registered",
     "Moving",
 )
-FIRMWARE = 52
+FIRMWARE = 52  # a current X series firmware; `motionkit emulate --firmware` sets another
 MEMORY = 1024
 
 ACCESS_ERROR = 7  # Protocol 2.0 error numbers (e-manual, "Status Packet")
@@ -102,6 +102,7 @@ class Registers:
 
     model: ServoModel
     servo_id: int
+    firmware: int = FIRMWARE
     memory: bytearray = field(default_factory=lambda: bytearray(MEMORY))
 
     def __post_init__(self) -> None:
@@ -114,7 +115,7 @@ class Registers:
         self.read_only = [table[n] for n in read_only if n in table]
         defaults = dict(X_DEFAULTS if x else AX_DEFAULTS)
         defaults.update(
-            {"Model Number": self.model.model_number or 0, "Firmware Version": FIRMWARE, "ID": self.servo_id}
+            {"Model Number": self.model.model_number or 0, "Firmware Version": self.firmware, "ID": self.servo_id}
         )
         if x:
             p, i, d = motor_for(self.model.name).gains

@@ -44,12 +44,13 @@ def serve(
     wire_time: bool = True,
     start_rad: list[float] | None = None,
     announce: IO[str] | None = None,
+    firmware: int = 52,
 ) -> None:
     """Open a pty, announce its device path, and answer on it until stopped."""
     master, slave = pty.openpty()
     tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
     path = os.ttyname(slave)
-    chain = ServoChain(robot, start_rad, faults)
+    chain = ServoChain(robot, start_rad, faults, firmware)
     parser = wire.Parser2() if robot.protocol == 2 else wire.Parser1()
     baud = robot.baud if wire_time else 0
     log = trace.open("w", encoding="utf-8", buffering=1) if trace else None
@@ -80,18 +81,17 @@ def serve(
                 for packet in parser.feed(data):
                     arrived = max(now, line_free) + wire_time_s(len(packet.raw), baud)
                     line_free = arrived
-                    if log is not None:
-                        log.write(
-                            json.dumps(
-                                {"t_s": round(now, 6), "protocol": robot.protocol, **decode(packet, robot.protocol)}
-                            )
-                            + "\n"
-                        )
-                    for reply in chain.handle(packet, arrived):
+                    replies = chain.handle(packet, arrived)
+                    for reply in replies:
                         at = arrived + reply.delay_s + wire_time_s(len(reply.data), baud)
                         line_free = max(line_free, at)
                         order += 1
                         heapq.heappush(due, (at, order, reply.data))
+                    if log is not None:
+                        record = {"t_s": round(now, 6), "protocol": robot.protocol, **decode(packet, robot.protocol)}
+                        # when each answer starts after the instruction ends (its return delay)
+                        record["replies"] = [{"id": r.servo_id, "after_us": round(r.delay_s * 1e6, 1)} for r in replies]
+                        log.write(json.dumps(record) + "\n")
             elif listen:
                 for packet in parser.idle():  # a quiet line ends any partial packet
                     for reply in chain.handle(packet, now):
