@@ -15,6 +15,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
+import numpy as np
 import typer
 
 if TYPE_CHECKING:
@@ -306,6 +307,173 @@ def _hardware_error(text: str) -> tuple[int, int, float]:
     except ValueError:
         _bad_input(f"--hardware-error takes ID:BITS@SECONDS (e.g. 5:0x20@2.0), got {text!r}")
         raise
+
+
+def _player_header(loaded: AnyMotion, rate: float) -> list[str]:
+    return [
+        f"motionkit play: motion {loaded.name!r} ({loaded.path}), robot {loaded.robot.name!r} ({loaded.robot.path})",
+        f"rate {rate:g} Hz; times in s from the start; angles in deg (cmd: commanded goal, meas: measured)",
+    ]
+
+
+def _report_play(report: object, echo: object = None) -> None:
+    from motionkit.player import PlayReport
+
+    assert isinstance(report, PlayReport)
+    typer.echo(f"\n{report.outcome}: {report.message}", err=True)
+    typer.echo(f"{report.goals_sent} goals in {report.duration_s:.2f} s; {report.stats.summary()}", err=True)
+    worst = int(np.argmax(report.max_tracking_rad)) if report.names else 0
+    if report.names:
+        typer.echo(
+            f"tracking: worst {math.degrees(report.max_tracking_rad[worst]):.1f} deg ({report.names[worst]}), "
+            f"RMS up to {math.degrees(report.rms_tracking_rad.max()):.1f} deg",
+            err=True,
+        )
+
+
+@app.command()
+def play(
+    motion: MotionArg,
+    port: Annotated[str | None, typer.Option(help="Serial port of the servos (default: an emulated chain).")] = None,
+    rate: Annotated[float, typer.Option(help="Setpoints per second, Hz.")] = 200.0,
+    loops: Annotated[int, typer.Option(min=1, help="Periods of a looping motion.")] = 1,
+    forever: Annotated[bool, typer.Option(help="Loop until Ctrl-C.")] = False,
+    speed: Annotated[float, typer.Option(help="Play faster (>1) or slower (<1); refused if it breaks a limit.")] = 1.0,
+    log: Annotated[
+        Path | None, typer.Option(help="Telemetry CSV: per cycle, commanded and measured positions.")
+    ] = None,
+    torque_off: Annotated[bool, typer.Option(help="Torque off at the end (default: hold).")] = False,
+    trace: Annotated[Path | None, typer.Option(help="With the emulated chain: its instruction trace (JSONL).")] = None,
+) -> None:
+    """Play a motion on servos: from where the robot is, smoothly, within limits; Ctrl-C stops it
+    smoothly (exit 130). Without --port it plays on the built-in emulated chain, in real time,
+    through the real SDK."""
+    import signal
+
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+    from motionkit.player import PlayError, StopRequest
+    from motionkit.player import play as run
+
+    if not (math.isfinite(rate) and rate > 0):
+        _bad_input(f"--rate must be a positive number of Hz, got {rate}")
+    loaded = _load(motion)
+    stop = StopRequest()
+    signalled: list[int] = []
+
+    def on_signal(number: int, _frame: object) -> None:
+        signalled.append(number)
+        stop(f"{signal.Signals(number).name} received")
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    last = [0.0]
+
+    def progress(t: float, stats: object, worst_deg: float) -> None:
+        if t - last[0] >= 0.5:
+            last[0] = t
+            period = loaded.curve().duration_s
+            typer.echo(
+                f"\rt {t:7.2f} s  loop {t / period + 1:5.1f}  rate {stats.achieved_rate_hz:6.1f} Hz  "  # type: ignore[attr-defined]
+                f"jitter p99 {stats.jitter_s(99) * 1e3:6.3f} ms  worst tracking {worst_deg:5.1f} deg",  # type: ignore[attr-defined]
+                err=True,
+                nl=False,
+            )
+
+    out = log.open("w", encoding="utf-8") if log is not None else None
+    try:
+        with _bad_input_exits():
+            if port is None:
+                emulator = Emulator(loaded.robot.path, trace=trace)
+                emulator.__enter__()
+                where = emulator.port
+                typer.echo(f"playing on an emulated {loaded.robot.name} at {where}", err=True)
+            else:
+                emulator, where = None, port
+            try:
+                with DynamixelBus(loaded.robot, where) as bus:
+                    for note in bus.notes:
+                        typer.echo(note, err=True)
+                    try:
+                        report = run(
+                            loaded.curve(),
+                            bus,
+                            loaded.limits,
+                            rate,
+                            None if forever else loops,
+                            speed,
+                            stop=stop,
+                            log=out,
+                            log_header=_player_header(loaded, rate),
+                            torque_off_at_end=torque_off,
+                            progress=progress,
+                        )
+                    except PlayError as err:
+                        _bad_input(str(err))
+                        return
+            finally:
+                if emulator is not None:
+                    emulator.stop()
+    finally:
+        if out is not None:
+            out.close()
+    _report_play(report)
+    if signalled and signalled[0] == signal.SIGINT:
+        raise typer.Exit(130)
+    if signalled:
+        raise typer.Exit(128 + signalled[0])
+    raise typer.Exit(0 if report.ok else 1)
+
+
+@app.command()
+def simulate(
+    motion: MotionArg,
+    loops: Annotated[int, typer.Option(min=1, help="Periods of a looping motion.")] = 1,
+    rate: Annotated[float, typer.Option(help="Setpoints per second, Hz.")] = 200.0,
+    plot: Annotated[Path | None, typer.Option(help="Plot commanded vs simulated positions and tracking error.")] = None,
+) -> None:
+    """The player on the in-process servo model, in fast-forward time: a report for a robot
+    project's CI. Exit 1 on a limit or tracking breach."""
+    import io
+
+    from motionkit.bus.sim import SimBus
+    from motionkit.player import PlayError
+    from motionkit.player import play as run
+    from motionkit.scheduler import FakeClock
+
+    loaded = _load(motion)
+    if loops > 1 and not loaded.loop:
+        _bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
+    clock = FakeClock()
+    bus = SimBus(loaded.robot, clock=clock.now)
+    log = io.StringIO()
+    with bus:
+        try:
+            report = run(
+                loaded.curve(),
+                bus,
+                loaded.limits,
+                rate,
+                loops,
+                clock=clock,
+                log=log,
+                log_header=_player_header(loaded, rate),
+            )
+        except PlayError as err:
+            _bad_input(str(err))
+            return
+    typer.echo(f"{motion}: simulated {report.duration_s:.2f} s ({loops} loop(s)) on the servo model", err=True)
+    _report_play(report)
+    if plot is not None:
+        from motionkit.plot import PlotUnavailable, plot_telemetry
+
+        try:
+            plot_telemetry(log.getvalue(), loaded.joints, plot)
+        except PlotUnavailable as err:
+            typer.echo(f"motionkit: {err}", err=True)
+            raise typer.Exit(2) from None
+        typer.echo(f"wrote {plot}", err=True)
+    raise typer.Exit(0 if report.ok else 1)
 
 
 @app.command()

@@ -106,3 +106,28 @@ def _mark_keyframes(ax, motion: Motion, joint: int) -> None:  # type: ignore[no-
     if motion.loop and motion.period_s is not None:
         times, poses = np.r_[times, times[0] + motion.period_s], np.r_[poses, poses[0]]
     ax.plot(times, poses, "o", color="tab:orange", markersize=4, zorder=4)
+
+
+def plot_telemetry(csv_text: str, joints: Sequence[str], out: Path, size_px: tuple[int, int] = (1600, 900)) -> None:
+    """Commanded against measured position, and the tracking error, from a player's log."""
+    plt = _pyplot()
+    rows = [line.split(",") for line in csv_text.splitlines() if line and not line.startswith("#")]
+    header, data = rows[0], np.array(rows[1:], dtype=np.float64)
+    t = data[:, header.index("scheduled_s")]
+    chosen = list(joints[:MAX_DEFAULT_JOINTS])
+    fig, axes = plt.subplots(2, len(chosen), figsize=(size_px[0] / 100, size_px[1] / 100), dpi=100, squeeze=False)
+    for col, name in enumerate(chosen):
+        cmd, meas = data[:, header.index(f"{name}_cmd_deg")], data[:, header.index(f"{name}_meas_deg")]
+        axes[0][col].plot(t, cmd, label="commanded")
+        axes[0][col].plot(t, meas, label="simulated", linestyle="--")
+        axes[0][col].set_title(name, fontsize=10)
+        axes[1][col].plot(t, meas - cmd, color="tab:red")
+        axes[1][col].set_xlabel("t [s]")
+        for row in (0, 1):
+            axes[row][col].grid(alpha=0.3)
+    axes[0][0].set_ylabel("position [deg]")
+    axes[1][0].set_ylabel("tracking error [deg]")
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)

@@ -208,6 +208,40 @@ def fit_to_limits(
     )
 
 
+# --------------------------------------------------------------------------------- transitions
+_LONGEST_TRANSITION_S = 60.0
+
+
+def transition(
+    start: FloatArray, end: FloatArray, limits: JointLimits, duration_s: float | None = None
+) -> PiecewisePolynomial:
+    """A quintic from state ``start`` to state ``end`` (each (3, joints): p, v, a).
+
+    Without ``duration_s``, the shortest that passes the exact limit check (to 1 %).
+    """
+
+    def quintic(duration: float) -> PiecewisePolynomial:
+        keys = Keyframes(np.array([0.0, duration]), np.stack([start[0], end[0]]), periodic=False)
+        return quintic_segments(keys, np.stack([start[1], end[1]]), np.stack([start[2], end[2]]))
+
+    if duration_s is not None:
+        return quintic(duration_s)
+    step = np.abs(end[0] - start[0]) / limits.max_velocity_rad_s
+    fails, duration = 0.0, max(float(step.max()), 0.02)
+    while not check_limits(quintic(duration), limits).ok:
+        fails, duration = duration, duration * 1.5
+        if duration > _LONGEST_TRANSITION_S:
+            raise ValueError(f"no transition of {_LONGEST_TRANSITION_S:g} s or less meets the limits")
+    passes = duration
+    while passes - fails > 0.01 * passes:
+        middle = 0.5 * (fails + passes)
+        if check_limits(quintic(middle), limits).ok:
+            passes = middle
+        else:
+            fails = middle
+    return quintic(passes)
+
+
 # --------------------------------------------------------------------------------- arc length
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import motionkit as mk
-from motionkit.bus.base import BusError, CommError, ServoBus, ServoError, describe_hardware_error
+from motionkit.bus.base import BusError, CommError, ServoBus, describe_hardware_error
 from motionkit.bus.dynamixel import DynamixelBus
 from motionkit.bus.physics import MOTORS, PWM_FULL, ServoPhysics
 from motionkit.bus.sim import SimBus
@@ -114,10 +114,16 @@ def test_simbus_runs_faster_than_real_time_and_reports_injected_errors() -> None
         bus.advance(2.0)
         assert bus.read_state().t_s == pytest.approx(2.0)
         bus.raise_hardware_error("femur_lf", 0x20)
-        assert bus.read_state().hardware_errors[1] == 0x20
-        with pytest.raises(ServoError, match="joint femur_lf \\(id 2\\): overload error") as caught:
-            bus.write_goals(np.zeros(18))
-        assert caught.value.servo_id == 2 and caught.value.bits == 0x20
+        state = bus.read_state()
+        assert state.hardware_errors[1] == 0x20
+        goals = state.positions_rad.copy()
+        goals[:2] += 0.1
+        bus.write_goals(goals)  # accepted: a servo in shutdown ignores its goal, the others move
+        bus.advance(1.0)
+        after = bus.read_state().positions_rad
+        assert after[0] == pytest.approx(goals[0], abs=0.02) and after[1] == pytest.approx(
+            state.positions_rad[1], abs=0.02
+        )
     assert "reboot clears it" in describe_hardware_error(0x24) and "overheating" in describe_hardware_error(0x24)
     with pytest.raises(BusError, match="not open"):
         bus.read_state()

@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from motionkit.bus.base import BusError, BusState, ServoError, ServoInfo, describe_hardware_error
+from motionkit.bus.base import BusError, BusState, ServoInfo
 from motionkit.bus.physics import ServoPhysics
 from motionkit.curve import FloatArray
 from motionkit.profiles.robot import Robot
@@ -72,17 +72,11 @@ class SimBus:
         for joint, goal in zip(self.robot.joints, goals, strict=True):
             if not joint.min_rad - 1e-9 <= goal <= joint.max_rad + 1e-9:
                 raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
-        faulted = np.flatnonzero(self.errors)
-        if faulted.size:
-            joint = self.robot.joints[int(faulted[0])]
-            raise ServoError(
-                f"joint {joint.name} (id {joint.id}): {describe_hardware_error(int(self.errors[faulted[0]]))}",
-                joint.id,
-                int(self.errors[faulted[0]]),
-            )
         ticks = np.array([int(j.to_ticks(q)) for j, q in zip(self.robot.joints, goals, strict=True)])
         zero = np.array([j.model.zero_tick for j in self.robot.joints])
-        self.physics.goal = (ticks - zero) * self.physics.rad_per_tick  # quantised, as on the wire
+        # quantised, as on the wire; a servo in shutdown (hardware error) ignores its goal
+        goal = (ticks - zero) * self.physics.rad_per_tick
+        self.physics.goal = np.where(self.errors != 0, self.physics.goal, goal)
         self.goals_sent += 1
 
     def read_state(self) -> BusState:

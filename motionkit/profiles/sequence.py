@@ -14,17 +14,15 @@ import numpy as np
 
 from motionkit.curve import FloatArray, PiecewisePolynomial, join
 from motionkit.errors import ProfileError
-from motionkit.families.keyframes import Keyframes
-from motionkit.families.quintic import quintic_segments
-from motionkit.limits import JointLimits, check_limits
+from motionkit.limits import JointLimits
 from motionkit.profiles.motion import Motion, Playable, load_keyframe_motion, resolve_robot
 from motionkit.profiles.robot import Robot
 from motionkit.profiles.schema import Section, read_toml
+from motionkit.retime import transition
 
 SEQUENCE_MOTION_KEYS = ("name", "robot")
 PART_KEYS = ("motion", "loops", "transition_s")
 _SAME_STATE = 1e-9
-_LONGEST_TRANSITION_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -51,36 +49,6 @@ def _state(curve: PiecewisePolynomial, t_s: float) -> FloatArray:
     """Position, velocity and acceleration at ``t_s``, shape (3, joints)."""
     state: FloatArray = curve.evaluate([t_s], (0, 1, 2))[:, 0, :]
     return state
-
-
-def transition(
-    start: FloatArray, end: FloatArray, limits: JointLimits, duration_s: float | None = None
-) -> PiecewisePolynomial:
-    """A quintic from state ``start`` to state ``end`` (each (3, joints): p, v, a).
-
-    Without ``duration_s``, the shortest that passes the exact limit check (to 1 %).
-    """
-
-    def quintic(duration: float) -> PiecewisePolynomial:
-        keys = Keyframes(np.array([0.0, duration]), np.stack([start[0], end[0]]), periodic=False)
-        return quintic_segments(keys, np.stack([start[1], end[1]]), np.stack([start[2], end[2]]))
-
-    if duration_s is not None:
-        return quintic(duration_s)
-    step = np.abs(end[0] - start[0]) / limits.max_velocity_rad_s
-    fails, duration = 0.0, max(float(step.max()), 0.02)
-    while not check_limits(quintic(duration), limits).ok:
-        fails, duration = duration, duration * 1.5
-        if duration > _LONGEST_TRANSITION_S:
-            raise ValueError(f"no transition of {_LONGEST_TRANSITION_S:g} s or less meets the limits")
-    passes = duration
-    while passes - fails > 0.01 * passes:
-        middle = 0.5 * (fails + passes)
-        if check_limits(quintic(middle), limits).ok:
-            passes = middle
-        else:
-            fails = middle
-    return quintic(passes)
 
 
 def _part_curve(part: Part, joints: tuple[str, ...]) -> PiecewisePolynomial:

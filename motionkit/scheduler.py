@@ -1,0 +1,118 @@
+"""Fixed-rate scheduling on absolute deadlines, with an injected clock.
+
+Deadline ``k`` is ``t0 + k / rate_hz``, computed from the integer ``k``. A tick that starts
+more than a period late is counted as missed and the schedule skips ahead to the next deadline
+still in the future: the past is never replayed faster.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+_SPIN_S = 0.001  # the last stretch before a deadline is spun, not slept
+
+
+class Clock(Protocol):
+    def now(self) -> float: ...
+
+    def sleep_until(self, t_s: float) -> None: ...
+
+
+class MonotonicClock:
+    """The real clock: sleep, then spin the last millisecond, to hit deadlines."""
+
+    def now(self) -> float:
+        return time.monotonic()
+
+    def sleep_until(self, t_s: float) -> None:
+        rest = t_s - time.monotonic() - _SPIN_S
+        if rest > 0:
+            time.sleep(rest)
+        while time.monotonic() < t_s:
+            pass
+
+
+class FakeClock:
+    """Time that moves only when slept on (or when ``advance`` is called): for tests and
+    fast-forward simulation. Sleeping on it costs nothing."""
+
+    def __init__(self, start_s: float = 0.0) -> None:
+        self.t_s = start_s
+
+    def now(self) -> float:
+        return self.t_s
+
+    def sleep_until(self, t_s: float) -> None:
+        self.t_s = max(self.t_s, t_s)
+
+    def advance(self, seconds: float) -> None:
+        self.t_s += seconds
+
+
+@dataclass
+class LoopStats:
+    """Tick timing: lateness of each tick's start against its deadline, seconds."""
+
+    rate_hz: float
+    lateness_s: list[float] = field(default_factory=list)
+    missed: int = 0
+    first_s: float = math.nan
+    last_s: float = math.nan
+
+    def record(self, deadline_s: float, started_s: float) -> None:
+        if not self.lateness_s:
+            self.first_s = started_s
+        self.last_s = started_s
+        self.lateness_s.append(started_s - deadline_s)
+
+    @property
+    def cycles(self) -> int:
+        return len(self.lateness_s)
+
+    @property
+    def achieved_rate_hz(self) -> float:
+        span = self.last_s - self.first_s
+        return (self.cycles - 1) / span if self.cycles > 1 and span > 0 else math.nan
+
+    def jitter_s(self, percentile: float) -> float:
+        return float(np.percentile(self.lateness_s, percentile)) if self.lateness_s else math.nan
+
+    def summary(self) -> str:
+        return (
+            f"{self.cycles} cycles at {self.achieved_rate_hz:.1f} Hz (asked {self.rate_hz:g}); jitter "
+            f"p50 {self.jitter_s(50) * 1e3:.3f} ms, p99 {self.jitter_s(99) * 1e3:.3f} ms, "
+            f"max {max(self.lateness_s, default=0.0) * 1e3:.3f} ms; {self.missed} missed"
+        )
+
+
+class Schedule:
+    """Yields ``(k, deadline_s)`` for a fixed rate, sleeping on ``clock`` until each deadline."""
+
+    def __init__(self, clock: Clock, rate_hz: float) -> None:
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
+        self.clock, self.rate_hz = clock, rate_hz
+        self.t0 = clock.now()
+        self.k = 0
+        self.stats = LoopStats(rate_hz)
+
+    def deadline(self, k: int) -> float:
+        return self.t0 + k / self.rate_hz
+
+    def next(self) -> tuple[int, float]:
+        """Wait for the next deadline; skip ahead past those already missed by a period."""
+        now = self.clock.now()
+        if now > self.deadline(self.k) + 1 / self.rate_hz:
+            behind = math.floor((now - self.t0) * self.rate_hz) + 1
+            self.stats.missed += behind - self.k
+            self.k = behind
+        deadline = self.deadline(self.k)
+        self.clock.sleep_until(deadline)
+        self.stats.record(deadline, self.clock.now())
+        k, self.k = self.k, self.k + 1
+        return k, deadline
