@@ -344,6 +344,10 @@ def play(
     ] = None,
     torque_off: Annotated[bool, typer.Option(help="Torque off at the end (default: hold).")] = False,
     trace: Annotated[Path | None, typer.Option(help="With the emulated chain: its instruction trace (JSONL).")] = None,
+    start_deg: Annotated[
+        str | None,
+        typer.Option(help="With the emulated chain: where its joints rest at the start, degrees, comma-separated."),
+    ] = None,
 ) -> None:
     """Play a motion on servos: from where the robot is, smoothly, within limits; Ctrl-C stops it
     smoothly (exit 130). Without --port it plays on the built-in emulated chain, in real time,
@@ -384,7 +388,8 @@ def play(
     try:
         with _bad_input_exits():
             if port is None:
-                emulator = Emulator(loaded.robot.path, trace=trace)
+                extra = [f"--start-deg={start_deg}"] if start_deg else []
+                emulator = Emulator(loaded.robot.path, trace=trace, extra=extra)
                 emulator.__enter__()
                 where = emulator.port
                 typer.echo(f"playing on an emulated {loaded.robot.name} at {where}", err=True)

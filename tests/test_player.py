@@ -1,0 +1,259 @@
+"""The player: scheduling on a fake clock, safety on the servo model, and end to end through the
+real SDK to the emulator, judged by what was sent (the emulator's trace) and the telemetry."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import motionkit as mk
+from motionkit.bus.sim import SimBus
+from motionkit.player import PlayError, StopRequest, play
+from motionkit.scheduler import FakeClock, Schedule
+
+ROOT = Path(__file__).resolve().parent.parent
+TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
+
+
+# ------------------------------------------------------------------------- scheduling
+def test_deadlines_are_absolute_and_computed_from_k() -> None:
+    clock = FakeClock(10.0)
+    schedule = Schedule(clock, 200.0)
+    ticks = [schedule.next() for _ in range(1000)]
+    assert [k for k, _ in ticks] == list(range(1000))
+    assert all(deadline == 10.0 + k / 200.0 for k, deadline in ticks)
+    assert schedule.stats.missed == 0 and schedule.stats.jitter_s(99) == 0.0
+    assert schedule.stats.achieved_rate_hz == pytest.approx(200.0)
+
+
+def test_a_late_tick_is_counted_and_skipped_never_replayed() -> None:
+    clock = FakeClock()
+    schedule = Schedule(clock, 100.0)
+    seen = [schedule.next()[0] for _ in range(5)]
+    clock.advance(0.055)  # the work of tick 4 overran by five and a half periods
+    seen += [schedule.next()[0] for _ in range(3)]
+    assert seen == [0, 1, 2, 3, 4, 10, 11, 12]
+    assert schedule.stats.missed == 5
+    # a tick late by less than a period is taken late, not skipped
+    clock.advance(0.015)  # now 0.135: tick 13 (due 0.130) is 5 ms late
+    k, _ = schedule.next()
+    assert k == 13 and schedule.stats.missed == 5
+    assert schedule.stats.lateness_s[-1] == pytest.approx(0.005)
+
+
+# --------------------------------------------------------------- safety on the model
+LOG_ROUNDING = math.radians(1e-4)  # the telemetry log writes degrees to 4 decimals
+AT_REST = 0.01 * (2 * math.pi / 4096) / (1 / 200)  # under a hundredth of an encoder tick a period
+DT = 1 / 200
+
+
+def finite_differences(goals: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    v = np.diff(goals, axis=0) / np.diff(t)[:, None]
+    a = 2 * np.diff(v, axis=0) / (t[2:] - t[:-2])[:, None]
+    return v, a
+
+
+def within(values: np.ndarray, limit: np.ndarray, order: int) -> bool:
+    """|values| within the limit, allowing for the log's rounding (order 1: velocity, 2: acceleration)."""
+    return bool(np.all(np.abs(values) <= limit * (1 + 1e-6) + 2 * order * LOG_ROUNDING / DT**order))
+
+
+def run_on_model(
+    loops: int | None = 1, stop_at: float | None = None, start_deg: float = 7.0, **kwargs: object
+) -> tuple[mk.PiecewisePolynomial, object, np.ndarray, np.ndarray, object]:
+    motion = mk.load_motion(TRIPOD)
+    clock = FakeClock()
+    bus = SimBus(motion.robot, start_rad=np.full(18, math.radians(start_deg)), clock=clock.now)
+    log = io.StringIO()
+    stop = StopRequest()
+
+    def progress(t: float, stats: object, worst: float) -> None:
+        if stop_at is not None and t >= stop_at and not stop.requested:
+            stop("test")
+
+    with bus:
+        report = play(
+            motion.curve(),
+            bus,
+            motion.limits,
+            200.0,
+            loops,
+            clock=clock,
+            log=log,
+            stop=stop,
+            progress=progress,
+            **kwargs,
+        )  # type: ignore[arg-type]
+    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    data = np.array(rows, dtype=np.float64)
+    t, goals = data[:, 1], np.radians(data[:, 3 : 3 + 18])
+    return motion.curve(), report, t, goals, motion
+
+
+def test_playback_starts_where_the_robot_is_and_keeps_every_limit() -> None:
+    _, report, t, goals, motion = run_on_model(loops=2)
+    assert report.outcome == "completed", report.message
+    limits = motion.limits
+    assert np.allclose(goals[0], math.radians(7.0), atol=2 * math.pi / 4096)  # no jump: the present pose, to a tick
+    assert np.all(goals >= limits.min_rad) and np.all(goals <= limits.max_rad)
+    v, a = finite_differences(goals, t)
+    assert within(v, limits.max_velocity_rad_s, 1) and within(a, limits.max_acceleration_rad_s2, 2)
+    assert np.abs(v[-1]).max() < AT_REST  # a loop that ends moving is brought to rest
+
+
+def test_a_stop_request_decelerates_to_rest_within_limits() -> None:
+    _, report, t, goals, motion = run_on_model(loops=None, stop_at=1.3)
+    assert report.outcome == "stopped" and report.ok
+    v, a = finite_differences(goals, t)
+    assert within(v, motion.limits.max_velocity_rad_s, 1) and within(a, motion.limits.max_acceleration_rad_s2, 2)
+    assert np.abs(v[-1]).max() < AT_REST and t[-1] < 1.3 + 1.0
+
+
+def test_a_speed_that_breaks_a_limit_is_refused_before_anything_moves() -> None:
+    motion = mk.load_motion(TRIPOD)
+    clock = FakeClock()
+    bus = SimBus(motion.robot, clock=clock.now)
+    with bus, pytest.raises(PlayError, match="at speed 2 the motion breaks its limits: .*nothing was sent"):
+        play(motion.curve(), bus, motion.limits, speed=2.0, clock=clock)
+    assert bus.goals_sent == 0
+
+
+def test_a_start_outside_the_limits_is_refused() -> None:
+    motion = mk.load_motion(TRIPOD)
+    clock = FakeClock()
+    start = np.zeros(18)
+    start[0] = math.radians(80.0)  # coxa_lf is limited to 60
+    bus = SimBus(motion.robot, start_rad=start, clock=clock.now)
+    with bus, pytest.raises(PlayError, match="joint coxa_lf is at 80.0 deg, outside its limits -60..60"):
+        play(motion.curve(), bus, motion.limits, clock=clock)
+
+
+def test_a_hardware_error_stops_the_rest_of_the_chain_smoothly() -> None:
+    motion = mk.load_motion(TRIPOD)
+    clock = FakeClock()
+    bus = SimBus(motion.robot, clock=clock.now)
+    stop = StopRequest()
+
+    def progress(t: float, stats: object, worst: float) -> None:
+        if t >= 1.0 and not bus.errors.any():
+            bus.raise_hardware_error("femur_rm", 0x20)
+
+    with bus:
+        report = play(motion.curve(), bus, motion.limits, loops=None, clock=clock, stop=stop, progress=progress)
+    assert report.outcome == "fault" and not report.ok
+    assert report.message.startswith("joint femur_rm: overload error")
+
+
+def test_tracking_out_of_tolerance_stops_with_a_report() -> None:
+    _, report, _, _, _ = run_on_model(loops=1, tracking_tolerance_rad=math.radians(0.5), tracking_window_s=0.05)
+    assert report.outcome == "fault" and "lags its goal by" in report.message
+
+
+# ------------------------------------------------------------ end to end on the emulator
+def quantised_limits_hold(trace: Path, log: Path) -> int:
+    """Goals of every sync write in the emulator's trace (what was on the wire), at the times the
+    player's log scheduled them: within the limits, and finite differences within the limits
+    plus what whole ticks allow. Returns the number of goals checked."""
+    motion = mk.load_motion(TRIPOD)
+    joints = motion.robot.joints
+    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    writes = [r for r in records if r.get("instruction") == "sync_write" and r.get("address") == 116]
+    ticks = np.array([[w["values"][str(j.id)] for j in joints] for w in writes], dtype=np.float64)
+    angles = np.array([j.from_ticks(ticks[:, k]) for k, j in enumerate(joints)]).T
+    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    t = np.array([float(r[1]) for r in rows if len(r) > 3])[: len(writes)]
+    assert len(t) == len(writes)  # one logged cycle per goal sent
+    rpt = joints[0].model.rad_per_tick
+    limits = motion.limits
+    assert np.all(angles >= limits.min_rad - rpt) and np.all(angles <= limits.max_rad + rpt)
+    dt = np.diff(t)[:, None]
+    v = np.diff(angles, axis=0) / dt
+    assert np.all(np.abs(v) <= limits.max_velocity_rad_s + rpt / dt + 1e-9)
+    a = 2 * np.diff(v, axis=0) / (t[2:] - t[:-2])[:, None]
+    assert np.all(np.abs(a) <= limits.max_acceleration_rad_s2 + 2 * rpt / dt[1:] ** 2 + 1e-9)  # +-half a tick each
+    return len(writes)
+
+
+def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Path) -> None:
+    rng = np.random.default_rng(3)
+    start = ",".join(f"{v:.2f}" for v in rng.uniform(-20, 20, 18))
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "motionkit",
+            "play",
+            str(TRIPOD),
+            "--loops",
+            "3",
+            "--rate",
+            "200",
+            "--log",
+            str(log),
+            "--trace",
+            str(trace),
+            f"--start-deg={start}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "completed: the motion ran to its end" in done.stderr
+    assert quantised_limits_hold(trace, log) > 3 * 1.2 * 200 * 0.9
+    rows = [r for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")]
+    first = np.array(rows[1].split(","), dtype=np.float64)
+    assert np.allclose(first[3 : 3 + 18], np.array(start.split(","), dtype=np.float64), atol=0.1)
+
+
+def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "motionkit", "play", str(TRIPOD), "--forever", "--log", str(log), "--trace", str(trace)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not log.exists() or log.read_text(encoding="utf-8").count("\n") < 300):
+        time.sleep(0.1)  # wait until it is well into the gait, judged by what it logged
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert "stopped: SIGINT received" in err
+    assert quantised_limits_hold(trace, log) > 300
+    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    goals = np.array(rows, dtype=np.float64)[:, 3 : 3 + 18]
+    assert np.abs(goals[-1] - goals[-2]).max() < 1e-3  # at rest at the end
+
+
+def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
+    log = tmp_path / "play.csv"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "motionkit", "play", str(TRIPOD), "--forever", "--log", str(log)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not log.exists() or log.read_text(encoding="utf-8").count("\n") < 200):
+        time.sleep(0.1)
+    process.kill()
+    process.wait(timeout=30)
+    lines = log.read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith("# motionkit play: motion 'tripod'")
+    body = [line for line in lines if not line.startswith("#")]
+    assert body[0].startswith("cycle,scheduled_s,sent_s,coxa_lf_cmd_deg")
+    whole = [line for line in body[1:] if line.count(",") == body[0].count(",")]
+    assert len(whole) >= 150  # flushed as it went: at most the last fraction of a second is lost
+    np.array([line.split(",") for line in whole], dtype=np.float64)  # every whole row parses
