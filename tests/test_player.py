@@ -179,7 +179,9 @@ def quantised_limits_hold(trace: Path, log: Path) -> int:
     v = np.diff(angles, axis=0) / dt
     assert np.all(np.abs(v) <= limits.max_velocity_rad_s + rpt / dt + 1e-9)
     a = 2 * np.diff(v, axis=0) / (t[2:] - t[:-2])[:, None]
-    assert np.all(np.abs(a) <= limits.max_acceleration_rad_s2 + 2 * rpt / dt[1:] ** 2 + 1e-9)  # +-half a tick each
+    # each goal is off its curve by at most half a tick: that much on a second divided difference
+    allowance = 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:])
+    assert np.all(np.abs(a) <= limits.max_acceleration_rad_s2 + allowance + 1e-9)
     return len(writes)
 
 
