@@ -23,6 +23,9 @@ from motionkit.retime import transition
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule
 
 FLUSH_S = 0.1  # the telemetry log is flushed at least this often
+# During playback the servos' bus watchdog is armed this long: a host that dies (or stalls this
+# long) leaves servos that stop by themselves.
+WATCHDOG_S = 0.5
 _GUARD_SLACK = 1e-6  # relative: finite differences of a proven curve stay inside to rounding
 
 
@@ -233,6 +236,9 @@ def play(
         raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
     program = _Program(approach, motion, loops)
     bus.torque(True)
+    watchdog = getattr(bus, "arm_watchdog", None)  # buses whose servos have one
+    if watchdog is not None:
+        watchdog(WATCHDOG_S)
     guard, telemetry = _Guard(limits), _Telemetry(log, names, log_header or [])
     schedule = Schedule(clock, rate_hz)
     errors_sq, worst = np.zeros(limits.joints), np.zeros(limits.joints)
@@ -293,11 +299,20 @@ def play(
         outcome, message = "fault", f"{err}; the servos hold their last goal"
     finally:
         telemetry.flush()
+    if watchdog is not None:
+        try:
+            watchdog(None)
+        except BusError as err:
+            message += f"; clearing the bus watchdog failed: {err}"
     if torque_off_at_end:
         try:
             bus.torque(False)
         except BusError as err:
             message += f"; torque off failed: {err}"
+    try:
+        bus.read_state()  # one round trip: every write before it has reached the servos
+    except BusError:
+        pass  # already reported, or the chain is gone: nothing more to do
     rms = np.sqrt(errors_sq / max(reads, 1))
     duration = clock.now() - schedule.t0
     return PlayReport(outcome, message, schedule.stats, duration, sent, names, worst, rms)

@@ -259,3 +259,34 @@ def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
     whole = [line for line in body[1:] if line.count(",") == body[0].count(",")]
     assert len(whole) >= 150  # flushed as it went: at most the last fraction of a second is lost
     np.array([line.split(",") for line in whole], dtype=np.float64)  # every whole row parses
+
+
+def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: Path) -> None:
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "motionkit",
+            "play",
+            str(TRIPOD),
+            "--rate",
+            "100",
+            "--log",
+            str(log),
+            "--trace",
+            str(trace),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    order = [(r.get("address"), r.get("values", {}).get("1")) for r in records if r["instruction"] == "sync_write"]
+    watchdog = [value for address, value in order if address == 98]
+    assert watchdog == [25, 0]  # 25 x 20 ms = 0.5 s while playing, then cleared
+    goals = [i for i, (address, _) in enumerate(order) if address == 116]
+    armed, cleared = (i for i, (address, _) in enumerate(order) if address == 98)
+    assert armed < goals[0] and goals[-1] < cleared

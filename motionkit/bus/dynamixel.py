@@ -211,6 +211,15 @@ class DynamixelBus:
             )
         return tuple(found)
 
+    def arm_watchdog(self, seconds: float | None) -> None:
+        """Arm the servos' Bus Watchdog (X series: 20 ms units, up to 2.54 s), or clear it with
+        None: armed, a servo that hears nothing for that long stops by itself."""
+        joints = [j for j in self.robot.joints if "Bus Watchdog" in j.model.control_table]
+        if len(joints) != len(self.robot.joints):
+            return  # the AX series has no watchdog
+        value = 0 if seconds is None else max(1, min(127, round(seconds / 0.020)))
+        self._sync_write("Bus Watchdog", [value] * len(joints))
+
     def torque(self, enabled: bool) -> None:
         self._sync_write("Torque Enable", [1 if enabled else 0] * len(self.robot.joints))
 
