@@ -16,6 +16,7 @@ from motionkit.curve import PiecewisePolynomial
 from motionkit.errors import KeyframeError, LimitError, MotionkitError
 from motionkit.families import INTERPOLATING, METHODS, interpolate, method_options
 from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
+from motionkit.player import PlayReport, StopRequest, play
 from motionkit.profiles import load_motion, load_robot
 from motionkit.retime import Retiming, fit_to_limits
 from motionkit.stream import Samples, Setpoint, sample, stream
@@ -32,9 +33,11 @@ __all__ = [
     "LimitReport",
     "MotionkitError",
     "PiecewisePolynomial",
+    "PlayReport",
     "Retiming",
     "Samples",
     "Setpoint",
+    "StopRequest",
     "Violation",
     "check_limits",
     "continuity_report",
@@ -43,6 +46,7 @@ __all__ = [
     "load_motion",
     "load_robot",
     "method_options",
+    "play",
     "sample",
     "stream",
 ]

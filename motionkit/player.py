@@ -7,6 +7,7 @@ request or a fault, a deceleration to rest within the limits, then hold (or torq
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable
@@ -19,6 +20,7 @@ from motionkit.bus.base import BusError, BusState, ServoBus, describe_hardware_e
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError, MotionkitError
 from motionkit.limits import JointLimits, check_limits
+from motionkit.profiles.motion import Playable
 from motionkit.retime import transition
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule
 
@@ -188,9 +190,9 @@ def _check_reading(
 
 
 def play(
-    curve: PiecewisePolynomial,
+    curve: PiecewisePolynomial | Playable,
     bus: ServoBus,
-    limits: JointLimits,
+    limits: JointLimits | None = None,
     rate_hz: float = 200.0,
     loops: int | None = 1,
     speed: float = 1.0,
@@ -204,9 +206,14 @@ def play(
     read_every: int = 1,
     progress: Callable[[float, LoopStats, float], None] | None = None,
 ) -> PlayReport:
-    """Play ``curve`` on an open ``bus``; see the module docstring. Raises PlayError when
-    playback cannot start (nothing moves); every later problem ends in a smooth stop and a
-    report."""
+    """Play a curve (with ``limits``) or a loaded motion (its own limits) on an open ``bus``;
+    see the module docstring. Raises PlayError when playback cannot start (nothing moves);
+    every later problem ends in a smooth stop and a report."""
+    if isinstance(curve, Playable):
+        limits = limits or curve.limits
+        curve = curve.curve()
+    if limits is None:
+        raise PlayError("a curve needs its JointLimits to be played")
     clock = clock or MonotonicClock()
     stop = stop or StopRequest()
     if loops is not None and loops > 1 and not curve.periodic:
@@ -309,10 +316,10 @@ def play(
             bus.torque(False)
         except BusError as err:
             message += f"; torque off failed: {err}"
-    try:
-        bus.read_state()  # one round trip: every write before it has reached the servos
-    except BusError:
-        pass  # already reported, or the chain is gone: nothing more to do
+    # one round trip, so every write before it has reached the servos; a failure here was
+    # already reported, or the chain is gone: nothing more to do
+    with contextlib.suppress(BusError):
+        bus.read_state()
     rms = np.sqrt(errors_sq / max(reads, 1))
     duration = clock.now() - schedule.t0
     return PlayReport(outcome, message, schedule.stats, duration, sent, names, worst, rms)
