@@ -211,6 +211,10 @@ class DynamixelBus:
             )
         return tuple(found)
 
+    def read_register(self, joint: str, name: str) -> int:
+        """One register of one joint's servo, by its control-table name (for checks and debugging)."""
+        return self._read(self.robot.joint(joint), name)
+
     def arm_watchdog(self, seconds: float | None) -> None:
         """Arm the servos' Bus Watchdog (X series: 20 ms units, up to 2.54 s), or clear it with
         None: armed, a servo that hears nothing for that long stops by itself."""

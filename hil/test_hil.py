@@ -1,0 +1,81 @@
+"""The hardware-in-the-loop suite: small amplitudes, low speeds, torque off at the end."""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+
+import numpy as np
+
+import motionkit as mk
+from motionkit.bench import ceiling_s
+from motionkit.bus.dynamixel import DynamixelBus
+from motionkit.profiles import Robot
+
+AMPLITUDE = math.radians(10.0)
+FREQUENCY_HZ = 0.5
+TOLERANCE = math.radians(5.0)  # tracking error allowed while following the slow sine
+
+
+def sine_gait(bus: DynamixelBus, robot: Robot) -> mk.PiecewisePolynomial:
+    """A 0.5 Hz, 10 deg sine on every joint, about a centre inside its limits near where it is."""
+    limits = robot.limits()
+    present = bus.read_state().positions_rad
+    centre = np.clip(present, limits.min_rad + AMPLITUDE, limits.max_rad - AMPLITUDE)
+    period = 1 / FREQUENCY_HZ
+    times = np.linspace(0.0, period, 17)[:-1]
+    poses = centre + AMPLITUDE * np.sin(2 * np.pi * times / period)[:, None]
+    return mk.interpolate(times, poses, "natural", periodic=True, period_s=period)
+
+
+def test_every_id_answers_with_the_right_model(bus: DynamixelBus, robot: Robot) -> None:
+    infos = bus.ping()
+    assert [(i.servo_id, i.model) for i in infos] == [(j.id, j.model.name) for j in robot.joints]
+
+
+def test_torque_toggles(bus: DynamixelBus, robot: Robot) -> None:
+    for enabled in (True, False, True):
+        bus.torque(enabled)
+        assert [bus.read_register(j.name, "Torque Enable") for j in robot.joints] == [int(enabled)] * len(robot.joints)
+
+
+def test_a_slow_sine_on_every_joint_is_tracked(bus: DynamixelBus, robot: Robot) -> None:
+    curve = sine_gait(bus, robot)
+    report = mk.play(curve, bus, robot.limits(), rate_hz=100.0, loops=1)
+    assert report.outcome == "completed", report.message
+    assert report.max_tracking_rad.max() < TOLERANCE, np.degrees(report.max_tracking_rad)
+
+
+def test_the_sync_write_rate_stays_within_the_wire(bus: DynamixelBus, robot: Robot) -> None:
+    goals = bus.read_state().positions_rad
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < 1.0:
+        bus.write_goals(goals)
+        count += 1
+    rate = count / (time.perf_counter() - start)
+    ceiling = 1 / ceiling_s(len(robot.joints), bus.baud, None)
+    print(f"sync write: {rate:.0f} per second; the wire allows {ceiling:.0f}")
+    assert 0 < rate <= ceiling * 1.05  # never faster than the line can carry
+    time.sleep(0.1)  # let the line drain before the next test
+
+
+def test_ctrl_c_mid_gait_stops_within_limits(bus: DynamixelBus, robot: Robot) -> None:
+    curve = sine_gait(bus, robot)
+    stop = mk.StopRequest()
+    log = io.StringIO()
+
+    def progress(t: float, stats: object, worst: float) -> None:
+        if t >= 1.0 and not stop.requested:
+            stop("Ctrl-C (simulated)")
+
+    report = mk.play(curve, bus, robot.limits(), rate_hz=100.0, loops=None, stop=stop, log=log, progress=progress)
+    assert report.outcome == "stopped", report.message
+    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    data = np.array(rows, dtype=np.float64)
+    t, goals = data[:, 1], np.radians(data[:, 3 : 3 + len(robot.joints)])
+    limits = robot.limits()
+    v = np.diff(goals, axis=0) / np.diff(t)[:, None]
+    rounding = 2 * math.radians(1e-4) / 0.01  # the log's 4 decimals of a degree
+    assert np.all(np.abs(v) <= limits.max_velocity_rad_s + rounding)
+    assert np.abs(v[-1]).max() < 0.01  # at rest
