@@ -210,6 +210,17 @@ def ceiling_s(servos: int, baud: int, read_size: int | None) -> float:
     return size * 10 / baud
 
 
+def read_every_for(servos: int, baud: int, rate_hz: float, protocol: int) -> int:
+    """Read every k-th cycle, k as small as lets the writes and the reads fit 70 % of the periods."""
+    write = ceiling_s(servos, baud, None)
+    read = ceiling_s(servos, baud, 8) - write if protocol == 2 else servos * 16 * 10 / baud
+    budget = 0.7 / rate_hz
+    for k in range(1, 65):
+        if write + read / k <= budget:
+            return k
+    return 64
+
+
 @dataclass(frozen=True)
 class BusRow:
     baud: int
@@ -328,3 +339,80 @@ def host_cycle_us(robot_path: str, cycles: int = 2000) -> float:
             bus.read_state()
 
     return best_of(cycle, 3) / cycles * 1e6
+
+
+# ------------------------------------------------------------------------------ the player
+@dataclass(frozen=True)
+class PlayRow:
+    bus: str
+    rate_hz: float
+    achieved_hz: float
+    p50_ms: float
+    p99_ms: float
+    max_ms: float
+    missed: int
+    cycles: int
+
+
+def play_rows(motion_path: str, rates: tuple[float, ...], seconds: float) -> list[PlayRow]:
+    """The tripod (or any loop) played for ``seconds`` at each rate, on the emulated chain through
+    the SDK and on SimBus in real time; tick lateness against the deadlines."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.bus.sim import SimBus
+    from motionkit.emulator import Emulator
+    from motionkit.player import StopRequest, play
+    from motionkit.profiles import load_motion
+
+    motion = load_motion(motion_path)
+    rows = []
+
+    def run(bus: object, name: str, rate: float, every: int = 1) -> None:
+        stop = StopRequest()
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if t >= seconds and not stop.requested:
+                stop("benchmark over")
+
+        report = play(motion, bus, rate_hz=rate, loops=None, stop=stop, progress=progress, read_every=every)  # type: ignore[arg-type]
+        s = report.stats
+        late = s.lateness_s
+        rows.append(
+            PlayRow(
+                name,
+                rate,
+                s.achieved_rate_hz,
+                s.jitter_s(50) * 1e3,
+                s.jitter_s(99) * 1e3,
+                max(late) * 1e3,
+                s.missed,
+                s.cycles,
+            )
+        )
+
+    for rate in rates:
+        with Emulator(motion.robot.path) as emu, DynamixelBus(motion.robot, emu.port) as bus:
+            run(bus, "emulated chain", rate, read_every_for(len(motion.joints), bus.baud, rate, motion.robot.protocol))
+    for rate in rates:
+        with SimBus(motion.robot, clock=time.monotonic) as sim:
+            run(sim, "SimBus (real time)", rate)
+    return rows
+
+
+def render_play(rows: list[PlayRow], ceiling_hz: float) -> str:
+    lines = [
+        f"{'bus':20} {'rate':>6} {'achieved':>9} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} {'missed':>7} {'cycles':>7}"
+    ]
+    for r in rows:
+        lines.append(
+            f"{r.bus:20} {r.rate_hz:>6.0f} {r.achieved_hz:>9.1f} {r.p50_ms:>7.3f} {r.p99_ms:>7.3f} {r.max_ms:>7.3f} "
+            f"{r.missed:>7} {r.cycles:>7}"
+        )
+    clean = [r.rate_hz for r in rows if r.bus == "emulated chain" and r.missed == 0]
+    best = f"{max(clean):.0f} Hz" if clean else "none of those tried"
+    lines.append(
+        f"highest rate tried with no missed deadline on the emulated chain: {best}; bus ceiling {ceiling_hz:.0f} Hz"
+    )
+    lines.append(
+        "(jitter: how late each tick started after its deadline; a tick is missed when it starts a period late)"
+    )
+    return "\n".join(lines)

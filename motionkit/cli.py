@@ -348,12 +348,16 @@ def play(
         str | None,
         typer.Option(help="With the emulated chain: where its joints rest at the start, degrees, comma-separated."),
     ] = None,
+    read_every: Annotated[
+        int | None, typer.Option(min=1, help="Read the servos every k-th cycle (default: as often as the bus allows).")
+    ] = None,
 ) -> None:
     """Play a motion on servos: from where the robot is, smoothly, within limits; Ctrl-C stops it
     smoothly (exit 130). Without --port it plays on the built-in emulated chain, in real time,
     through the real SDK."""
     import signal
 
+    from motionkit.bench import read_every_for
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.emulator import Emulator
     from motionkit.player import PlayError, StopRequest
@@ -399,6 +403,12 @@ def play(
                 with DynamixelBus(loaded.robot, where) as bus:
                     for note in bus.notes:
                         typer.echo(note, err=True)
+                    every = read_every or read_every_for(len(loaded.joints), bus.baud, rate, loaded.robot.protocol)
+                    if every > 1:
+                        typer.echo(
+                            f"reading the servos every {every} cycles: at {rate:g} Hz the bus has no time for more",
+                            err=True,
+                        )
                     try:
                         report = run(
                             loaded.curve(),
@@ -412,6 +422,7 @@ def play(
                             log_header=_player_header(loaded, rate),
                             torque_off_at_end=torque_off,
                             progress=progress,
+                            read_every=every,
                         )
                     except PlayError as err:
                         _bad_input(str(err))
@@ -610,6 +621,23 @@ def bench_bus(
         f"host work per write + fast sync read cycle, the port answering at once: {host:.0f} us "
         f"(target <= 250 us: {verdict})"
     )
+
+
+@bench_app.command("play")
+def bench_play(
+    motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),
+    seconds: Annotated[float, typer.Option(min=0.5, help="Seconds of playback at each rate.")] = 10.0,
+    rate: Annotated[list[float] | None, typer.Option(help="Rates to try, Hz (repeatable).")] = None,
+) -> None:
+    """Tick jitter and missed deadlines of the player at several rates, on the emulated chain
+    and on SimBus, beside the bus's ceiling."""
+    from motionkit.bench import ceiling_s, play_rows, render_play
+
+    rates = tuple(rate or (100.0, 200.0, 500.0))
+    with _bad_input_exits():
+        rows = play_rows(str(motion), rates, seconds)
+        servos = len(_load(motion).joints)
+    typer.echo(render_play(rows, 1 / ceiling_s(servos, 1_000_000, 8)))
 
 
 def _bad_input(message: str) -> None:

@@ -217,7 +217,7 @@ def transition(
 ) -> PiecewisePolynomial:
     """A quintic from state ``start`` to state ``end`` (each (3, joints): p, v, a).
 
-    Without ``duration_s``, the shortest that passes the exact limit check (to 1 %).
+    Without ``duration_s``, the shortest that passes the exact limit check (to 5 %).
     """
 
     def quintic(duration: float) -> PiecewisePolynomial:
@@ -233,7 +233,7 @@ def transition(
         if duration > _LONGEST_TRANSITION_S:
             raise ValueError(f"no transition of {_LONGEST_TRANSITION_S:g} s or less meets the limits")
     passes = duration
-    while passes - fails > 0.01 * passes:
+    while passes - fails > 0.05 * passes:
         middle = 0.5 * (fails + passes)
         if check_limits(quintic(middle), limits).ok:
             passes = middle

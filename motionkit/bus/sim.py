@@ -42,6 +42,7 @@ class SimBus:
             [j.model.name for j in joints], np.array([j.model.rad_per_tick for j in joints]), servo
         )
         self.clock = clock
+        self.epoch = clock() if clock is not None else 0.0  # simulated time starts at 0
         self.errors = np.zeros(len(joints), dtype=np.int64)
         self.is_open = False
         self.goals_sent = 0
@@ -103,4 +104,4 @@ class SimBus:
         if not self.is_open:
             raise BusError("the bus is not open: use it in a `with` block")
         if self.clock is not None:
-            self.physics.advance_to(self.clock())
+            self.physics.advance_to(self.clock() - self.epoch)
