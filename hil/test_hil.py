@@ -53,11 +53,13 @@ def test_the_sync_write_rate_stays_within_the_wire(bus: DynamixelBus, robot: Rob
     while time.perf_counter() - start < 1.0:
         bus.write_goals(goals)
         count += 1
-    rate = count / (time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
     ceiling = 1 / ceiling_s(len(robot.joints), bus.baud, None)
-    print(f"sync write: {rate:.0f} per second; the wire allows {ceiling:.0f}")
-    assert 0 < rate <= ceiling * 1.05  # never faster than the line can carry
-    time.sleep(0.1)  # let the line drain before the next test
+    print(f"sync write: {count / elapsed:.0f} per second; the wire allows {ceiling:.0f}")
+    # never faster than the line carries them, but for what the adapter's buffer (here the
+    # pseudo-terminal's 4 KB, 39 packets) takes in at once
+    assert 0 < count <= ceiling * elapsed + 4096 / (14 + 5 * len(robot.joints))
+    time.sleep(0.2)  # let the line drain before the next test
 
 
 def test_ctrl_c_mid_gait_stops_within_limits(bus: DynamixelBus, robot: Robot) -> None:

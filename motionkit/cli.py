@@ -382,7 +382,8 @@ def play(
             last[0] = t
             period = loaded.curve().duration_s
             typer.echo(
-                f"\rt {t:7.2f} s  loop {t / period + 1:5.1f}  rate {stats.achieved_rate_hz:6.1f} Hz  "  # type: ignore[attr-defined]
+                f"\rt {t:7.2f} s  loop {min(t / period, math.inf if forever else loops) + 1:5.1f}  "
+                f"rate {stats.achieved_rate_hz:6.1f} Hz  "  # type: ignore[attr-defined]
                 f"jitter p99 {stats.jitter_s(99) * 1e3:6.3f} ms  worst tracking {worst_deg:5.1f} deg",  # type: ignore[attr-defined]
                 err=True,
                 nl=False,

@@ -298,8 +298,8 @@ def play(
                     if fault[0] and outcome != "fault" and stop_curve is None:
                         outcome, message = "fault", fault[0]
             telemetry.row(k, deadline - schedule.t0, clock.now() - schedule.t0, goal, measured)
-            if progress is not None:
-                progress(t, schedule.stats, float(np.degrees(worst.max())))
+            if progress is not None:  # time into the motion itself (0 during the approach)
+                progress(max(0.0, t - program.lead_s), schedule.stats, float(np.degrees(worst.max())))
             if done:
                 break
     except BusError as err:

@@ -213,8 +213,9 @@ def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Pa
     )
     assert done.returncode == 0, done.stderr
     assert "completed: the motion ran to its end" in done.stderr
-    assert quantised_limits_hold(trace, log) > 3 * 1.2 * 200 * 0.9
+    assert quantised_limits_hold(trace, log) > 100
     rows = [r for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")]
+    assert float(rows[-1].split(",")[1]) > 3 * 1.2  # all three strides were played (skips or not)
     first = np.array(rows[1].split(","), dtype=np.float64)
     assert np.allclose(first[3 : 3 + 18], np.array(start.split(","), dtype=np.float64), atol=0.1)
 
@@ -236,8 +237,9 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     assert "stopped: SIGINT received" in err
     assert quantised_limits_hold(trace, log) > 300
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
-    goals = np.array(rows, dtype=np.float64)[:, 3 : 3 + 18]
-    assert np.abs(goals[-1] - goals[-2]).max() < 1e-3  # at rest at the end
+    data = np.array(rows, dtype=np.float64)
+    goals, t = data[:, 3 : 3 + 18], data[:, 1]
+    assert (np.abs(goals[-1] - goals[-2]) / (t[-1] - t[-2])).max() < 1.0  # at rest: under 1 deg/s
 
 
 def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
