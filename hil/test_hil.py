@@ -80,4 +80,5 @@ def test_ctrl_c_mid_gait_stops_within_limits(bus: DynamixelBus, robot: Robot) ->
     v = np.diff(goals, axis=0) / np.diff(t)[:, None]
     rounding = 2 * math.radians(1e-4) / 0.01  # the log's 4 decimals of a degree
     assert np.all(np.abs(v) <= limits.max_velocity_rad_s + rounding)
-    assert np.abs(v[-1]).max() < 0.01  # at rest
+    dt = t[-1] - t[-2]  # at rest at the end: the last stretch covers at most a_max dt^2 / 2
+    assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))

@@ -238,8 +238,12 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     assert quantised_limits_hold(trace, log) > 300
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
     data = np.array(rows, dtype=np.float64)
-    goals, t = data[:, 3 : 3 + 18], data[:, 1]
-    assert (np.abs(goals[-1] - goals[-2]) / (t[-1] - t[-2])).max() < 1.0  # at rest: under 1 deg/s
+    goals, t = np.radians(data[:, 3 : 3 + 18]), data[:, 1]
+    # at rest at the end: coming to a stop within the acceleration limit, the last stretch of
+    # time (however long a loaded machine made it) covers at most a_max dt^2 / 2
+    limits = mk.load_motion(TRIPOD).limits
+    dt = t[-1] - t[-2]
+    assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))
 
 
 def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
