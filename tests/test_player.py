@@ -220,6 +220,13 @@ def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Pa
     assert np.allclose(first[3 : 3 + 18], np.array(start.split(","), dtype=np.float64), atol=0.1)
 
 
+def wait_for_lines(log: Path, lines: int, timeout_s: float = 60.0) -> None:
+    """Until the player's log holds ``lines`` lines (bounded: a hung player fails the test)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and (not log.exists() or log.read_text(encoding="utf-8").count("\n") < lines):
+        time.sleep(0.1)
+
+
 def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     process = subprocess.Popen(
@@ -228,9 +235,7 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not log.exists() or log.read_text(encoding="utf-8").count("\n") < 300):
-        time.sleep(0.1)  # wait until it is well into the gait, judged by what it logged
+    wait_for_lines(log, 300)  # well into the gait, judged by what it logged
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
@@ -253,9 +258,7 @@ def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not log.exists() or log.read_text(encoding="utf-8").count("\n") < 200):
-        time.sleep(0.1)
+    wait_for_lines(log, 200)
     process.kill()
     process.wait(timeout=30)
     lines = log.read_text(encoding="utf-8").splitlines()

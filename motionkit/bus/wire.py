@@ -8,6 +8,7 @@ skipped by resynchronising on the next header, so no input can hang or crash the
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -121,11 +122,12 @@ class Corrupt:
     raw: bytes
 
 
-class _Incremental:
+class _Incremental(ABC):
     buffer: bytearray
 
+    @abstractmethod
     def feed(self, data: bytes) -> list[Packet | Corrupt]:
-        raise NotImplementedError  # pragma: no cover - each protocol defines it
+        """Take bytes as they arrive; return the whole packets (and corrupt ones) now complete."""
 
     def idle(self) -> list[Packet | Corrupt]:
         """The line went quiet: a partial packet in the buffer will never complete (its length
