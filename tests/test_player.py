@@ -251,16 +251,34 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))
 
 
+def emulators_tracing_to(trace: Path) -> list[int]:
+    """Pids of emulator processes writing ``trace`` (Linux: read from /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            command = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"emulate" in command and str(trace).encode() in command:
+            found.append(int(entry.name))
+    return found
+
+
 def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
-    log = tmp_path / "play.csv"
+    log, trace = tmp_path / "play.csv", tmp_path / "trace.jsonl"
     process = subprocess.Popen(
-        [sys.executable, "-m", "motionkit", "play", str(TRIPOD), "--forever", "--log", str(log)],
+        [sys.executable, "-m", "motionkit", "play", str(TRIPOD), "--forever", "--log", str(log), "--trace", str(trace)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     wait_for_lines(log, 200)
+    assert emulators_tracing_to(trace)  # the emulated chain it plays on
     process.kill()
     process.wait(timeout=30)
+    deadline = time.monotonic() + 20  # the emulator notices its parent is gone within a second
+    while emulators_tracing_to(trace) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not emulators_tracing_to(trace), "the emulator outlived the player that started it"
     lines = log.read_text(encoding="utf-8").splitlines()
     assert lines[0].startswith("# motionkit play: motion 'tripod'")
     body = [line for line in lines if not line.startswith("#")]

@@ -31,6 +31,7 @@ _LAG_S = 0.001  # physics is let lag the clock by this much before it catches up
 # its bytes fills the pty's buffer and is held up, as a real adapter's buffer would hold it.
 _READ_AHEAD_S = 0.001
 _CHUNK = 256
+_PARENT_CHECK_S = 0.5
 
 
 class _Stop(Exception):
@@ -63,7 +64,9 @@ def serve(
     if announce is not None:
         announce.write(f"{path}\n")
         announce.flush()
+    parent = os.getppid()  # an emulator outlives no one: when its parent dies, it ends too
     epoch = time.monotonic()
+    checked = epoch
     line_free = 0.0
     due: list[tuple[float, int, bytes]] = []
     order = 0
@@ -105,6 +108,10 @@ def serve(
                     pass
                 os.write(master, data)
             now = time.monotonic() - epoch
+            if now - (checked - epoch) > _PARENT_CHECK_S:
+                checked = time.monotonic()
+                if os.getppid() != parent:
+                    raise _Stop
             # physics catches up off the reply path: when it lags and no reply is due soon
             if now - chain.physics.t_s > _LAG_S and (not due or due[0][0] - now > _LAG_S):
                 chain.sync(now)
