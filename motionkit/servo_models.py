@@ -150,7 +150,9 @@ def catalogue() -> dict[str, ServoModel]:
     """Every known model by canonical name."""
     models: dict[str, ServoModel] = {}
     for name, (number, top, zero, resolution) in _PROTOCOL1.items():
-        table = AX_CONTROL_TABLE if name.startswith("AX") else {}
+        # the MX series in Protocol 1.0 firmware keeps the AX addresses for everything used here
+        # (its 26..28 are PID gains where the AX has compliance)
+        table = AX_CONTROL_TABLE
         models[name] = ServoModel(
             name, 1, number, 0, top, zero, resolution, "motionkit table (ROBOTIS e-manual)", table
         )
