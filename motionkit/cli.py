@@ -19,7 +19,9 @@ import numpy as np
 import typer
 
 if TYPE_CHECKING:
+    from motionkit.player import PlayReport
     from motionkit.profiles import AnyMotion
+    from motionkit.scheduler import LoopStats
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -316,10 +318,7 @@ def _player_header(loaded: AnyMotion, rate: float) -> list[str]:
     ]
 
 
-def _report_play(report: object, echo: object = None) -> None:
-    from motionkit.player import PlayReport
-
-    assert isinstance(report, PlayReport)
+def _report_play(report: PlayReport) -> None:
     typer.echo(f"\n{report.outcome}: {report.message}", err=True)
     typer.echo(f"{report.goals_sent} goals in {report.duration_s:.2f} s; {report.stats.summary()}", err=True)
     worst = int(np.argmax(report.max_tracking_rad)) if report.names else 0
@@ -377,14 +376,14 @@ def play(
     signal.signal(signal.SIGTERM, on_signal)
     last = [0.0]
 
-    def progress(t: float, stats: object, worst_deg: float) -> None:
+    def progress(t: float, stats: LoopStats, worst_deg: float) -> None:
         if t - last[0] >= 0.5:
             last[0] = t
             period = loaded.curve().duration_s
             typer.echo(
                 f"\rt {t:7.2f} s  loop {min(t / period, math.inf if forever else loops) + 1:5.1f}  "
-                f"rate {stats.achieved_rate_hz:6.1f} Hz  "  # type: ignore[attr-defined]
-                f"jitter p99 {stats.jitter_s(99) * 1e3:6.3f} ms  worst tracking {worst_deg:5.1f} deg",  # type: ignore[attr-defined]
+                f"rate {stats.achieved_rate_hz:6.1f} Hz  "
+                f"jitter p99 {stats.jitter_s(99) * 1e3:6.3f} ms  worst tracking {worst_deg:5.1f} deg",
                 err=True,
                 nl=False,
             )

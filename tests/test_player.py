@@ -185,31 +185,29 @@ def quantised_limits_hold(trace: Path, log: Path) -> int:
     return len(writes)
 
 
+def play_command(*args: str) -> list[str]:
+    return [sys.executable, "-m", "motionkit", "play", str(TRIPOD), *args]
+
+
+def run_play(*args: str) -> subprocess.CompletedProcess[str]:
+    """``motionkit play`` on the tripod gait, to its end (bounded)."""
+    return subprocess.run(play_command(*args), capture_output=True, text=True, timeout=120, check=False)
+
+
 def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Path) -> None:
     rng = np.random.default_rng(3)
     start = ",".join(f"{v:.2f}" for v in rng.uniform(-20, 20, 18))
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "motionkit",
-            "play",
-            str(TRIPOD),
-            "--loops",
-            "3",
-            "--rate",
-            "200",
-            "--log",
-            str(log),
-            "--trace",
-            str(trace),
-            f"--start-deg={start}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
+    done = run_play(
+        "--loops",
+        "3",
+        "--rate",
+        "200",
+        "--log",
+        str(log),
+        "--trace",
+        str(trace),
+        f"--start-deg={start}",
     )
     assert done.returncode == 0, done.stderr
     assert "completed: the motion ran to its end" in done.stderr
@@ -230,7 +228,7 @@ def wait_for_lines(log: Path, lines: int, timeout_s: float = 60.0) -> None:
 def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     process = subprocess.Popen(
-        [sys.executable, "-m", "motionkit", "play", str(TRIPOD), "--forever", "--log", str(log), "--trace", str(trace)],
+        play_command("--forever", "--log", str(log), "--trace", str(trace)),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -267,7 +265,7 @@ def emulators_tracing_to(trace: Path) -> list[int]:
 def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
     log, trace = tmp_path / "play.csv", tmp_path / "trace.jsonl"
     process = subprocess.Popen(
-        [sys.executable, "-m", "motionkit", "play", str(TRIPOD), "--forever", "--log", str(log), "--trace", str(trace)],
+        play_command("--forever", "--log", str(log), "--trace", str(trace)),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -290,24 +288,13 @@ def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
 
 def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "motionkit",
-            "play",
-            str(TRIPOD),
-            "--rate",
-            "100",
-            "--log",
-            str(log),
-            "--trace",
-            str(trace),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
+    done = run_play(
+        "--rate",
+        "100",
+        "--log",
+        str(log),
+        "--trace",
+        str(trace),
     )
     assert done.returncode == 0, done.stderr
     records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]

@@ -123,7 +123,11 @@ class Corrupt:
 
 
 class _Incremental(ABC):
-    buffer: bytearray
+    """A byte buffer fed as bytes arrive; ``status=True`` parses status packets (an error byte)."""
+
+    def __init__(self, status: bool = False) -> None:
+        self.buffer = bytearray()
+        self.status = status
 
     @abstractmethod
     def feed(self, data: bytes) -> list[Packet | Corrupt]:
@@ -142,10 +146,6 @@ class _Incremental(ABC):
 
 class Parser2(_Incremental):
     """Incremental Protocol 2.0 parser; ``status=True`` for status packets (an error byte)."""
-
-    def __init__(self, status: bool = False) -> None:
-        self.buffer = bytearray()
-        self.status = status
 
     def feed(self, data: bytes) -> list[Packet | Corrupt]:
         self.buffer += data
@@ -185,10 +185,6 @@ class Parser2(_Incremental):
 
 class Parser1(_Incremental):
     """Incremental Protocol 1.0 parser (instruction packets, or status packets)."""
-
-    def __init__(self, status: bool = False) -> None:
-        self.buffer = bytearray()
-        self.status = status
 
     def feed(self, data: bytes) -> list[Packet | Corrupt]:
         self.buffer += data

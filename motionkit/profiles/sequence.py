@@ -15,9 +15,9 @@ import numpy as np
 from motionkit.curve import FloatArray, PiecewisePolynomial, join
 from motionkit.errors import ProfileError
 from motionkit.limits import JointLimits
-from motionkit.profiles.motion import Motion, Playable, load_keyframe_motion, resolve_robot
+from motionkit.profiles.motion import Motion, Playable, resolve_robot
 from motionkit.profiles.robot import Robot
-from motionkit.profiles.schema import Section, read_toml
+from motionkit.profiles.schema import Section
 from motionkit.retime import transition
 
 SEQUENCE_MOTION_KEYS = ("name", "robot")
@@ -107,14 +107,3 @@ def load_sequence(path: Path, top: Section, stack: tuple[Path, ...]) -> Sequence
 
 def is_sequence(top: Section) -> bool:
     return bool(top.tables("sequence"))
-
-
-__all__ = [
-    "Part",
-    "SequenceMotion",
-    "is_sequence",
-    "load_keyframe_motion",
-    "load_sequence",
-    "read_toml",
-    "transition",
-]
