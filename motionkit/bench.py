@@ -211,7 +211,9 @@ def ceiling_s(servos: int, baud: int, read_size: int | None) -> float:
 
 
 def read_every_for(servos: int, baud: int, rate_hz: float, protocol: int) -> int:
-    """Read every k-th cycle, k as small as lets the writes and the reads fit 70 % of the periods."""
+    """Read every k-th cycle, k as small as keeps the bus busy at most 70 % of the time (a write
+    every cycle, a read every k-th): the rest is margin, so an answer that comes late (a busy
+    host, a slow servo) is caught up within a cycle or two instead of delaying every one after."""
     write = ceiling_s(servos, baud, None)
     read = ceiling_s(servos, baud, 8) - write if protocol == 2 else servos * 16 * 10 / baud
     budget = 0.7 / rate_hz

@@ -16,12 +16,19 @@ from typing import IO
 
 import numpy as np
 
-from motionkit.bus.base import BusError, BusState, ServoBus, describe_hardware_error
+from motionkit.bus.base import (
+    TORQUE_OFF_ERRORS,
+    BusError,
+    BusState,
+    PipelinedBus,
+    ServoBus,
+    describe_hardware_error,
+)
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError, MotionkitError
 from motionkit.limits import JointLimits, check_limits
 from motionkit.profiles.motion import Playable
-from motionkit.retime import transition
+from motionkit.retime import stop_ramp, transition
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule
 
 FLUSH_S = 0.1  # the telemetry log is flushed at least this often
@@ -77,7 +84,9 @@ class _Program:
         if t_s < self.lead_s:
             result: FloatArray = self.approach.evaluate([self.approach.start_s + t_s])[:, 0, :]
             return result
-        local = self.motion.start_s + min(t_s, self.end_s) - self.lead_s
+        # a loop goes on past its last round until the stop ramp takes over; a motion that is
+        # not a loop rests on its last pose
+        local = self.motion.start_s + t_s - self.lead_s
         if not self.motion.periodic:
             local = min(local, self.motion.end_s)
         state: FloatArray = self.motion.evaluate([local])[:, 0, :]
@@ -154,39 +163,71 @@ class _Telemetry:
             self.last_flush = time.monotonic()
 
 
-def _stop_curve(state: FloatArray, limits: JointLimits) -> PiecewisePolynomial:
-    """From (p, v, a) to rest, within the limits: coast to where braking at full deceleration
-    would stop, kept inside the position limits."""
-    p, v = state[0], state[1]
-    brake = np.abs(v) / limits.max_acceleration_rad_s2
-    target = np.clip(p + 0.5 * v * brake, limits.min_rad, limits.max_rad)
-    return transition(state, np.stack([target, np.zeros_like(p), np.zeros_like(p)]), limits)
+class _Session:
+    """One playback's changing state: where the goals are, how tracking goes, how it ends."""
 
+    def __init__(
+        self, program: _Program, limits: JointLimits, stop: StopRequest, tolerance_rad: float, window_s: float
+    ) -> None:
+        self.program, self.limits, self.stop = program, limits, stop
+        self.names = limits.names or ()
+        self.tolerance_rad, self.window_s = tolerance_rad, window_s
+        self.outcome, self.message = "completed", "the motion ran to its end"
+        self.state, self.last_t = program.state(0.0), 0.0  # the last goal sent: its p, v, a and time
+        self.ramp: PiecewisePolynomial | None = None  # the stop to rest, once one is under way
+        self.ramp_t0 = 0.0
+        joints = limits.joints
+        self.worst, self.errors_sq, self.reads = np.zeros(joints), np.zeros(joints), 0
+        self.over_since: float | None = None
+        self.limp: set[int] = set()  # servos torqued off after a hardware error
+        self.to_torque_off: list[int] = []
 
-def _check_reading(
-    reading: BusState,
-    error: FloatArray,
-    t_s: float,
-    over_since: float | None,
-    names: tuple[str, ...],
-    tolerance_rad: float,
-    window_s: float,
-) -> tuple[str | None, float | None]:
-    """A fault to stop for (or None), and since when tracking has been out of tolerance."""
-    faulted = [i for i, bits in enumerate(reading.hardware_errors) if bits]
-    if faulted:
-        j = faulted[0]
-        return f"joint {names[j]}: {describe_hardware_error(reading.hardware_errors[j])}", over_since
-    if not np.any(error > tolerance_rad):
-        return None, None
-    since = t_s if over_since is None else over_since
-    if t_s - since < window_s:
-        return None, since
-    j = int(np.argmax(error))
-    return (
-        f"joint {names[j]} lags its goal by {math.degrees(error[j]):.1f} deg for {t_s - since:.2f} s "
-        f"(tolerance {math.degrees(tolerance_rad):.0f} deg): blocked, overloaded or too slow for the motion"
-    ), since
+    def fault(self, message: str) -> None:
+        if self.outcome != "fault":  # the first fault is the one to report
+            self.outcome, self.message = "fault", message
+
+    def goal(self, t_s: float) -> tuple[FloatArray, bool]:
+        """The goal for time ``t_s`` and whether it is the last. A stop request, a fault, or a
+        loop that ends moving starts the ramp to rest, from the last goal's position, velocity
+        and acceleration; where no ramp fits the limits yet, the proven program goes on for
+        another cycle and the next one tries again."""
+        moving = np.abs(self.state[1:]).max() > 1e-9
+        if self.ramp is None and (
+            self.stop.requested or self.outcome == "fault" or (t_s >= self.program.end_s and moving)
+        ):
+            if self.stop.requested and self.outcome != "fault":
+                self.outcome, self.message = "stopped", self.stop.reason
+            self.ramp, self.ramp_t0 = stop_ramp(self.state, self.limits), self.last_t
+        if self.ramp is not None:
+            local = t_s - self.ramp_t0
+            self.state = self.ramp.evaluate([min(local, self.ramp.duration_s)])[:, 0, :]
+            return self.state[0], local >= self.ramp.duration_s
+        self.state = self.program.state(t_s)
+        return self.state[0], t_s >= self.program.end_s and np.abs(self.state[1:]).max() <= 1e-9
+
+    def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
+        """A reading taken after ``goal`` was sent: tracking error and hardware errors."""
+        error = np.abs(reading.positions_rad - goal)
+        self.worst, self.errors_sq = np.maximum(self.worst, error), self.errors_sq + error**2
+        self.reads += 1
+        for j, bits in enumerate(reading.hardware_errors):
+            if bits and j not in self.limp:
+                self.fault(f"joint {self.names[j]}: {describe_hardware_error(bits)}")
+                if bits & TORQUE_OFF_ERRORS:
+                    self.limp.add(j)
+                    self.to_torque_off.append(j)
+        if not np.any(error > self.tolerance_rad):
+            self.over_since = None
+            return
+        since = t_s if self.over_since is None else self.over_since
+        self.over_since = since
+        if t_s - since >= self.window_s and self.ramp is None:
+            j = int(np.argmax(error))
+            self.fault(
+                f"joint {self.names[j]} lags its goal by {math.degrees(error[j]):.1f} deg for {t_s - since:.2f} s "
+                f"(tolerance {math.degrees(self.tolerance_rad):.0f} deg): "
+                "blocked, overloaded or too slow for the motion"
+            )
 
 
 def play(
@@ -208,7 +249,12 @@ def play(
 ) -> PlayReport:
     """Play a curve (with ``limits``) or a loaded motion (its own limits) on an open ``bus``;
     see the module docstring. Raises PlayError when playback cannot start (nothing moves);
-    every later problem ends in a smooth stop and a report."""
+    every later problem ends in a smooth stop and a report.
+
+    On a :class:`~motionkit.bus.base.PipelinedBus` the state read is sent right after the goals
+    and its answer taken at the start of the next cycle, so tracking (and the telemetry's
+    measured position) lags by one cycle but the reply's wire time costs the loop nothing.
+    """
     if isinstance(curve, Playable):
         limits = limits or curve.limits
         curve = curve.curve()
@@ -222,6 +268,8 @@ def play(
         raise PlayError("forever needs a looping motion")
     if not (math.isfinite(speed) and speed > 0):
         raise PlayError(f"speed must be > 0, got {speed}")
+    if read_every < 0:
+        raise PlayError(f"read_every must be >= 0 (0: never read), got {read_every}")
     motion = curve.time_scaled(1.0 / speed) if speed != 1.0 else curve
     report = check_limits(motion, limits)
     if not report.ok:
@@ -241,71 +289,69 @@ def play(
         approach = transition(start, first, limits)
     except ValueError as err:
         raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
-    program = _Program(approach, motion, loops)
+    session = _Session(_Program(approach, motion, loops), limits, stop, tracking_tolerance_rad, tracking_window_s)
+    pipe = bus if isinstance(bus, PipelinedBus) else None
     bus.torque(True)
     watchdog = getattr(bus, "arm_watchdog", None)  # buses whose servos have one
     if watchdog is not None:
         watchdog(WATCHDOG_S)
     guard, telemetry = _Guard(limits), _Telemetry(log, names, log_header or [])
     schedule = Schedule(clock, rate_hz)
-    errors_sq, worst = np.zeros(limits.joints), np.zeros(limits.joints)
-    reads, over_since = 0, None
-    outcome, message, sent = "completed", "the motion ran to its end", 0
-    state, last_t = program.state(0.0), 0.0
-    stop_curve: PiecewisePolynomial | None = None
-    stop_t0 = 0.0
+    sent = 0
+    owed: tuple[int, float, float, FloatArray, float] | None = None  # a cycle whose reading is on its way
+
+    def read(collect: bool) -> BusState | None:
+        nonlocal read_every
+        try:
+            return pipe.collect_state() if collect and pipe is not None else bus.read_state()
+        except BusError as err:
+            read_every = 0  # keep sending the stop to the servos that still listen
+            session.fault(f"{err}; the rest of the chain was stopped smoothly")
+            return None
+
+    def settle(cycle: tuple[int, float, float, FloatArray, float], reading: BusState | None) -> None:
+        k, scheduled, sent_s, goal, t = cycle
+        if reading is not None:
+            session.take(reading, goal, t)
+        telemetry.row(k, scheduled, sent_s, goal, None if reading is None else reading.positions_rad)
+
     try:
         while True:
             k, deadline = schedule.next()
             t = k / rate_hz
-            ended = stop_curve is None and t >= program.end_s and np.abs(state[1:]).max() > 1e-9
-            if stop_curve is None and (stop.requested or outcome == "fault" or ended):
-                if stop.requested and outcome != "fault":
-                    outcome, message = "stopped", stop.reason
-                # a stop request, a fault, or a loop that ends moving: decelerate to rest
-                stop_curve, stop_t0 = _stop_curve(state, limits), last_t  # from the last goal's state
-            if stop_curve is not None:
-                local = min(t - stop_t0, stop_curve.duration_s)
-                state = stop_curve.evaluate([local])[:, 0, :]
-                done = t - stop_t0 >= stop_curve.duration_s
-            else:
-                state = program.state(t)
-                done = t >= program.end_s
-            goal = state[0]
+            if owed is not None:  # the answer to last cycle's read, before anything else is sent
+                settle(owed, read(collect=True))
+                owed = None
+            if session.to_torque_off:
+                bus.torque(False, session.to_torque_off)
+                session.to_torque_off = []
+            goal, done = session.goal(t)
             problem = guard.check(t, goal)
             if problem is not None:
-                outcome, message = "fault", f"runtime guard: {problem}; it was not sent"
+                session.fault(f"runtime guard: {problem}; it was not sent")
                 break  # the last goal sent was within the limits; the servos hold it
             bus.write_goals(goal)
-            sent, last_t = sent + 1, t
-            measured = None
+            sent, session.last_t = sent + 1, t
+            cycle = (k, deadline - schedule.t0, clock.now() - schedule.t0, goal, t)
             if read_every and k % read_every == 0:
-                try:
-                    reading: BusState = bus.read_state()
-                except BusError as err:
-                    read_every = 0  # keep sending the stop to the servos that still listen
-                    if outcome != "fault":
-                        outcome, message = "fault", f"{err}; the rest of the chain was stopped smoothly"
-                    reading = None  # type: ignore[assignment]
-                if reading is not None:
-                    measured = reading.positions_rad
-                    error = np.abs(measured - goal)
-                    worst, errors_sq, reads = np.maximum(worst, error), errors_sq + error**2, reads + 1
-                    fault = _check_reading(
-                        reading, error, t, over_since, names, tracking_tolerance_rad, tracking_window_s
-                    )
-                    over_since = fault[1]
-                    if fault[0] and outcome != "fault" and stop_curve is None:
-                        outcome, message = "fault", fault[0]
-            telemetry.row(k, deadline - schedule.t0, clock.now() - schedule.t0, goal, measured)
+                if pipe is not None:
+                    pipe.request_state()
+                    owed = cycle
+                else:
+                    settle(cycle, read(collect=False))
+            else:
+                settle(cycle, None)
             if progress is not None:  # time into the motion itself (0 during the approach)
-                progress(max(0.0, t - program.lead_s), schedule.stats, float(np.degrees(worst.max())))
+                progress(max(0.0, t - session.program.lead_s), schedule.stats, float(np.degrees(session.worst.max())))
             if done:
                 break
+        if owed is not None:
+            settle(owed, read(collect=True))
     except BusError as err:
-        outcome, message = "fault", f"{err}; the servos hold their last goal"
+        session.fault(f"{err}; the servos hold their last goal")
     finally:
         telemetry.flush()
+    message = session.message
     if watchdog is not None:
         try:
             watchdog(None)
@@ -320,9 +366,9 @@ def play(
     # already reported, or the chain is gone: nothing more to do
     with contextlib.suppress(BusError):
         bus.read_state()
-    rms = np.sqrt(errors_sq / max(reads, 1))
+    rms = np.sqrt(session.errors_sq / max(session.reads, 1))
     duration = clock.now() - schedule.t0
-    return PlayReport(outcome, message, schedule.stats, duration, sent, names, worst, rms)
+    return PlayReport(session.outcome, message, schedule.stats, duration, sent, names, session.worst, rms)
 
 
 __all__ = ["LimitError", "PlayError", "PlayReport", "StopRequest", "play"]

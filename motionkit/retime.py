@@ -242,6 +242,84 @@ def transition(
     return quintic(passes)
 
 
+# ------------------------------------------------------------------------------------- stops
+# Stop durations tried, shortest first: 4 % apart, from 2 ms to a minute.
+_STOP_GRID_S = np.geomspace(2e-3, _LONGEST_TRANSITION_S, 260)
+
+
+def _quartic_stop_extremes(
+    p0: FloatArray, v0: FloatArray, a0: FloatArray, duration: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Exact extremes over the whole stop, per duration and joint (arrays broadcast together):
+    lowest and highest position, largest |velocity|, |acceleration| and |jerk|."""
+    T = duration
+    aT = a0 * T
+    k = 2.0 * v0 + aT
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # where the velocity (1-s)^2 (v0 + k s) turns, where the acceleration is 0, where the
+        # jerk is 0; a root outside (0, 1) is replaced by s = 0, an end counted anyway
+        s_x, s_v, s_a = -v0 / k, aT / (3.0 * k), (aT + 3.0 * k) / (6.0 * k)
+        s_x, s_v, s_a = (np.where((s > 0.0) & (s < 1.0), s, 0.0) for s in (s_x, s_v, s_a))
+    s2 = s_x * s_x
+    turn = p0 + T * (v0 * (s_x - s2 * s_x + 0.5 * s2 * s2) + aT * (0.5 * s2 - (2.0 / 3.0) * s2 * s_x + 0.25 * s2 * s2))
+    end = p0 + T * (0.5 * v0 + aT / 12.0)
+    lowest = np.minimum(np.minimum(p0, end), turn)
+    highest = np.maximum(np.maximum(p0, end), turn)
+    rest = 1.0 - s_v
+    velocity = np.maximum(np.abs(v0), np.abs(rest * rest * (v0 + k * s_v)))
+    acceleration = np.maximum(np.abs(a0), np.abs((1.0 - s_a) * (aT - 3.0 * k * s_a) / T))
+    jerk = np.maximum(np.abs(aT + 3.0 * k), np.abs(3.0 * k - aT)) / (T * T)
+    return lowest, highest, velocity, acceleration, jerk
+
+
+def _shifted(coeffs: FloatArray, origins: FloatArray) -> FloatArray:
+    """Power-basis coefficients (order + 1, joints) re-expanded about each of ``origins``:
+    (order + 1, origins, joints)."""
+    order = coeffs.shape[0]
+    k, m = np.arange(order)[:, None], np.arange(order)[None, :]
+    binomial = np.array([[math.comb(b, a) if b >= a else 0 for b in range(order)] for a in range(order)], float)
+    powers = np.where((m >= k)[..., None], origins ** np.maximum(m - k, 0)[..., None], 0.0)  # (k, m, origins)
+    shifted: FloatArray = np.einsum("km,kms,mj->ksj", binomial, powers, coeffs)
+    return shifted
+
+
+def stop_ramp(state: FloatArray, limits: JointLimits) -> PiecewisePolynomial | None:
+    """From ``state`` ((3, joints): p, v, a) to rest within the limits, or None where no such
+    ramp is found; cheap enough for a real-time loop (under a millisecond for 18 joints, where a
+    search over durations with the general limit check takes tens).
+
+    Each joint follows the quartic whose velocity is ``(1-s)^2 (v0 + (2 v0 + a0 T) s)`` with
+    ``s = t / T``: it starts with the state's velocity and acceleration and ends at rest with
+    zero acceleration, ``T (v0 / 2 + a0 T / 12)`` further on (coasting at ``a0 = 0``, it brakes
+    at most at ``1.5 v0 / T``). Its ``T`` is the shortest on a 4 % grid whose exact extremes
+    (closed form, no sampling) keep that joint's limits; a joint that is at rest holds until the
+    last one is. None comes back for a state this family cannot stop in time: one accelerating
+    hard at nearly full speed, or one moving fast close to a position limit. A proven curve
+    soon leaves such states, so the player follows the curve and asks again a cycle later.
+    """
+    p0, v0, a0 = (np.asarray(row, dtype=np.float64) for row in state)
+    lowest, highest, velocity, acceleration, jerk = _quartic_stop_extremes(p0, v0, a0, _STOP_GRID_S[:, None])
+    margin = 1.0 - _MARGIN
+    fits = (
+        (lowest >= limits.min_rad)
+        & (highest <= limits.max_rad)
+        & (velocity <= limits.max_velocity_rad_s * margin)
+        & (acceleration <= limits.max_acceleration_rad_s2 * margin)
+    )
+    if limits.max_jerk_rad_s3 is not None:
+        fits &= jerk <= limits.max_jerk_rad_s3 * margin
+    if not fits.any(axis=0).all():
+        return None
+    T = _STOP_GRID_S[np.argmax(fits, axis=0)]  # each joint's first fit
+    quartic = np.stack([p0, v0, 0.5 * a0, -(v0 / T**2 + 2.0 * a0 / (3.0 * T)), v0 / (2.0 * T**3) + a0 / (4.0 * T**2)])
+    rest = np.zeros_like(quartic)
+    rest[0] = p0 + T * (0.5 * v0 + a0 * T / 12.0)
+    breaks = np.concatenate([[0.0], np.unique(T)])
+    moving = T[None, :] > breaks[:-1, None]  # (segments, joints): still on its quartic
+    coeffs = np.where(moving[None], _shifted(quartic, breaks[:-1]), rest[:, None, :])
+    return PiecewisePolynomial(breaks, coeffs)
+
+
 # --------------------------------------------------------------------------------- arc length
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 

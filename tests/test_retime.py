@@ -119,3 +119,106 @@ def test_by_arc_length_of_a_pan_tilt_scan() -> None:
     arc = curve.by_arc_length(0.5, knots_per_segment=32)
     speeds = np.linalg.norm(arc(np.linspace(arc.start_s, arc.end_s, 5000), 1), axis=1)
     assert np.abs(speeds - 0.5).max() < 0.5 * 1e-3
+
+
+# ------------------------------------------------------------------------------------ stops
+def _states(limits: mk.JointLimits, seed: int, count: int) -> np.ndarray:
+    """Random (p, v, a) states inside the limits, some at full velocity or acceleration."""
+    rng = np.random.default_rng(seed)
+    joints = limits.joints
+    p = rng.uniform(limits.min_rad, limits.max_rad, (count, joints))
+    v = rng.uniform(-1, 1, (count, joints)) * limits.max_velocity_rad_s
+    a = rng.uniform(-1, 1, (count, joints)) * limits.max_acceleration_rad_s2
+    v[::4] = np.sign(v[::4]) * limits.max_velocity_rad_s * 0.999  # at full speed, decelerating
+    a[::4] = -np.sign(v[::4]) * limits.max_acceleration_rad_s2 * rng.uniform(0, 1, (len(v[::4]), joints))
+    a[1::4] = 0.0
+    return np.stack([p, v, a], axis=1)
+
+
+def _check_stop(ramp: mk.PiecewisePolynomial, state: np.ndarray, limits: mk.JointLimits) -> None:
+    report = mk.check_limits(ramp, limits)
+    assert report.ok, report.violations[0]
+    start, end = ramp.evaluate([ramp.start_s, ramp.end_s]).transpose(1, 0, 2)
+    np.testing.assert_allclose(start, state, atol=1e-9)  # C2: position, velocity, acceleration
+    np.testing.assert_allclose(end[1:], 0.0, atol=1e-9)  # at rest, no acceleration left
+    # no stop is shorter than braking at full deceleration from the state's speed
+    assert ramp.duration_s >= np.max(np.abs(state[1]) / limits.max_acceleration_rad_s2) - 1e-12
+
+
+STOP_LIMITS = mk.JointLimits(
+    min_rad=np.full(6, -2.0),
+    max_rad=np.full(6, 2.5),
+    max_velocity_rad_s=np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+    max_acceleration_rad_s2=np.array([5.0, 10.0, 20.0, 40.0, 40.0, 80.0]),
+)
+
+
+@pytest.mark.parametrize("jerk", [False, True])
+def test_stop_ramp_from_any_state_it_takes_is_within_the_limits(jerk: bool) -> None:
+    from motionkit.retime import stop_ramp
+
+    limits = mk.JointLimits(
+        STOP_LIMITS.min_rad,
+        STOP_LIMITS.max_rad,
+        STOP_LIMITS.max_velocity_rad_s,
+        STOP_LIMITS.max_acceleration_rad_s2,
+        max_jerk_rad_s3=np.full(6, 2000.0) if jerk else None,
+    )
+    taken = 0
+    for state in _states(limits, seed=int(jerk), count=300):
+        ramp = stop_ramp(state, limits)
+        if ramp is not None:  # None: not stoppable in this family (too fast, too near a limit)
+            _check_stop(ramp, state, limits)
+            taken += 1
+    assert taken > 150  # and it is not None for everything
+
+
+def test_stop_ramp_stops_every_coasting_state_with_room_to_brake() -> None:
+    """Coasting (a = 0), the quartic brakes at most at 1.5 v / T and goes 0.75 v^2 / a_max at that
+    limit: every state with that much room (plus the grid's 4 %) before its position limit stops."""
+    from motionkit.retime import stop_ramp
+
+    limits = STOP_LIMITS
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        v = rng.uniform(-1, 1, 6) * limits.max_velocity_rad_s
+        room = 0.75 * v**2 / limits.max_acceleration_rad_s2 * 1.05
+        p = np.where(v > 0, rng.uniform(limits.min_rad, limits.max_rad - room), 0.0)
+        p = np.where(v <= 0, rng.uniform(limits.min_rad + room, limits.max_rad), p)
+        state = np.stack([p, v, np.zeros(6)])
+        ramp = stop_ramp(state, limits)
+        assert ramp is not None, state
+        _check_stop(ramp, state, limits)
+
+
+def test_stop_ramp_from_every_state_of_the_shipped_motions() -> None:
+    from motionkit.retime import stop_ramp
+
+    for name in [
+        "hexapod/tripod",
+        "hexapod/ripple",
+        "hexapod/walk",
+        "quadruped/trot",
+        "quadruped/walk",
+        "pan-tilt/scan",
+        "arm/pick-and-place",
+        "bioloid/001-bow-retimed",
+    ]:
+        motion = mk.load_motion(f"profiles/{name}.toml")
+        curve = motion.curve()
+        states = curve.evaluate(np.linspace(curve.start_s, curve.end_s, 120))
+        for i in range(states.shape[1]):
+            ramp = stop_ramp(states[:, i, :], motion.limits)
+            assert ramp is not None, (name, i)
+            _check_stop(ramp, states[:, i, :], motion.limits)
+
+
+def test_stop_ramp_at_rest_stays_put() -> None:
+    from motionkit.retime import stop_ramp
+
+    limits = limits_for(3)
+    state = np.stack([np.array([0.1, -0.2, 0.3]), np.zeros(3), np.zeros(3)])
+    ramp = stop_ramp(state, limits)
+    assert ramp is not None
+    samples = ramp(np.linspace(ramp.start_s, ramp.end_s, 11))
+    np.testing.assert_allclose(samples, np.broadcast_to(state[0], samples.shape), atol=1e-12)

@@ -10,6 +10,7 @@ Radians at the interface, ticks only inside. A bus is a context manager::
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -46,6 +47,12 @@ HARDWARE_ERRORS = {
     4: ("electrical shock error", "check the wiring and the supply; the circuit saw a shock"),
     5: ("overload error", "the load exceeds the servo's torque: lighten it or lower the acceleration"),
 }
+
+
+# Errors after which a servo drops its torque by itself: the X series' Shutdown register defaults
+# to 52 (overheating, electrical shock, overload; e-manual), and with a failed encoder there is no
+# position to hold. The player torques such a servo off, so it stays limp until it is rebooted.
+TORQUE_OFF_ERRORS = 0x04 | 0x08 | 0x10 | 0x20
 
 
 def describe_hardware_error(bits: int) -> str:
@@ -92,8 +99,8 @@ class ServoBus(Protocol):
         """Ask every configured joint's servo who it is."""
         ...
 
-    def torque(self, enabled: bool) -> None:
-        """Torque on (holding goals) or off (limp) for every joint."""
+    def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
+        """Torque on (holding goals) or off (limp), for every joint or for those indices."""
         ...
 
     def write_goals(self, positions_rad: FloatArray) -> None:
@@ -102,4 +109,22 @@ class ServoBus(Protocol):
 
     def read_state(self) -> BusState:
         """Present position, velocity and hardware error status of every joint."""
+        ...
+
+
+@runtime_checkable
+class PipelinedBus(ServoBus, Protocol):
+    """A bus whose state read can be split: ask now, take the answer later.
+
+    The player asks right after it sends a cycle's goals and takes the answer at the start of
+    the next cycle, so the reply's wire time passes while the host sleeps. Between the two, the
+    bus carries nothing else: any other call first takes (and drops) the pending answer.
+    """
+
+    def request_state(self) -> None:
+        """Send the state read; its answer is taken by :meth:`collect_state`."""
+        ...
+
+    def collect_state(self) -> BusState:
+        """The answer to the last :meth:`request_state` (retrying as ``read_state`` does)."""
         ...

@@ -4,12 +4,17 @@ Protocol 2.0 (X series) and 1.0 (AX series). Goals go out in one Sync Write (Bul
 the models' goal fields differ); state comes back by Fast Sync Read, else Sync Read, else one
 read per servo (the AX series has no sync read). SDK result codes become our exceptions in one
 place, :meth:`DynamixelBus._check`, with the servo id, the instruction and the attempt count.
+The state read also comes split in two (:class:`~motionkit.bus.base.PipelinedBus`), so a player
+can send it and take its answer a cycle later.
 """
 
 from __future__ import annotations
 
 import fcntl
 import os
+import select
+import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +75,8 @@ class DynamixelBus:
         self._low = np.array([j.min_rad for j in joints]) - 1e-9
         self._high = np.array([j.max_rad for j in joints]) + 1e-9
         self._ids = [j.id for j in joints]
+        self._pending = False  # a state read is on the wire, its answer not yet taken
+        self._requested = False  # request_state was called, collect_state not yet
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
@@ -181,6 +188,7 @@ class DynamixelBus:
             )
 
     def _retry(self, servo_id: int | None, instruction: str, call: Any) -> Any:
+        self._drain()
         for attempt in range(1, self.retries + 1):
             value, result, error = call()
             if result == 0 or attempt == self.retries:
@@ -224,8 +232,9 @@ class DynamixelBus:
         value = 0 if seconds is None else max(1, min(127, round(seconds / 0.020)))
         self._sync_write("Bus Watchdog", [value] * len(joints))
 
-    def torque(self, enabled: bool) -> None:
-        self._sync_write("Torque Enable", [1 if enabled else 0] * len(self.robot.joints))
+    def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
+        which = range(len(self.robot.joints)) if joints is None else joints
+        self._sync_write("Torque Enable", [1 if enabled else 0] * len(which), list(which))
 
     def write_goals(self, positions_rad: FloatArray) -> None:
         goals = np.asarray(positions_rad, dtype=np.float64)
@@ -239,30 +248,66 @@ class DynamixelBus:
         ticks = np.rint(self._zero + (self._offset + self._direction * goals) / self._rad_per_tick).astype(np.int64)
         self._sync_write("Goal Position", ticks.tolist())
 
-    def _sync_write(self, name: str, values: list[int]) -> None:
+    def _sync_write(self, name: str, values: list[int], which: list[int] | None = None) -> None:
+        """One value per joint (or per joint index in ``which``) to the register ``name``."""
         from dynamixel_sdk import GroupBulkWrite
 
-        fields = {j.model.control_table[name] for j in self.robot.joints}
+        self._drain()
+        joints = self.robot.joints if which is None else [self.robot.joints[i] for i in which]
+        fields = {j.model.control_table[name] for j in joints}
         if len(fields) == 1:
             address, size = next(iter(fields))
             params: list[int] = []
-            for servo_id, value in zip(self._ids, values, strict=True):
+            for servo_id, value in zip([j.id for j in joints], values, strict=True):
                 params.append(servo_id)
                 params += (value % (1 << (8 * size))).to_bytes(size, "little")
             result = self.handler.syncWriteTxOnly(self.port, address, size, params, len(params))
             self._check(result, 0, None, f"sync write {name}", 1)
             return
         group = GroupBulkWrite(self.port, self.handler)  # the models' fields differ
-        for joint, value in zip(self.robot.joints, values, strict=True):
+        for joint, value in zip(joints, values, strict=True):
             address, size = joint.model.control_table[name]
             group.addParam(joint.id, address, size, (value % (1 << (8 * size))).to_bytes(size, "little"))
         result = group.txPacket()
         self._check(result, 0, None, f"sync write {name}", 1)
 
     def read_state(self) -> BusState:
-        import time
-
+        self._drain()
         raw = self._read_x_state() if self.protocol == 2 else [self._read_ax_state(j) for j in self.robot.joints]
+        return self._state(raw)
+
+    # ------------------------------------------------------------ the PipelinedBus side
+    def request_state(self) -> None:
+        """Send the state read (Protocol 2.0); :meth:`collect_state` takes the answer. Protocol
+        1.0 reads servo by servo, so there the whole read happens at the collect."""
+        self._drain()
+        if self.protocol == 2:
+            result = self.handler.syncReadTx(self.port, 128, 8, self._ids, len(self._ids), self.fast_read)
+            self._pending = result == 0  # not sent: the collect reads afresh
+        self._requested = True
+
+    def collect_state(self) -> BusState:
+        if not self._requested:
+            raise BusError("collect_state without request_state")
+        self._requested = False
+        if self._pending:
+            self._pending = False
+            # the reply had the time since the request; give it a fresh timeout from now
+            self.port.setPacketTimeout((11 + 8) * len(self._ids))
+            fields, _ = self._x_receive()
+            if fields is not None:
+                return self._state(fields)
+        return self.read_state()  # lost or garbled: the ordinary read, with its retries
+
+    def _drain(self) -> None:
+        """Take (and drop) an answer still owed, so nothing else is sent over it."""
+        if self._pending:
+            self._pending = False
+            self.port.setPacketTimeout((11 + 8) * len(self._ids))
+            self._x_receive()
+
+    # ------------------------------------------------------------------------ state reads
+    def _state(self, raw: list[tuple[int, float, bool]]) -> BusState:
         ticks = np.array([r[0] for r in raw], dtype=np.float64)
         positions = self._direction * ((ticks - self._zero) * self._rad_per_tick - self._offset)
         velocities = self._direction * np.array([r[1] for r in raw])
@@ -276,34 +321,53 @@ class DynamixelBus:
         """Present Velocity and Present Position (128..135) of every servo in one transaction."""
         from dynamixel_sdk import COMM_SUCCESS
 
-        address, length = 128, 8
-        ids = [j.id for j in self.robot.joints]
         for attempt in range(1, self.retries + 1):
-            result = self.handler.syncReadTx(self.port, address, length, ids, len(ids), self.fast_read)
-            if result != COMM_SUCCESS:
-                if attempt == self.retries:
-                    self._check(result, 0, None, "sync read", attempt)
-                continue
-            if self.fast_read:
-                data, result, _ = self.handler.fastSyncReadRx(self.port, BROADCAST, (length + 4) * len(ids))
-                if result == COMM_SUCCESS and len(data) == (length + 4) * len(ids):
-                    blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
-                    if [b[1] for b in blocks] == ids:
-                        return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks]
-                    result = -3002
-            else:
-                out, failed = [], 0
-                for servo_id in ids:
-                    data, result, error = self.handler.readRx(self.port, servo_id, length)
-                    if result != COMM_SUCCESS:
-                        failed = servo_id
-                        break
-                    out.append(self._x_fields(bytes(data), error))
-                if not failed:
-                    return out
+            result = self.handler.syncReadTx(self.port, 128, 8, self._ids, len(self._ids), self.fast_read)
+            if result == COMM_SUCCESS:
+                fields, result = self._x_receive()
+                if fields is not None:
+                    return fields
             if attempt == self.retries:
                 self._check(result, 0, None, "fast sync read" if self.fast_read else "sync read", attempt)
         raise AssertionError("unreachable")
+
+    def _x_receive(self) -> tuple[list[tuple[int, float, bool]] | None, int]:
+        """The answer to a state read just sent: each servo's fields, or None and the SDK's result."""
+        from dynamixel_sdk import COMM_SUCCESS
+
+        length, ids = 8, self._ids
+        self._await_reply((8 + (length + 4) * len(ids)) if self.fast_read else (11 + length) * len(ids))
+        if self.fast_read:
+            data, result, _ = self.handler.fastSyncReadRx(self.port, BROADCAST, (length + 4) * len(ids))
+            if result != COMM_SUCCESS:
+                return None, result
+            blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
+            if len(data) != (length + 4) * len(ids) or [b[1] for b in blocks] != ids:
+                return None, -3002  # COMM_RX_CORRUPT: not the answer asked for
+            return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result
+        out = []
+        for servo_id in ids:
+            data, result, error = self.handler.readRx(self.port, servo_id, length)
+            if result != COMM_SUCCESS:
+                return None, result
+            out.append(self._x_fields(bytes(data), error))
+        return out, COMM_SUCCESS
+
+    def _await_reply(self, size: int) -> None:
+        """Sleep until ``size`` bytes of answer are in (or the SDK's timeout is up). The SDK's own
+        receive polls in a busy loop, which on a small machine takes the CPU from whoever is
+        answering (the emulator); after this it finds the answer complete."""
+        ser = getattr(self.port, "ser", None)
+        if ser is None:
+            return  # a port with no file behind it (the benchmark's in-memory port)
+        while (waiting := ser.in_waiting) < size:
+            left_ms = self.port.packet_timeout - self.port.getTimeSinceStart()
+            if left_ms <= 0:
+                return
+            if waiting == 0:
+                select.select([ser.fileno()], [], [], left_ms / 1e3)
+            else:  # part of it is in: the rest takes its wire time
+                time.sleep(min(left_ms, (size - waiting) * self.port.tx_time_per_byte) / 1e3)
 
     @staticmethod
     def _x_fields(data: bytes, error: int) -> tuple[int, float, bool]:

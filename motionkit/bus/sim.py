@@ -7,7 +7,7 @@ simulates as fast as the CPU allows.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -59,11 +59,12 @@ class SimBus:
         self._ready()
         return tuple(ServoInfo(j.id, j.model.name, j.model.model_number or 0, FIRMWARE) for j in self.robot.joints)
 
-    def torque(self, enabled: bool) -> None:
+    def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
         self._ready()
-        self.physics.torque_on[:] = enabled
+        which = slice(None) if joints is None else list(joints)
+        self.physics.torque_on[which] = enabled
         if enabled:  # hold where the servo is, as a real one does when torque comes on
-            self.physics.goal = self.physics.position.copy()
+            self.physics.goal[which] = self.physics.position[which]
 
     def write_goals(self, positions_rad: FloatArray) -> None:
         self._ready()
