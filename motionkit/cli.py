@@ -529,6 +529,9 @@ def emulate(
     drop: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies to drop.")] = 0.0,
     corrupt: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies whose CRC to corrupt.")] = 0.0,
     silence: Annotated[list[int] | None, typer.Option(help="A servo id that never answers (repeatable).")] = None,
+    faults_from: Annotated[
+        float, typer.Option(min=0.0, help="Seconds after the start when --drop, --corrupt and --silence begin.")
+    ] = 0.0,
     hardware_error: Annotated[
         list[str] | None, typer.Option(help="ID:BITS@SECONDS: raise a hardware error then (repeatable).")
     ] = None,
@@ -559,7 +562,12 @@ def emulate(
         if start is None or len(start) != len(loaded.joints):
             _bad_input(f"--start-deg needs {len(loaded.joints)} angles, one per joint")
     faults = Faults(
-        drop, corrupt, frozenset(silence or ()), tuple(_hardware_error(h) for h in hardware_error or ()), seed
+        drop,
+        corrupt,
+        frozenset(silence or ()),
+        tuple(_hardware_error(h) for h in hardware_error or ()),
+        seed,
+        faults_from,
     )
     typer.echo(
         f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True

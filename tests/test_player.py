@@ -304,3 +304,66 @@ def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: P
     goals = [i for i, (address, _) in enumerate(order) if address == 116]
     armed, cleared = (i for i, (address, _) in enumerate(order) if address == 98)
     assert armed < goals[0] and goals[-1] < cleared
+
+
+# -------------------------------------------------------- faults injected during playback
+def play_with_faults(tmp_path: Path, *faults: str) -> tuple[mk.PlayReport, Path, Path]:
+    """The tripod, forever, on an emulated chain whose faults start 2 s in (about two strides
+    into the gait); bounded by a stop request 8 s into the motion should no fault come."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    motion = mk.load_motion(TRIPOD)
+    stop = StopRequest()
+
+    def progress(t: float, stats: object, worst: float) -> None:
+        if t > 8.0:
+            stop("no fault came")
+
+    with (
+        Emulator(motion.robot.path, trace=trace, extra=list(faults)) as emu,
+        DynamixelBus(motion.robot, emu.port) as bus,
+        log.open("w", encoding="utf-8") as out,
+    ):
+        report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
+    return report, trace, log
+
+
+def goals_in(trace: Path) -> list[dict[str, int]]:
+    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    return [r["values"] for r in records if r.get("instruction") == "sync_write" and r.get("address") == 116]
+
+
+def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path) -> None:
+    report, trace, log = play_with_faults(tmp_path, "--drop", "1.0", "--faults-from", "2.0")
+    assert report.outcome == "fault", report.message
+    assert "fast sync read failed after 3 attempt(s)" in report.message
+    assert "the rest of the chain was stopped smoothly" in report.message
+    assert quantised_limits_hold(trace, log) > 100  # the stop that followed kept every limit
+
+
+def test_a_servo_silenced_mid_gait_is_named_and_the_rest_stop_smoothly(tmp_path: Path) -> None:
+    report, trace, log = play_with_faults(tmp_path, "--silence", "7", "--faults-from", "2.0")
+    assert report.outcome == "fault", report.message
+    joint = mk.load_motion(TRIPOD).robot.joints[6]
+    assert joint.id == 7
+    assert f"id 7 (joint {joint.name}): no answer to the fast sync read after 3 attempt(s)" in report.message
+    assert quantised_limits_hold(trace, log) > 100
+
+
+def test_an_overload_mid_gait_torques_that_servo_off_and_stops_the_others_smoothly(tmp_path: Path) -> None:
+    report, trace, log = play_with_faults(tmp_path, "--hardware-error", "5:0x20@2.0")
+    joint = mk.load_motion(TRIPOD).robot.joints[4]
+    assert joint.id == 5
+    assert report.outcome == "fault", report.message
+    assert report.message.startswith(f"joint {joint.name}: overload error")
+    assert "lighten it or lower the acceleration" in report.message
+    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
+    torque = [r["values"] for r in records if r.get("instruction") == "sync_write" and r.get("address") == 64]
+    assert torque[0] == {str(j.id): 1 for j in mk.load_motion(TRIPOD).robot.joints}  # on at the start
+    assert {"5": 0} in torque[1:]  # then that servo alone, off
+    assert quantised_limits_hold(trace, log) > 100
+    # the stop ends at rest: the last two goals are at most a tick apart
+    before, last = goals_in(trace)[-2:]
+    assert all(abs(before[i] - last[i]) <= 1 for i in last)

@@ -77,6 +77,7 @@ class DynamixelBus:
         self._ids = [j.id for j in joints]
         self._pending = False  # a state read is on the wire, its answer not yet taken
         self._requested = False  # request_state was called, collect_state not yet
+        self._silent: list[int] = []  # ids missing from the last state read's answer
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
@@ -328,27 +329,46 @@ class DynamixelBus:
                 if fields is not None:
                     return fields
             if attempt == self.retries:
-                self._check(result, 0, None, "fast sync read" if self.fast_read else "sync read", attempt)
+                instruction = "fast sync read" if self.fast_read else "sync read"
+                if self._silent:  # the others answered: name the one that did not
+                    servo_id = self._silent[0]
+                    joint = self.robot.joints[self._ids.index(servo_id)].name
+                    raise CommError(
+                        f"id {servo_id} (joint {joint}): no answer to the {instruction} after {attempt} attempt(s), "
+                        "while the others answered; check its cable and power, then `motionkit scan`",
+                        servo_id,
+                        instruction,
+                        attempt,
+                    )
+                self._check(result, 0, None, instruction, attempt)
         raise AssertionError("unreachable")
 
     def _x_receive(self) -> tuple[list[tuple[int, float, bool]] | None, int]:
-        """The answer to a state read just sent: each servo's fields, or None and the SDK's result."""
+        """The answer to a state read just sent: each servo's fields, or None and the SDK's result
+        (``_silent`` then lists the ids missing from an answer that came)."""
         from dynamixel_sdk import COMM_SUCCESS
 
         length, ids = 8, self._ids
+        self._silent = []
         self._await_reply((8 + (length + 4) * len(ids)) if self.fast_read else (11 + length) * len(ids))
         if self.fast_read:
             data, result, _ = self.handler.fastSyncReadRx(self.port, BROADCAST, (length + 4) * len(ids))
+            if result == COMM_SUCCESS and len(data) < (length + 4) * len(ids):
+                # a short answer: each servo's block carries its id, so the missing ones are known
+                heard = {data[k + 1] for k in range(0, len(data) - length - 3, length + 4)}
+                self._silent = [i for i in ids if i not in heard]
+                return None, -3002  # COMM_RX_CORRUPT
             if result != COMM_SUCCESS:
                 return None, result
             blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
-            if len(data) != (length + 4) * len(ids) or [b[1] for b in blocks] != ids:
-                return None, -3002  # COMM_RX_CORRUPT: not the answer asked for
+            if [b[1] for b in blocks] != ids:
+                return None, -3002  # not the answer asked for
             return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result
-        out = []
+        out: list[tuple[int, float, bool]] = []
         for servo_id in ids:
             data, result, error = self.handler.readRx(self.port, servo_id, length)
             if result != COMM_SUCCESS:
+                self._silent = [servo_id] if out else []
                 return None, result
             out.append(self._x_fields(bytes(data), error))
         return out, COMM_SUCCESS

@@ -26,13 +26,15 @@ AX_SPEED_UNIT = 0.111 * RPM  # rad/s per unit of Present Speed (e-manual, AX-12A
 
 @dataclass
 class Faults:
-    """Faults to inject. ``hardware_errors``: (servo id, error bits, time s) to raise."""
+    """Faults to inject. Dropped and corrupted replies and silent ids act from ``from_s`` (the
+    emulator's time) on; ``hardware_errors`` are (servo id, error bits, time s) to raise."""
 
     drop_fraction: float = 0.0
     corrupt_fraction: float = 0.0
     silent_ids: frozenset[int] = frozenset()
     hardware_errors: tuple[tuple[int, int, float], ...] = ()
     seed: int = 0
+    from_s: float = 0.0
     rng: random.Random = field(init=False)
 
     def __post_init__(self) -> None:
@@ -67,6 +69,7 @@ class ServoChain:
         self.last_heard = np.zeros(len(joints))
         self.watchdog_tripped = np.zeros(len(joints), dtype=bool)
         self.raised: set[tuple[int, int, float]] = set()
+        self.faulty = self.faults.from_s <= 0.0  # whether the timed faults act yet
         self.goal_name = "Goal Position"
         self.levels = [regs.get("Status Return Level") for regs in self.registers]
         self.published = False
@@ -153,6 +156,7 @@ class ServoChain:
         """
         self._faults_due(t_s)
         self._watchdogs(t_s)
+        self.faulty = t_s >= self.faults.from_s
         if isinstance(packet, wire.Corrupt):
             if packet.servo_id in self.index and self._speaks(packet.servo_id, wire.WRITE):
                 return [self._status(packet.servo_id, error=CRC_ERROR if self.protocol == 2 else P1_CHECKSUM_BIT)]
@@ -199,7 +203,7 @@ class ServoChain:
 
     def _speaks(self, servo_id: int, instruction: int) -> bool:
         """Status Return Level: 0 answers only ping, 1 ping and read, 2 everything."""
-        if servo_id in self.faults.silent_ids:
+        if self.faulty and servo_id in self.faults.silent_ids:
             return False
         level = self.levels[self.index[servo_id]]
         if instruction == wire.PING:
@@ -213,10 +217,11 @@ class ServoChain:
         for reply in replies:
             if not self._speaks(reply.servo_id, instruction):
                 continue
-            if self.faults.drop_fraction and self.faults.rng.random() < self.faults.drop_fraction:
+            if self.faulty and self.faults.drop_fraction and self.faults.rng.random() < self.faults.drop_fraction:
                 continue
             data = reply.data
-            if self.faults.corrupt_fraction and self.faults.rng.random() < self.faults.corrupt_fraction:
+            corrupt = self.faults.corrupt_fraction
+            if self.faulty and corrupt and self.faults.rng.random() < corrupt:
                 data = data[:-1] + bytes([data[-1] ^ 0x5A])
             kept.append(Reply(reply.servo_id, reply.delay_s, data))
         return kept
