@@ -1,4 +1,4 @@
-"""Benchmarks anyone can run: ``motionkit bench engine``.
+"""Benchmarks anyone can run: ``motionkit bench engine``, ``bench bus``, ``bench play``.
 
 Every figure is printed beside a reference measured in the same run on the same machine, and
 as a ratio, so a loaded or slow machine shifts both sides alike. scipy is the reference for
@@ -7,23 +7,34 @@ evaluation; it is a test extra, and without it the scipy rows are skipped, sayin
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from motionkit.bus.base import ServoBus
 from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.errors import MotionkitError
 from motionkit.families import interpolate
 from motionkit.limits import JointLimits, check_limits
+from motionkit.scheduler import LoopStats, MonotonicClock, Schedule
 from motionkit.stream import sample, stream
+
+if TYPE_CHECKING:
+    from motionkit.profiles import AnyMotion
 
 JOINTS = 18
 KEYFRAMES = 61  # the 61st closes the loop
 DURATION_S = 60.0
 RATE_HZ = 1000.0
+
+
+class BenchError(MotionkitError):
+    """A benchmark run that did not go as it must for its figures to mean anything."""
 
 
 @dataclass(frozen=True)
@@ -348,6 +359,8 @@ def host_cycle_us(robot_path: str, cycles: int = 2000) -> float:
 class PlayRow:
     bus: str
     rate_hz: float
+    read_every: int
+    seconds: float
     achieved_hz: float
     p50_ms: float
     p99_ms: float
@@ -356,65 +369,111 @@ class PlayRow:
     cycles: int
 
 
-def play_rows(motion_path: str, rates: tuple[float, ...], seconds: float) -> list[PlayRow]:
-    """The tripod (or any loop) played for ``seconds`` at each rate, on the emulated chain through
-    the SDK and on SimBus in real time; tick lateness against the deadlines."""
-    from motionkit.bus.dynamixel import DynamixelBus
-    from motionkit.bus.sim import SimBus
-    from motionkit.emulator import Emulator
+def _row(name: str, rate: float, every: int, seconds: float, stats: LoopStats) -> PlayRow:
+    late = stats.lateness_s
+    return PlayRow(
+        name,
+        rate,
+        every,
+        seconds,
+        stats.achieved_rate_hz,
+        stats.jitter_s(50) * 1e3,
+        stats.jitter_s(99) * 1e3,
+        max(late, default=math.nan) * 1e3,
+        stats.missed,
+        stats.cycles,
+    )
+
+
+def clock_alone(rate_hz: float, seconds: float) -> PlayRow:
+    """The reference: the same schedule on the same clock doing nothing at all. Its lateness is
+    the machine's own (the OS waking the process late, a virtual CPU descheduled), a floor no
+    loop on this machine can go below."""
+    schedule = Schedule(MonotonicClock(), rate_hz)
+    while schedule.k < rate_hz * seconds:
+        schedule.next()
+    return _row("clock alone (floor)", rate_hz, 0, seconds, schedule.stats)
+
+
+def _play_for(bus: ServoBus, motion: AnyMotion, name: str, rate: float, seconds: float, every: int) -> PlayRow:
     from motionkit.player import StopRequest, play
+
+    stop = StopRequest()
+
+    def progress(t: float, stats: LoopStats, worst: float) -> None:
+        if t >= seconds and not stop.requested:
+            stop("benchmark over")
+
+    report = play(motion, bus, rate_hz=rate, loops=None, stop=stop, progress=progress, read_every=every)
+    if report.outcome != "stopped":  # a run that faulted measured something else
+        raise BenchError(f"{name} at {rate:g} Hz: {report.outcome}: {report.message}")
+    return _row(name, rate, every, seconds, report.stats)
+
+
+def emulated_row(motion: AnyMotion, rate: float, seconds: float, every: int | None = None) -> PlayRow:
+    """The player on the emulated chain, through the SDK; reading every ``every``-th cycle
+    (default: as :func:`read_every_for` chooses, as ``motionkit play`` does)."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    with Emulator(motion.robot.path) as emu, DynamixelBus(motion.robot, emu.port) as bus:
+        k = every or read_every_for(len(motion.joints), bus.baud, rate, motion.robot.protocol)
+        return _play_for(bus, motion, "emulated chain", rate, seconds, k)
+
+
+def play_rows(motion_path: str, rates: tuple[float, ...], seconds: float) -> list[PlayRow]:
+    """At each rate: the clock alone (the reference), the player on the emulated chain through
+    the SDK, and on SimBus in real time; tick lateness against the deadlines."""
+    from motionkit.bus.sim import SimBus
     from motionkit.profiles import load_motion
 
     motion = load_motion(motion_path)
     rows = []
-
-    def run(bus: object, name: str, rate: float, every: int = 1) -> None:
-        stop = StopRequest()
-
-        def progress(t: float, stats: object, worst: float) -> None:
-            if t >= seconds and not stop.requested:
-                stop("benchmark over")
-
-        report = play(motion, bus, rate_hz=rate, loops=None, stop=stop, progress=progress, read_every=every)  # type: ignore[arg-type]
-        s = report.stats
-        late = s.lateness_s
-        rows.append(
-            PlayRow(
-                name,
-                rate,
-                s.achieved_rate_hz,
-                s.jitter_s(50) * 1e3,
-                s.jitter_s(99) * 1e3,
-                max(late) * 1e3,
-                s.missed,
-                s.cycles,
-            )
-        )
-
     for rate in rates:
-        with Emulator(motion.robot.path) as emu, DynamixelBus(motion.robot, emu.port) as bus:
-            run(bus, "emulated chain", rate, read_every_for(len(motion.joints), bus.baud, rate, motion.robot.protocol))
-    for rate in rates:
+        rows.append(clock_alone(rate, seconds))
+        rows.append(emulated_row(motion, rate, seconds))
         with SimBus(motion.robot, clock=time.monotonic) as sim:
-            run(sim, "SimBus (real time)", rate)
+            rows.append(_play_for(sim, motion, "SimBus (real time)", rate, seconds, 1))
     return rows
 
 
-def render_play(rows: list[PlayRow], ceiling_hz: float) -> str:
+def sustained_rate(motion_path: str, ceiling_hz: float, seconds: float = 5.0) -> list[PlayRow]:
+    """The highest rate the player keeps on the emulated chain with no missed deadline, reading
+    every cycle (so the bus's ceiling is one write and one read per period): bisection between
+    100 Hz and the ceiling, to 2 %. Returns every trial, in the order run."""
+    from motionkit.profiles import load_motion
+
+    motion = load_motion(motion_path)
+    trials: list[PlayRow] = []
+    low, high = 100.0, ceiling_hz
+    while high - low > 0.02 * ceiling_hz:
+        middle = round(0.5 * (low + high))
+        trials.append(emulated_row(motion, middle, seconds, every=1))
+        low, high = (middle, high) if trials[-1].missed == 0 else (low, middle)
+    return trials
+
+
+def render_play(rows: list[PlayRow]) -> str:
     lines = [
-        f"{'bus':20} {'rate':>6} {'achieved':>9} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} {'missed':>7} {'cycles':>7}"
+        f"{'loop':20} {'rate':>6} {'read':>5} {'s':>4} {'achieved':>9} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} "
+        f"{'missed':>7} {'cycles':>7}"
     ]
     for r in rows:
+        every = f"1/{r.read_every}" if r.read_every else "-"
         lines.append(
-            f"{r.bus:20} {r.rate_hz:>6.0f} {r.achieved_hz:>9.1f} {r.p50_ms:>7.3f} {r.p99_ms:>7.3f} {r.max_ms:>7.3f} "
-            f"{r.missed:>7} {r.cycles:>7}"
+            f"{r.bus:20} {r.rate_hz:>6.0f} {every:>5} {r.seconds:>4.0f} {r.achieved_hz:>9.1f} {r.p50_ms:>7.3f} "
+            f"{r.p99_ms:>7.3f} {r.max_ms:>7.3f} {r.missed:>7} {r.cycles:>7}"
         )
-    clean = [r.rate_hz for r in rows if r.bus == "emulated chain" and r.missed == 0]
-    best = f"{max(clean):.0f} Hz" if clean else "none of those tried"
-    lines.append(
-        f"highest rate tried with no missed deadline on the emulated chain: {best}; bus ceiling {ceiling_hz:.0f} Hz"
-    )
-    lines.append(
-        "(jitter: how late each tick started after its deadline; a tick is missed when it starts a period late)"
-    )
     return "\n".join(lines)
+
+
+def render_sustained(trials: list[PlayRow], ceiling_hz: float) -> str:
+    kept = [t.rate_hz for t in trials if t.missed == 0]
+    best = max(kept, default=math.nan)
+    tried = ", ".join(f"{t.rate_hz:.0f} Hz: {t.missed} missed" for t in trials)
+    share = f"{best / ceiling_hz:.0%}" if kept else "none kept"
+    verdict = "met" if kept and best >= 0.9 * ceiling_hz else "MISSED"
+    return (
+        f"highest rate kept with no missed deadline, reading every cycle: {best:.0f} Hz of the bus's ceiling "
+        f"{ceiling_hz:.0f} Hz ({share}; target >= 90 %: {verdict})\n(trials of {trials[0].seconds:g} s: {tried})"
+    )

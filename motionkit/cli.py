@@ -634,18 +634,67 @@ def bench_bus(
 @bench_app.command("play")
 def bench_play(
     motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),
-    seconds: Annotated[float, typer.Option(min=0.5, help="Seconds of playback at each rate.")] = 10.0,
-    rate: Annotated[list[float] | None, typer.Option(help="Rates to try, Hz (repeatable).")] = None,
+    seconds: Annotated[float, typer.Option(min=0.5, help="Seconds at each rate of the table.")] = 10.0,
+    rate: Annotated[list[float] | None, typer.Option(help="Rates of the table, Hz (repeatable).")] = None,
+    target_seconds: Annotated[
+        float, typer.Option(min=0.0, help="Seconds of the 200 Hz target run (0: skip it).")
+    ] = 60.0,
+    trial_seconds: Annotated[
+        float, typer.Option(min=0.0, help="Seconds of each trial of the highest-rate search (0: skip it).")
+    ] = 5.0,
 ) -> None:
-    """Tick jitter and missed deadlines of the player at several rates, on the emulated chain
-    and on SimBus, beside the bus's ceiling."""
-    from motionkit.bench import ceiling_s, play_rows, render_play
+    """The player's tick lateness (jitter) and missed deadlines: at each rate on the emulated
+    chain and on SimBus, beside the clock alone (the machine's floor, measured in the same run);
+    the 200 Hz targets over a minute; and the highest rate kept, beside the bus's ceiling."""
+    from motionkit.bench import BenchError
 
     rates = tuple(rate or (100.0, 200.0, 500.0))
+    loaded = _load(motion)
+    if not loaded.curve().periodic:
+        _bad_input(f"{motion}: bench play needs a looping motion")
+    try:
+        _bench_play(loaded, motion, rates, seconds, target_seconds, trial_seconds)
+    except BenchError as err:
+        typer.echo(f"motionkit: benchmark run failed: {err}", err=True)
+        raise typer.Exit(1) from None
+
+
+def _bench_play(
+    loaded: AnyMotion, motion: Path, rates: tuple[float, ...], seconds: float, target_seconds: float, trials: float
+) -> None:
+    from motionkit.bench import (
+        ceiling_s,
+        clock_alone,
+        emulated_row,
+        play_rows,
+        render_play,
+        render_sustained,
+        sustained_rate,
+    )
+
     with _bad_input_exits():
+        typer.echo(f"the table: {len(rates)} rates x 3 loops x {seconds:g} s ...", err=True)
         rows = play_rows(str(motion), rates, seconds)
-        servos = len(_load(motion).joints)
-    typer.echo(render_play(rows, 1 / ceiling_s(servos, 1_000_000, 8)))
+        typer.echo(render_play(rows))
+        typer.echo(
+            "(lateness of each tick's start after its deadline; a tick a period late is missed and skipped. "
+            "read 1/k: the servos are read every k-th cycle, as `motionkit play` would)"
+        )
+        if target_seconds > 0:
+            typer.echo(f"\nthe 200 Hz target run: 2 x {target_seconds:g} s ...", err=True)
+            target = [clock_alone(200.0, target_seconds), emulated_row(loaded, 200.0, target_seconds)]
+            typer.echo(render_play(target))
+            run = target[1]
+            verdict = "met" if run.missed == 0 and run.p99_ms <= 0.3 else "MISSED"
+            typer.echo(
+                f"200 Hz on the emulated chain for {target_seconds:g} s: {run.missed} missed, p99 {run.p99_ms:.3f} ms "
+                f"(target 0 missed and p99 <= 0.3 ms: {verdict}); the clock alone: {target[0].missed} missed, "
+                f"p99 {target[0].p99_ms:.3f} ms"
+            )
+        if trials > 0:
+            ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 8)
+            typer.echo("\nthe highest-rate search ...", err=True)
+            typer.echo(render_sustained(sustained_rate(str(motion), ceiling, trials), ceiling))
 
 
 def _bad_input(message: str) -> None:

@@ -252,8 +252,8 @@ def play(
     every later problem ends in a smooth stop and a report.
 
     On a :class:`~motionkit.bus.base.PipelinedBus` the state read is sent right after the goals
-    and its answer taken at the start of the next cycle, so tracking (and the telemetry's
-    measured position) lags by one cycle but the reply's wire time costs the loop nothing.
+    and its answer taken in the next cycle, after that cycle's goals: tracking (and a fault it
+    finds) lags by a cycle, but the reply's wire time passes while the host sleeps.
     """
     if isinstance(curve, Playable):
         limits = limits or curve.limits
@@ -319,20 +319,20 @@ def play(
         while True:
             k, deadline = schedule.next()
             t = k / rate_hz
-            if owed is not None:  # the answer to last cycle's read, before anything else is sent
-                settle(owed, read(collect=True))
-                owed = None
-            if session.to_torque_off:
-                bus.torque(False, session.to_torque_off)
-                session.to_torque_off = []
             goal, done = session.goal(t)
             problem = guard.check(t, goal)
             if problem is not None:
                 session.fault(f"runtime guard: {problem}; it was not sent")
                 break  # the last goal sent was within the limits; the servos hold it
-            bus.write_goals(goal)
+            bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
             sent, session.last_t = sent + 1, t
             cycle = (k, deadline - schedule.t0, clock.now() - schedule.t0, goal, t)
+            if owed is not None:  # the answer to last cycle's read (its bytes taken by the write)
+                settle(owed, read(collect=True))
+                owed = None
+            if session.to_torque_off:
+                bus.torque(False, session.to_torque_off)
+                session.to_torque_off = []
             if read_every and k % read_every == 0:
                 if pipe is not None:
                     pipe.request_state()

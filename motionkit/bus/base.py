@@ -116,9 +116,9 @@ class ServoBus(Protocol):
 class PipelinedBus(ServoBus, Protocol):
     """A bus whose state read can be split: ask now, take the answer later.
 
-    The player asks right after it sends a cycle's goals and takes the answer at the start of
-    the next cycle, so the reply's wire time passes while the host sleeps. Between the two, the
-    bus carries nothing else: any other call first takes (and drops) the pending answer.
+    The player asks right after it sends a cycle's goals and takes the answer in the next cycle,
+    right after that cycle's goals, so the reply's wire time passes while the host sleeps. Any
+    call in between first takes the answer off the line, so nothing is sent over it.
     """
 
     def request_state(self) -> None:

@@ -42,6 +42,22 @@ def latency_timer_ms(port: str) -> int | None:
         return None
 
 
+class _Received:
+    """An answer already read off the line, as a port the SDK's parser can read it from."""
+
+    def __init__(self, data: bytes) -> None:
+        self.data = bytearray(data)
+        self.is_using = True
+
+    def readPort(self, length: int) -> bytes:  # the SDK port interface, by its names
+        chunk = bytes(self.data[:length])
+        del self.data[:length]
+        return chunk
+
+    def isPacketTimeout(self) -> bool:
+        return True  # nothing more is coming: what is missing now is missing
+
+
 class DynamixelBus:
     """Servos of ``robot`` on serial ``port``; see the module docstring.
 
@@ -78,6 +94,7 @@ class DynamixelBus:
         self._pending = False  # a state read is on the wire, its answer not yet taken
         self._requested = False  # request_state was called, collect_state not yet
         self._silent: list[int] = []  # ids missing from the last state read's answer
+        self._received: _Received | None = None  # an answer read off the line, not yet parsed
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
@@ -189,7 +206,7 @@ class DynamixelBus:
             )
 
     def _retry(self, servo_id: int | None, instruction: str, call: Any) -> Any:
-        self._drain()
+        self._take_answer()
         for attempt in range(1, self.retries + 1):
             value, result, error = call()
             if result == 0 or attempt == self.retries:
@@ -253,7 +270,7 @@ class DynamixelBus:
         """One value per joint (or per joint index in ``which``) to the register ``name``."""
         from dynamixel_sdk import GroupBulkWrite
 
-        self._drain()
+        self._take_answer()
         joints = self.robot.joints if which is None else [self.robot.joints[i] for i in which]
         fields = {j.model.control_table[name] for j in joints}
         if len(fields) == 1:
@@ -273,7 +290,7 @@ class DynamixelBus:
         self._check(result, 0, None, f"sync write {name}", 1)
 
     def read_state(self) -> BusState:
-        self._drain()
+        self._take_answer()
         raw = self._read_x_state() if self.protocol == 2 else [self._read_ax_state(j) for j in self.robot.joints]
         return self._state(raw)
 
@@ -281,31 +298,41 @@ class DynamixelBus:
     def request_state(self) -> None:
         """Send the state read (Protocol 2.0); :meth:`collect_state` takes the answer. Protocol
         1.0 reads servo by servo, so there the whole read happens at the collect."""
-        self._drain()
+        self._take_answer()
+        self._received = None
         if self.protocol == 2:
             result = self.handler.syncReadTx(self.port, 128, 8, self._ids, len(self._ids), self.fast_read)
             self._pending = result == 0  # not sent: the collect reads afresh
         self._requested = True
 
     def collect_state(self) -> BusState:
+        """The answer to :meth:`request_state`. Call it after the next ``write_goals`` to send
+        those goals as early as the line allows: the write takes the answer's bytes off the
+        line first, and this parses them (with the SDK's own parser) afterwards."""
         if not self._requested:
             raise BusError("collect_state without request_state")
         self._requested = False
-        if self._pending:
-            self._pending = False
-            # the reply had the time since the request; give it a fresh timeout from now
-            self.port.setPacketTimeout((11 + 8) * len(self._ids))
-            fields, _ = self._x_receive()
+        self._take_answer()
+        received, self._received = self._received, None
+        if received is not None:
+            fields, _ = self._x_receive(received)
             if fields is not None:
                 return self._state(fields)
         return self.read_state()  # lost or garbled: the ordinary read, with its retries
 
-    def _drain(self) -> None:
-        """Take (and drop) an answer still owed, so nothing else is sent over it."""
+    def _take_answer(self) -> None:
+        """Read an answer still owed off the line (its bytes, unparsed), so that whatever is sent
+        next does not meet it on the half-duplex bus, and the SDK's flush does not lose it."""
         if self._pending:
             self._pending = False
-            self.port.setPacketTimeout((11 + 8) * len(self._ids))
-            self._x_receive()
+            self.port.setPacketTimeout((11 + 8) * len(self._ids))  # a fresh timeout from now
+            self._await_reply(self._answer_size())
+            self._received = _Received(self.port.readPort(1 << 16))
+            self.port.is_using = False  # as the SDK's own receive leaves it
+
+    def _answer_size(self) -> int:
+        """Bytes of the answer to the state read: one status packet (fast), or one per servo."""
+        return 8 + 12 * len(self._ids) if self.fast_read else (11 + 8) * len(self._ids)
 
     # ------------------------------------------------------------------------ state reads
     def _state(self, raw: list[tuple[int, float, bool]]) -> BusState:
@@ -343,16 +370,19 @@ class DynamixelBus:
                 self._check(result, 0, None, instruction, attempt)
         raise AssertionError("unreachable")
 
-    def _x_receive(self) -> tuple[list[tuple[int, float, bool]] | None, int]:
-        """The answer to a state read just sent: each servo's fields, or None and the SDK's result
-        (``_silent`` then lists the ids missing from an answer that came)."""
+    def _x_receive(self, port: Any = None) -> tuple[list[tuple[int, float, bool]] | None, int]:
+        """The answer to a state read just sent, from the line (or from ``port``, an answer already
+        read off it): each servo's fields, or None and the SDK's result (``_silent`` then lists
+        the ids missing from an answer that came)."""
         from dynamixel_sdk import COMM_SUCCESS
 
         length, ids = 8, self._ids
         self._silent = []
-        self._await_reply((8 + (length + 4) * len(ids)) if self.fast_read else (11 + length) * len(ids))
+        if port is None:
+            port = self.port
+            self._await_reply(self._answer_size())
         if self.fast_read:
-            data, result, _ = self.handler.fastSyncReadRx(self.port, BROADCAST, (length + 4) * len(ids))
+            data, result, _ = self.handler.fastSyncReadRx(port, BROADCAST, (length + 4) * len(ids))
             if result == COMM_SUCCESS and len(data) < (length + 4) * len(ids):
                 # a short answer: each servo's block carries its id, so the missing ones are known
                 heard = {data[k + 1] for k in range(0, len(data) - length - 3, length + 4)}
@@ -366,7 +396,7 @@ class DynamixelBus:
             return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result
         out: list[tuple[int, float, bool]] = []
         for servo_id in ids:
-            data, result, error = self.handler.readRx(self.port, servo_id, length)
+            data, result, error = self.handler.readRx(port, servo_id, length)
             if result != COMM_SUCCESS:
                 self._silent = [servo_id] if out else []
                 return None, result
