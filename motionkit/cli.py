@@ -520,6 +520,88 @@ def scan(
 
 
 @app.command()
+def record(
+    robot: Annotated[Path, typer.Option("--robot", help="The robot.toml of the servos.", show_default=False)],
+    port: Annotated[str, typer.Option(help="Serial port of the servos.", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The motion file to write.", show_default=False)],
+    spacing: Annotated[float, typer.Option(min=0.0, help="Seconds between keyframes; 0: timed by your presses.")] = 1.0,
+    method: Annotated[str, typer.Option(help="Interpolation method of the motion written.")] = "quintic",
+    loop: Annotated[bool, typer.Option(help="A loop: back to the first pose one spacing after the last.")] = False,
+    torque_at_end: Annotated[
+        str, typer.Option(help="restore (each servo as it was), on (hold where they are) or off.")
+    ] = "restore",
+    yes: Annotated[bool, typer.Option("--yes", help="Do not ask before the torque goes off.")] = False,
+) -> None:
+    """Teach mode: torque off so the robot can be posed by hand; Enter captures a keyframe, u
+    undoes, q finishes. The file is written atomically, then checked against the limits
+    (exit 1, with why, when the motion breaks one; the file is kept)."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.families import METHODS
+    from motionkit.profiles import load_motion, load_robot
+    from motionkit.profiles.report import check_document, render_violation
+    from motionkit.profiles.writer import write_atomically
+    from motionkit.record import Recording, teach
+
+    if output.suffix != ".toml":
+        _bad_input(f"-o {output}: a motion file ends in .toml")
+    if method not in METHODS:
+        _bad_input(f"--method {method!r} is not a method; `motionkit methods` lists them")
+    if torque_at_end not in ("restore", "on", "off"):
+        _bad_input(f"--torque-at-end takes restore, on or off, got {torque_at_end!r}")
+    if loop and spacing == 0:
+        _bad_input("--loop needs a --spacing: the loop closes one spacing after the last keyframe")
+    with _bad_input_exits():
+        loaded = load_robot(robot)
+        bus = DynamixelBus(loaded, port).__enter__()
+    recording = Recording(loaded, spacing or None)
+    try:
+        with _bad_input_exits():
+            was_on = [bool(bus.read_register(j.name, "Torque Enable")) for j in loaded.joints]
+            if not yes:
+                typer.echo(
+                    f"the torque of {len(loaded.joints)} servos goes off now: hold the robot so it cannot fall. "
+                    "Enter to go on, q to quit"
+                )
+                if sys.stdin.readline().strip().lower() in ("q", "quit") or sys.stdin.closed:
+                    typer.echo("nothing changed")
+                    raise typer.Exit(0)
+            bus.torque(False)
+            try:
+                teach(bus, recording, sys.stdin, typer.echo)
+            except KeyboardInterrupt:
+                typer.echo("\ninterrupted: keeping what was captured")
+            finally:
+                if torque_at_end == "on":
+                    bus.torque(True)
+                elif torque_at_end == "restore" and any(was_on):
+                    bus.torque(True, [i for i, on in enumerate(was_on) if on])
+                typer.echo(
+                    {"on": "torque on, holding", "off": "torque left off", "restore": "torque as it was"}[torque_at_end]
+                )
+    finally:
+        bus.close()
+    count = len(recording.poses_rad)
+    if count < 2:
+        typer.echo(f"motionkit: a motion needs 2 keyframes or more, {count} captured: nothing written", err=True)
+        raise typer.Exit(1)
+    period = recording.times_s[-1] + spacing if loop else None
+    robot_ref = os.path.relpath(Path(loaded.path).resolve(), output.resolve().parent)
+    text = recording.motion_text(output.stem, robot_ref, method, period).render()
+    with _bad_input_exits():
+        write_atomically(output, text)
+        doc = check_document(load_motion(output))
+    if not doc["ok"]:
+        typer.echo(f"wrote {output}, but it breaks a limit: {render_violation(doc['violations'][0])}", err=True)
+        typer.echo(
+            f"slower keyframes fix that: `motionkit retime {output}` fits the times to the limits "
+            "(or record with a larger --spacing)",
+            err=True,
+        )
+        raise typer.Exit(1)
+    typer.echo(f"wrote {output}: {count} keyframes, within every limit (`motionkit check` passes)")
+
+
+@app.command()
 def emulate(
     robot: Annotated[Path, typer.Option("--robot", help="The robot.toml whose servos to emulate.", show_default=False)],
     baud: Annotated[int | None, typer.Option(help="Baud rate (default: the robot's).")] = None,
@@ -540,7 +622,8 @@ def emulate(
     firmware: Annotated[int, typer.Option(min=1, max=255, help="Firmware version the servos report.")] = 52,
     wire_time: Annotated[bool, typer.Option(help="Let packets take their time on the line.")] = True,
 ) -> None:
-    """Serve a chain of emulated servos on a pseudo-terminal; prints its device path first."""
+    """Serve a chain of emulated servos on a pseudo-terminal; prints its device path first.
+    Type `hand ID DEG` (one per line) to pose a limp servo's joint by hand."""
     from dataclasses import replace
 
     from motionkit.emulator.chain import Faults
@@ -572,7 +655,8 @@ def emulate(
     typer.echo(
         f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True
     )
-    serve(loaded, faults, trace, wire_time, start, announce=sys.stdout, firmware=firmware)
+    stdin = sys.stdin.fileno() if sys.stdin is not None and not sys.stdin.closed else None
+    serve(loaded, faults, trace, wire_time, start, announce=sys.stdout, firmware=firmware, commands=stdin)
 
 
 @bench_app.command("engine")

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -159,6 +160,15 @@ def test_tracking_out_of_tolerance_stops_with_a_report() -> None:
 
 
 # ------------------------------------------------------------ end to end on the emulator
+def played_goals(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The Goal Position sync writes of playback: those after torque came on (the one before it
+    sets each goal to where the servo is, so torque on holds it there)."""
+    writes = [r for r in records if r.get("instruction") == "sync_write"]
+    on = next(i for i, r in enumerate(writes) if r["address"] == 64 and 1 in r["values"].values())
+    assert writes[on - 1]["address"] == 116  # the hold, just before
+    return [r for r in writes[on + 1 :] if r["address"] == 116]
+
+
 def quantised_limits_hold(trace: Path, log: Path) -> int:
     """Goals of every sync write in the emulator's trace (what was on the wire), at the times the
     player's log scheduled them: within the limits, and finite differences within the limits
@@ -166,7 +176,7 @@ def quantised_limits_hold(trace: Path, log: Path) -> int:
     motion = mk.load_motion(TRIPOD)
     joints = motion.robot.joints
     records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
-    writes = [r for r in records if r.get("instruction") == "sync_write" and r.get("address") == 116]
+    writes = played_goals(records)
     ticks = np.array([[w["values"][str(j.id)] for j in joints] for w in writes], dtype=np.float64)
     angles = np.array([j.from_ticks(ticks[:, k]) for k, j in enumerate(joints)]).T
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
@@ -301,9 +311,10 @@ def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: P
     order = [(r.get("address"), r.get("values", {}).get("1")) for r in records if r["instruction"] == "sync_write"]
     watchdog = [value for address, value in order if address == 98]
     assert watchdog == [25, 0]  # 25 x 20 ms = 0.5 s while playing, then cleared
-    goals = [i for i, (address, _) in enumerate(order) if address == 116]
+    on = order.index((64, 1))
+    goals = [i for i, (address, _) in enumerate(order) if address == 116 and i > on]
     armed, cleared = (i for i, (address, _) in enumerate(order) if address == 98)
-    assert armed < goals[0] and goals[-1] < cleared
+    assert on < armed < goals[0] and goals[-1] < cleared
 
 
 # -------------------------------------------------------- faults injected during playback
@@ -332,7 +343,7 @@ def play_with_faults(tmp_path: Path, *faults: str) -> tuple[mk.PlayReport, Path,
 
 def goals_in(trace: Path) -> list[dict[str, int]]:
     records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
-    return [r["values"] for r in records if r.get("instruction") == "sync_write" and r.get("address") == 116]
+    return [r["values"] for r in played_goals(records)]
 
 
 def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path) -> None:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from motionkit.bus.base import BusError, BusState, CommError, ServoError, ServoInfo, describe_hardware_error
 from motionkit.curve import FloatArray
@@ -251,8 +252,13 @@ class DynamixelBus:
         self._sync_write("Bus Watchdog", [value] * len(joints))
 
     def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
-        which = range(len(self.robot.joints)) if joints is None else joints
-        self._sync_write("Torque Enable", [1 if enabled else 0] * len(which), list(which))
+        """Torque off, or on holding where each servo is: its Goal Position is set to its
+        present position first, so a stale goal left in the servo cannot make it jump."""
+        which = list(range(len(self.robot.joints)) if joints is None else joints)
+        if enabled:
+            present = self._ticks(self.read_state().positions_rad)
+            self._sync_write("Goal Position", [int(present[i]) for i in which], which)
+        self._sync_write("Torque Enable", [1 if enabled else 0] * len(which), which)
 
     def write_goals(self, positions_rad: FloatArray) -> None:
         goals = np.asarray(positions_rad, dtype=np.float64)
@@ -263,8 +269,14 @@ class DynamixelBus:
             joint = self.robot.joints[int(outside[0])]
             goal = goals[outside[0]]
             raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
-        ticks = np.rint(self._zero + (self._offset + self._direction * goals) / self._rad_per_tick).astype(np.int64)
-        self._sync_write("Goal Position", ticks.tolist())
+        self._sync_write("Goal Position", self._ticks(goals).tolist())
+
+    def _ticks(self, positions_rad: FloatArray) -> NDArray[np.int64]:
+        """Joint angles as each servo's position ticks."""
+        ticks: NDArray[np.int64] = np.rint(
+            self._zero + (self._offset + self._direction * positions_rad) / self._rad_per_tick
+        ).astype(np.int64)
+        return ticks
 
     def _sync_write(self, name: str, values: list[int], which: list[int] | None = None) -> None:
         """One value per joint (or per joint index in ``which``) to the register ``name``."""

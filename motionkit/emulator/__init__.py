@@ -6,9 +6,11 @@ Use :class:`Emulator` to start and stop one from Python (tests and ``motionkit p
 
 from __future__ import annotations
 
+import os
 import select
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import TracebackType
 
@@ -30,18 +32,52 @@ class Emulator:
         self.command += extra or []
         self.process: subprocess.Popen[str] | None = None
         self.port = ""
+        self._output = b""  # what the emulator printed and was not yet read as a line
 
     def __enter__(self) -> Emulator:
-        self.process = subprocess.Popen(self.command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        assert self.process.stdout is not None
-        ready, _, _ = select.select([self.process.stdout], [], [], 30.0)
-        line = self.process.stdout.readline().strip() if ready else ""
+        self.process = subprocess.Popen(
+            self.command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        line = self._line(30.0)
         if not line.startswith("/dev/"):
             self.stop()
             errors = self.process.stderr.read() if self.process.stderr else ""
             raise EmulatorError(f"the emulator did not start: {errors.strip() or 'no device path printed'}")
         self.port = line
         return self
+
+    def move_by_hand(self, pose_deg: dict[int, float], timeout_s: float = 10.0) -> list[str]:
+        """Pose limp servos as a hand would: servo id -> its joint's angle, degrees. Returns once
+        the emulator has done it, with its refusals (a servo with torque on resists)."""
+        if self.process is None or self.process.stdin is None or self.process.stdout is None:
+            raise EmulatorError("the emulator is not running")
+        for servo_id, degrees in pose_deg.items():
+            self.process.stdin.write(f"hand {servo_id} {degrees!r}\n")
+        self.process.stdin.flush()
+        refused = []
+        for _ in pose_deg:
+            answer = self._line(timeout_s)
+            if not answer:
+                raise EmulatorError("the emulator did not answer a hand move")
+            if answer.startswith("refused: "):
+                refused.append(answer.removeprefix("refused: "))
+        return refused
+
+    def _line(self, timeout_s: float) -> str:
+        """The next line the emulator prints ("" if none within ``timeout_s``). Read from the
+        pipe's descriptor, below any buffering, so a line already in is never waited for."""
+        assert self.process is not None and self.process.stdout is not None
+        fd = self.process.stdout.fileno()
+        deadline = time.monotonic() + timeout_s
+        while b"\n" not in self._output:
+            left = deadline - time.monotonic()
+            ready, _, _ = select.select([fd], [], [], max(0.0, left))
+            chunk = os.read(fd, 4096) if ready else b""
+            if not chunk:
+                return ""
+            self._output += chunk
+        line, _, self._output = self._output.partition(b"\n")
+        return line.decode("utf-8", "replace").strip()
 
     def stop(self) -> None:
         if self.process is not None and self.process.poll() is None:

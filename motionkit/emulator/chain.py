@@ -76,6 +76,21 @@ class ServoChain:
         self.sync(0.0)
 
     # -------------------------------------------------------------------- physics
+    def move_by_hand(self, servo_id: int, joint_rad: float) -> str | None:
+        """Pose a limp servo by hand: its joint to ``joint_rad``. None when done, else why not
+        (an unknown id, or torque on: a servo holding its goal resists the hand)."""
+        if servo_id not in self.index:
+            return f"no servo with id {servo_id}"
+        k = self.index[servo_id]
+        if self.physics.torque_on[k]:
+            return f"id {servo_id} resists: its torque is on"
+        joint = self.robot.joints[k]
+        self.physics.position[k] = float(joint.servo_rad(joint_rad))
+        self.physics.velocity[k] = 0.0
+        self.physics.last_position[k] = self.physics.position[k]
+        self.published = False
+        return None
+
     def sync(self, t_s: float) -> None:
         """Simulate to ``t_s``."""
         self._faults_due(t_s)
@@ -98,7 +113,8 @@ class ServoChain:
             for k, regs in enumerate(self.registers):
                 regs.set("Present Position", ticks[k])
                 regs.set("Present Velocity", velocity[k])
-                regs.set("Present Load", load[k])
+                if regs.has("Present Load"):  # the XL330 and others report Present Current instead
+                    regs.set("Present Load", load[k])
                 regs.set("Realtime Tick", tick_ms)
                 regs.set("Moving", int(moving[k]))
             return

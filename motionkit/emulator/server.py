@@ -1,6 +1,9 @@
 """The emulator process: a chain of servos on a pseudo-terminal, in real time.
 
 It prints the device path on its first line of output, then serves until SIGINT or SIGTERM.
+Lines on its ``commands`` input (standard input for ``motionkit emulate``) pose limp servos by
+hand: ``hand ID DEG`` puts the joint of servo ``ID`` at ``DEG`` degrees, as a person would; each
+is answered on the output, ``moved ID`` or ``refused: why`` (a servo with torque on resists).
 Packets take their wire time (10 bits a byte at the robot's baud rate) in both directions, and
 each servo waits its Return Delay Time before answering, so timing measured against the
 emulator means what it would mean on a real bus. Keep it in its own process: in a thread of the
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 import heapq
 import json
+import math
 import os
 import pty
 import select
@@ -38,6 +42,25 @@ class _Stop(Exception):
     pass
 
 
+def _hand(chain: ServoChain, line: str, answer: IO[str] | None) -> None:
+    """One ``hand ID DEG`` line, answered by one line: ``moved ID``, or ``refused: why``."""
+    words = line.split()
+    if not words:
+        return
+    try:
+        if words[0] != "hand" or len(words) != 3:
+            raise ValueError
+        servo_id, degrees = int(words[1]), float(words[2])
+    except ValueError:
+        reply = f"refused: cannot read {line.strip()!r}; expected 'hand ID DEG'"
+    else:
+        refused = chain.move_by_hand(servo_id, math.radians(degrees))
+        reply = f"refused: {refused}" if refused else f"moved {servo_id}"
+    if answer is not None:
+        answer.write(reply + "\n")
+        answer.flush()
+
+
 def serve(
     robot: Robot,
     faults: Faults | None = None,
@@ -46,8 +69,10 @@ def serve(
     start_rad: list[float] | None = None,
     announce: IO[str] | None = None,
     firmware: int = 52,
+    commands: int | None = None,
 ) -> None:
-    """Open a pty, announce its device path, and answer on it until stopped."""
+    """Open a pty, announce its device path, and answer on it until stopped; read ``hand``
+    lines from the file descriptor ``commands`` (see the module docstring)."""
     master, slave = pty.openpty()
     tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
     path = os.ttyname(slave)
@@ -70,6 +95,7 @@ def serve(
     line_free = 0.0
     due: list[tuple[float, int, bytes]] = []
     order = 0
+    typed = b""
     try:
         while True:
             now = time.monotonic() - epoch
@@ -77,8 +103,18 @@ def serve(
             listen = line_free <= now + _READ_AHEAD_S
             if not listen:
                 wait = max(0.0, min(wait, line_free - now - _READ_AHEAD_S))
-            ready, _, _ = select.select([master] if listen else [], [], [], wait)
+            inputs = ([master] if listen else []) + ([commands] if commands is not None else [])
+            ready, _, _ = select.select(inputs, [], [], wait)
             now = time.monotonic() - epoch
+            if commands is not None and commands in ready:
+                ready.remove(commands)
+                chunk = os.read(commands, 4096)
+                if not chunk:
+                    commands = None  # the input closed: no more hands
+                typed += chunk
+                *lines, typed = typed.split(b"\n")
+                for line in lines:
+                    _hand(chain, line.decode("utf-8", "replace"), announce)
             if ready:
                 data = os.read(master, _CHUNK)
                 for packet in parser.feed(data):

@@ -124,12 +124,14 @@ def render_check(doc: dict[str, Any]) -> str:
         lines.append("OK: every joint stays within its position, velocity and acceleration limits")
     else:
         lines.append(f"LIMITS VIOLATED ({len(doc['violations'])}):")
-        for v in doc["violations"]:
-            lines.append(
-                f"  {v['joint']}: {v['quantity']} {_fmt(v['value'])} {v['unit']} at t={v['t_s']:.4f} s, "
-                f"limit {_fmt(v['limit'])}"
-            )
+        lines += [f"  {render_violation(v)}" for v in doc["violations"]]
     return "\n".join(lines)
+
+
+def render_violation(v: dict[str, Any]) -> str:
+    """One entry of a check document's ``violations``, in words."""
+    where = f"at t={v['t_s']:.4f} s, limit {_fmt(v['limit'])}"
+    return f"{v['joint']}: {v['quantity']} {_fmt(v['value'])} {v['unit']} {where}"
 
 
 def render_robot(robot: Robot) -> str:
