@@ -226,7 +226,7 @@ def read_every_for(servos: int, baud: int, rate_hz: float, protocol: int) -> int
     every cycle, a read every k-th): the rest is margin, so an answer that comes late (a busy
     host, a slow servo) is caught up within a cycle or two instead of delaying every one after."""
     write = ceiling_s(servos, baud, None)
-    read = ceiling_s(servos, baud, 8) - write if protocol == 2 else servos * 16 * 10 / baud
+    read = ceiling_s(servos, baud, 4) - write if protocol == 2 else servos * 16 * 10 / baud
     budget = 0.7 / rate_hz
     for k in range(1, 65):
         if write + read / k <= budget:
@@ -439,7 +439,7 @@ def play_rows(motion_path: str, rates: tuple[float, ...], seconds: float) -> lis
 
 def sustained_rate(motion_path: str, ceiling_hz: float, seconds: float = 5.0) -> list[PlayRow]:
     """The highest rate the player keeps on the emulated chain with no missed deadline, reading
-    every cycle (so the bus's ceiling is one write and one read per period): bisection between
+    every cycle (so the bus's ceiling is one write and one position read per period): bisection between
     100 Hz and the ceiling, to 2 %. A rate is kept when one of two trials misses nothing: a
     machine that stalls now and then (the clock alone shows how often) can spoil one trial, but
     a rate out of reach fails both. Returns every trial, in the order run."""

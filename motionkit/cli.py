@@ -776,7 +776,7 @@ def _bench_play(
                 f"p99 {target[0].p99_ms:.3f} ms"
             )
         if trials > 0:
-            ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 8)
+            ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads
             typer.echo("\nthe highest-rate search ...", err=True)
             typer.echo(render_sustained(sustained_rate(str(motion), ceiling, trials), ceiling))
 

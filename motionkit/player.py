@@ -335,7 +335,7 @@ def play(
                 session.to_torque_off = []
             if read_every and k % read_every == 0:
                 if pipe is not None:
-                    pipe.request_state()
+                    pipe.request_state(velocities=False)  # the player needs positions only
                     owed = cycle
                 else:
                     settle(cycle, read(collect=False))

@@ -121,8 +121,9 @@ class PipelinedBus(ServoBus, Protocol):
     call in between first takes the answer off the line, so nothing is sent over it.
     """
 
-    def request_state(self) -> None:
-        """Send the state read; its answer is taken by :meth:`collect_state`."""
+    def request_state(self, velocities: bool = True) -> None:
+        """Send the state read; its answer is taken by :meth:`collect_state`. Without
+        ``velocities`` a bus may leave them out (NaN) to make the read shorter."""
         ...
 
     def collect_state(self) -> BusState:

@@ -96,6 +96,7 @@ class DynamixelBus:
         self._requested = False  # request_state was called, collect_state not yet
         self._silent: list[int] = []  # ids missing from the last state read's answer
         self._received: _Received | None = None  # an answer read off the line, not yet parsed
+        self._length = 8  # bytes a servo of the state read on the wire: 8 with velocities, 4 without
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
@@ -307,13 +308,18 @@ class DynamixelBus:
         return self._state(raw)
 
     # ------------------------------------------------------------ the PipelinedBus side
-    def request_state(self) -> None:
-        """Send the state read (Protocol 2.0); :meth:`collect_state` takes the answer. Protocol
-        1.0 reads servo by servo, so there the whole read happens at the collect."""
+    def request_state(self, velocities: bool = True) -> None:
+        """Send the state read (Protocol 2.0); :meth:`collect_state` takes the answer. Without
+        ``velocities`` only Present Position is read (4 bytes a servo instead of 8: at 1 Mbps,
+        0.7 ms less per read of 18 servos) and the state's velocities are NaN. Protocol 1.0 reads
+        servo by servo, so there the whole read happens at the collect."""
         self._take_answer()
         self._received = None
+        self._length = 8 if velocities else 4
         if self.protocol == 2:
-            result = self.handler.syncReadTx(self.port, 128, 8, self._ids, len(self._ids), self.fast_read)
+            address = 136 - self._length  # Present Velocity (128) and Present Position (132)
+            ids, fast = self._ids, self.fast_read
+            result = self.handler.syncReadTx(self.port, address, self._length, ids, len(ids), fast)
             self._pending = result == 0  # not sent: the collect reads afresh
         self._requested = True
 
@@ -337,14 +343,15 @@ class DynamixelBus:
         next does not meet it on the half-duplex bus, and the SDK's flush does not lose it."""
         if self._pending:
             self._pending = False
-            self.port.setPacketTimeout((11 + 8) * len(self._ids))  # a fresh timeout from now
+            self.port.setPacketTimeout((11 + self._length) * len(self._ids))  # a fresh timeout from now
             self._await_reply(self._answer_size())
             self._received = _Received(self.port.readPort(1 << 16))
             self.port.is_using = False  # as the SDK's own receive leaves it
 
     def _answer_size(self) -> int:
         """Bytes of the answer to the state read: one status packet (fast), or one per servo."""
-        return 8 + 12 * len(self._ids) if self.fast_read else (11 + 8) * len(self._ids)
+        n = len(self._ids)
+        return 8 + (self._length + 4) * n if self.fast_read else (11 + self._length) * n
 
     # ------------------------------------------------------------------------ state reads
     def _state(self, raw: list[tuple[int, float, bool]]) -> BusState:
@@ -362,6 +369,7 @@ class DynamixelBus:
         from dynamixel_sdk import COMM_SUCCESS
 
         for attempt in range(1, self.retries + 1):
+            self._length = 8
             result = self.handler.syncReadTx(self.port, 128, 8, self._ids, len(self._ids), self.fast_read)
             if result == COMM_SUCCESS:
                 fields, result = self._x_receive()
@@ -388,7 +396,7 @@ class DynamixelBus:
         the ids missing from an answer that came)."""
         from dynamixel_sdk import COMM_SUCCESS
 
-        length, ids = 8, self._ids
+        length, ids = self._length, self._ids
         self._silent = []
         if port is None:
             port = self.port
@@ -433,6 +441,9 @@ class DynamixelBus:
 
     @staticmethod
     def _x_fields(data: bytes, error: int) -> tuple[int, float, bool]:
+        """(Present Velocity and) Present Position, and the alert bit of the status error."""
+        if len(data) == 4:
+            return int.from_bytes(data, "little", signed=True), float("nan"), bool(error & 0x80)
         velocity = int.from_bytes(data[0:4], "little", signed=True) * X_VELOCITY_RAD_S
         position = int.from_bytes(data[4:8], "little", signed=True)
         return position, velocity, bool(error & 0x80)
