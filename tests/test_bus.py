@@ -72,6 +72,19 @@ def test_every_bus_keeps_the_contract(make: Callable[[], object]) -> None:
             bus.write_goals(outside)
         with pytest.raises(BusError, match="finite positions"):
             bus.write_goals(np.full(len(robot.joints), np.nan))
+        bus.torque(False, [0])  # that joint limp, the others holding
+        held = bus.read_state().positions_rad
+        moved = held.copy()
+        moved[0] -= np.radians(10.0)
+        moved[1] += np.radians(5.0)
+        bus.write_goals(moved)
+        for _ in range(60):
+            wait(0.05)
+            state = bus.read_state()
+            if abs(state.positions_rad[1] - moved[1]) < np.radians(1.5):
+                break
+        assert abs(state.positions_rad[1] - moved[1]) < np.radians(1.5)
+        assert abs(state.positions_rad[0] - held[0]) < np.radians(1.0)  # limp: it did not follow
         bus.torque(False)
 
 
