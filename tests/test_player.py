@@ -378,3 +378,25 @@ def test_an_overload_mid_gait_torques_that_servo_off_and_stops_the_others_smooth
     # the stop ends at rest: the last two goals are at most a tick apart
     before, last = goals_in(trace)[-2:]
     assert all(abs(before[i] - last[i]) <= 1 for i in last)
+
+
+def test_where_no_stop_ramp_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A state the closed-form ramp cannot stop within the limits (stop_ramp says None) defers the
+    stop by a cycle: the proven motion goes on, and the next cycle asks again."""
+    import motionkit.player as player
+    from motionkit.retime import stop_ramp
+
+    asked: list[float] = []
+
+    def not_yet(state: np.ndarray, limits: mk.JointLimits) -> mk.PiecewisePolynomial | None:
+        asked.append(float(state[0, 0]))
+        return None if len(asked) <= 5 else stop_ramp(state, limits)
+
+    monkeypatch.setattr(player, "stop_ramp", not_yet)
+    _, report, t, goals, motion = run_on_model(loops=None, stop_at=1.0)
+    assert report.outcome == "stopped", report.message
+    assert len(asked) == 6 and len(set(asked)) == 6  # asked again at each next cycle, the motion going on
+    dt = np.diff(t)[:, None]
+    v = np.diff(goals, axis=0) / dt
+    assert np.all(np.abs(v) <= motion.limits.max_velocity_rad_s + 1e-6)
+    assert np.abs(goals[-1] - goals[-2]).max() < 1e-6  # at rest at the end
