@@ -398,9 +398,7 @@ class DynamixelBus:
 
         length, ids = self._length, self._ids
         self._silent = []
-        if port is None:
-            port = self.port
-            self._await_reply(self._answer_size())
+        port = self.port if port is None else port
         if self.fast_read:
             data, result, _ = self.handler.fastSyncReadRx(port, BROADCAST, (length + 4) * len(ids))
             if result == COMM_SUCCESS and len(data) < (length + 4) * len(ids):

@@ -28,7 +28,7 @@ from motionkit.bus import wire
 from motionkit.emulator.chain import Faults, ServoChain, decode, wire_time_s
 from motionkit.profiles.robot import Robot
 
-_SPIN_S = 0.001  # the last stretch before a reply is due is spun, not slept
+_SPIN_S = 0.002  # the last stretch before a reply is due is spun, not slept
 _SYNC_S = 0.005  # the longest the loop sleeps
 _LAG_S = 0.001  # physics is let lag the clock by this much before it catches up
 # The line is read no further ahead than this: a host that writes faster than the line carries
