@@ -535,6 +535,7 @@ def record(
     """Teach mode: torque off so the robot can be posed by hand; Enter captures a keyframe, u
     undoes, q finishes. The file is written atomically, then checked against the limits
     (exit 1, with why, when the motion breaks one; the file is kept)."""
+    from motionkit.bus.base import BusError
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.families import METHODS
     from motionkit.profiles import load_motion, load_robot
@@ -554,6 +555,7 @@ def record(
         loaded = load_robot(robot)
         bus = DynamixelBus(loaded, port).__enter__()
     recording = Recording(loaded, spacing or None)
+    failed: str | None = None
     try:
         with _bad_input_exits():
             was_on = [bool(bus.read_register(j.name, "Torque Enable")) for j in loaded.joints]
@@ -562,22 +564,28 @@ def record(
                     f"the torque of {len(loaded.joints)} servos goes off now: hold the robot so it cannot fall. "
                     "Enter to go on, q to quit"
                 )
-                if sys.stdin.readline().strip().lower() in ("q", "quit") or sys.stdin.closed:
+                answer = sys.stdin.readline()
+                if not answer or answer.strip().lower() in ("q", "quit"):  # the end of the input quits too
                     typer.echo("nothing changed")
                     raise typer.Exit(0)
             bus.torque(False)
-            try:
-                teach(bus, recording, sys.stdin, typer.echo)
-            except KeyboardInterrupt:
-                typer.echo("\ninterrupted: keeping what was captured")
-            finally:
-                if torque_at_end == "on":
-                    bus.torque(True)
-                elif torque_at_end == "restore" and any(was_on):
-                    bus.torque(True, [i for i, on in enumerate(was_on) if on])
-                typer.echo(
-                    {"on": "torque on, holding", "off": "torque left off", "restore": "torque as it was"}[torque_at_end]
-                )
+        try:
+            teach(bus, recording, sys.stdin, typer.echo)
+        except KeyboardInterrupt:
+            typer.echo("\ninterrupted: keeping what was captured")
+        except BusError as err:  # the chain went away mid-session: keep what was captured
+            failed = str(err)
+            typer.echo(f"motionkit: {err}; keeping the {len(recording.poses_rad)} keyframes captured", err=True)
+        try:
+            if torque_at_end == "on":
+                bus.torque(True)
+            elif torque_at_end == "restore" and any(was_on):
+                bus.torque(True, [i for i, on in enumerate(was_on) if on])
+            ends = {"on": "torque on, holding", "off": "torque left off", "restore": "torque as it was"}
+            typer.echo(ends[torque_at_end])
+        except BusError as err:
+            failed = str(err)
+            typer.echo(f"motionkit: setting the torque at the end failed: {err}", err=True)
     finally:
         bus.close()
     count = len(recording.poses_rad)
@@ -599,6 +607,8 @@ def record(
         )
         raise typer.Exit(1)
     typer.echo(f"wrote {output}: {count} keyframes, within every limit (`motionkit check` passes)")
+    if failed:
+        raise typer.Exit(1)
 
 
 @app.command()

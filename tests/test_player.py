@@ -400,3 +400,24 @@ def test_where_no_stop_ramp_fits_yet_the_motion_goes_on_until_one_does(monkeypat
     v = np.diff(goals, axis=0) / dt
     assert np.all(np.abs(v) <= motion.limits.max_velocity_rad_s + 1e-6)
     assert np.abs(goals[-1] - goals[-2]).max() < 1e-6  # at rest at the end
+
+
+def test_the_chain_gone_mid_gait_is_a_fault_report_not_a_crash(tmp_path: Path) -> None:
+    """The emulator killed mid-gait, as a pulled USB adapter: every later call fails on the port
+    itself; the player reports it (it cannot stop servos it can no longer reach)."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    motion = mk.load_motion(TRIPOD)
+    stop = StopRequest()
+    with Emulator(motion.robot.path) as emu, DynamixelBus(motion.robot, emu.port) as bus:
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if t > 1.0 and emu.process is not None and emu.process.poll() is None:
+                emu.stop()
+            if t > 8.0:
+                stop("no fault came")
+
+        report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, progress=progress)
+    assert report.outcome == "fault", report.message
+    assert "the port failed" in report.message and "is the adapter still connected" in report.message

@@ -187,3 +187,33 @@ def test_record_refuses_bad_arguments_with_exit_2(tmp_path: Path, args: list[str
     assert message in done.stderr
     assert "Traceback" not in done.stderr
     assert not (tmp_path / "m.toml").exists()
+
+
+def test_a_chain_lost_mid_session_keeps_the_keyframes_captured(tmp_path: Path) -> None:
+    out = tmp_path / "kept.toml"
+    with Emulator(PAN_TILT) as emu:
+        rec = Recorder("--robot", str(PAN_TILT), "--port", emu.port, "-o", str(out), "--yes")
+        rec.expect("Enter: capture")
+        for k, pose in enumerate([[0.0, 0.0], [20.0, 10.0]]):
+            emu.move_by_hand({1: pose[0], 2: pose[1]})
+            rec.send("")
+            rec.expect(f"keyframe {k + 1}")
+        emu.stop()  # the cable pulled
+        rec.send("")
+        code, _, err = rec.finish()
+    assert code == 1
+    assert "keeping the 2 keyframes captured" in err
+    assert "Traceback" not in err
+    assert mk.load_motion(out).times_s.tolist() == [0.0, 1.0]
+
+
+def test_the_end_of_the_input_at_the_prompt_changes_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "none.toml"
+    with Emulator(PAN_TILT, trace=tmp_path / "trace.jsonl") as emu:
+        rec = Recorder("--robot", str(PAN_TILT), "--port", emu.port, "-o", str(out))
+        rec.expect("goes off now")
+        code, said, _ = rec.finish()  # the input ends (communicate closes it)
+    assert code == 0 and "nothing changed" in said
+    records = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text(encoding="utf-8").splitlines()]
+    assert not [r for r in records if r["instruction"] == "sync_write"]  # no torque change was sent
+    assert not out.exists()

@@ -13,10 +13,11 @@ from __future__ import annotations
 import fcntl
 import os
 import select
+import termios
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Concatenate, ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,6 +42,27 @@ def latency_timer_ms(port: str) -> int | None:
         return int(node.read_text().strip())
     except (OSError, ValueError):
         return None
+
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+def _port_errors(method: Callable[Concatenate[DynamixelBus, P], R]) -> Callable[Concatenate[DynamixelBus, P], R]:
+    """The port itself failing (an adapter unplugged, the emulator gone: pyserial raises OSErrors,
+    and termios errors from its flushes) becomes a CommError that says so, like every other bus
+    failure."""
+
+    def guarded(self: DynamixelBus, /, *args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return method(self, *args, **kwargs)
+        except (OSError, termios.error) as err:
+            raise CommError(
+                f"{self.port_name}: the port failed ({err}); is the adapter still connected and powered?"
+            ) from None
+
+    guarded.__name__, guarded.__doc__ = method.__name__, method.__doc__
+    return guarded
 
 
 class _Received:
@@ -228,6 +250,7 @@ class DynamixelBus:
         self._retry(joint.id, f"write {name}", lambda: (None, *writer(self.port, joint.id, address, value)))
 
     # ------------------------------------------------------------------ the ServoBus side
+    @_port_errors
     def ping(self) -> tuple[ServoInfo, ...]:
         names = {(m.protocol, m.model_number): m.name for m in catalogue().values()}
         found = []
@@ -239,10 +262,12 @@ class DynamixelBus:
             )
         return tuple(found)
 
+    @_port_errors
     def read_register(self, joint: str, name: str) -> int:
         """One register of one joint's servo, by its control-table name (for checks and debugging)."""
         return self._read(self.robot.joint(joint), name)
 
+    @_port_errors
     def arm_watchdog(self, seconds: float | None) -> None:
         """Arm the servos' Bus Watchdog (X series: 20 ms units, up to 2.54 s), or clear it with
         None: armed, a servo that hears nothing for that long stops by itself."""
@@ -252,6 +277,7 @@ class DynamixelBus:
         value = 0 if seconds is None else max(1, min(127, round(seconds / 0.020)))
         self._sync_write("Bus Watchdog", [value] * len(joints))
 
+    @_port_errors
     def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
         """Torque off, or on holding where each servo is: its Goal Position is set to its
         present position first, so a stale goal left in the servo cannot make it jump."""
@@ -261,6 +287,7 @@ class DynamixelBus:
             self._sync_write("Goal Position", [int(present[i]) for i in which], which)
         self._sync_write("Torque Enable", [1 if enabled else 0] * len(which), which)
 
+    @_port_errors
     def write_goals(self, positions_rad: FloatArray) -> None:
         goals = np.asarray(positions_rad, dtype=np.float64)
         if goals.shape != (len(self.robot.joints),) or not np.all(np.isfinite(goals)):
@@ -302,12 +329,14 @@ class DynamixelBus:
         result = group.txPacket()
         self._check(result, 0, None, f"sync write {name}", 1)
 
+    @_port_errors
     def read_state(self) -> BusState:
         self._take_answer()
         raw = self._read_x_state() if self.protocol == 2 else [self._read_ax_state(j) for j in self.robot.joints]
         return self._state(raw)
 
     # ------------------------------------------------------------ the PipelinedBus side
+    @_port_errors
     def request_state(self, velocities: bool = True) -> None:
         """Send the state read (Protocol 2.0); :meth:`collect_state` takes the answer. Without
         ``velocities`` only Present Position is read (4 bytes a servo instead of 8: at 1 Mbps,
@@ -323,6 +352,7 @@ class DynamixelBus:
             self._pending = result == 0  # not sent: the collect reads afresh
         self._requested = True
 
+    @_port_errors
     def collect_state(self) -> BusState:
         """The answer to :meth:`request_state`. Call it after the next ``write_goals`` to send
         those goals as early as the line allows: the write takes the answer's bytes off the
