@@ -290,6 +290,9 @@ def play(
     except ValueError as err:
         raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
     session = _Session(_Program(approach, motion, loops), limits, stop, tracking_tolerance_rad, tracking_window_s)
+    ramp = stop_ramp(session.state, limits)  # once before the loop: first calls into numpy cost more
+    if ramp is not None:
+        ramp.evaluate([0.5 * ramp.duration_s])
     pipe = bus if isinstance(bus, PipelinedBus) else None
     bus.torque(True)
     watchdog = getattr(bus, "arm_watchdog", None)  # buses whose servos have one

@@ -314,7 +314,7 @@ def stop_ramp(state: FloatArray, limits: JointLimits) -> PiecewisePolynomial | N
     quartic = np.stack([p0, v0, 0.5 * a0, -(v0 / T**2 + 2.0 * a0 / (3.0 * T)), v0 / (2.0 * T**3) + a0 / (4.0 * T**2)])
     rest = np.zeros_like(quartic)
     rest[0] = p0 + T * (0.5 * v0 + a0 * T / 12.0)
-    breaks = np.concatenate([[0.0], np.unique(T)])
+    breaks = np.array([0.0, *sorted(set(T.tolist()))])  # (np.unique's first call costs ~10 ms)
     moving = T[None, :] > breaks[:-1, None]  # (segments, joints): still on its quartic
     coeffs = np.where(moving[None], _shifted(quartic, breaks[:-1]), rest[:, None, :])
     return PiecewisePolynomial(breaks, coeffs)

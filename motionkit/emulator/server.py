@@ -30,6 +30,9 @@ from motionkit.profiles.robot import Robot
 
 _SPIN_S = 0.002  # the last stretch before a reply is due is spun, not slept
 _SYNC_S = 0.005  # the longest the loop sleeps
+# After an answer the line is polled this long, not slept on: a host in a tight loop sends its
+# next packet within a fraction of a millisecond, and waking up to it would be charged as wire time.
+_LINGER_S = 0.0005
 _LAG_S = 0.001  # physics is let lag the clock by this much before it catches up
 # The line is read no further ahead than this: a host that writes faster than the line carries
 # its bytes fills the pty's buffer and is held up, as a real adapter's buffer would hold it.
@@ -96,10 +99,13 @@ def serve(
     due: list[tuple[float, int, bytes]] = []
     order = 0
     typed = b""
+    linger_until = 0.0
     try:
         while True:
             now = time.monotonic() - epoch
             wait = _SYNC_S if not due else max(0.0, min(_SYNC_S, due[0][0] - now - _SPIN_S))
+            if now < linger_until:
+                wait = 0.0  # just answered: the host's next packet comes soon, catch it as it lands
             listen = line_free <= now + _READ_AHEAD_S
             if not listen:
                 wait = max(0.0, min(wait, line_free - now - _READ_AHEAD_S))
@@ -143,6 +149,7 @@ def serve(
                 while time.monotonic() - epoch < at:
                     pass
                 os.write(master, data)
+                linger_until = time.monotonic() - epoch + _LINGER_S
             now = time.monotonic() - epoch
             if now - (checked - epoch) > _PARENT_CHECK_S:
                 checked = time.monotonic()
