@@ -21,7 +21,7 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import MotionkitError
 from motionkit.families import interpolate
 from motionkit.limits import JointLimits, check_limits
-from motionkit.scheduler import LoopStats, MonotonicClock, Schedule
+from motionkit.scheduler import LoopStats, MonotonicClock, Schedule, quiet_collector
 from motionkit.stream import sample, stream
 
 if TYPE_CHECKING:
@@ -389,9 +389,10 @@ def clock_alone(rate_hz: float, seconds: float) -> PlayRow:
     """The reference: the same schedule on the same clock doing nothing at all. Its lateness is
     the machine's own (the OS waking the process late, a virtual CPU descheduled), a floor no
     loop on this machine can go below."""
-    schedule = Schedule(MonotonicClock(), rate_hz)
-    while schedule.k < rate_hz * seconds:
-        schedule.next()
+    with quiet_collector():  # as the player does
+        schedule = Schedule(MonotonicClock(), rate_hz)
+        while schedule.k < rate_hz * seconds:
+            schedule.next()
     return _row("clock alone (floor)", rate_hz, 0, seconds, schedule.stats)
 
 

@@ -29,7 +29,7 @@ from motionkit.errors import LimitError, MotionkitError
 from motionkit.limits import JointLimits, check_limits
 from motionkit.profiles.motion import Playable
 from motionkit.retime import stop_ramp, transition
-from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule
+from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule, quiet_collector
 
 FLUSH_S = 0.1  # the telemetry log is flushed at least this often
 # During playback the servos' bus watchdog is armed this long: a host that dies (or stalls this
@@ -268,6 +268,8 @@ def play(
         raise PlayError("forever needs a looping motion")
     if not (math.isfinite(speed) and speed > 0):
         raise PlayError(f"speed must be > 0, got {speed}")
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise PlayError(f"rate_hz must be finite and > 0, got {rate_hz}")
     if read_every < 0:
         raise PlayError(f"read_every must be >= 0 (0: never read), got {read_every}")
     motion = curve.time_scaled(1.0 / speed) if speed != 1.0 else curve
@@ -299,7 +301,6 @@ def play(
     if watchdog is not None:
         watchdog(WATCHDOG_S)
     guard, telemetry = _Guard(limits), _Telemetry(log, names, log_header or [])
-    schedule = Schedule(clock, rate_hz)
     sent = 0
     owed: tuple[int, float, float, FloatArray, float] | None = None  # a cycle whose reading is on its way
 
@@ -319,37 +320,40 @@ def play(
         telemetry.row(k, scheduled, sent_s, goal, None if reading is None else reading.positions_rad)
 
     try:
-        while True:
-            k, deadline = schedule.next()
-            t = k / rate_hz
-            goal, done = session.goal(t)
-            problem = guard.check(t, goal)
-            if problem is not None:
-                session.fault(f"runtime guard: {problem}; it was not sent")
-                break  # the last goal sent was within the limits; the servos hold it
-            bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
-            sent, session.last_t = sent + 1, t
-            cycle = (k, deadline - schedule.t0, clock.now() - schedule.t0, goal, t)
-            if owed is not None:  # the answer to last cycle's read (its bytes taken by the write)
-                settle(owed, read(collect=True))
-                owed = None
-            if session.to_torque_off:
-                bus.torque(False, session.to_torque_off)
-                session.to_torque_off = []
-            if read_every and k % read_every == 0:
-                if pipe is not None:
-                    pipe.request_state(velocities=False)  # the player needs positions only
-                    owed = cycle
+        with quiet_collector():
+            schedule = Schedule(clock, rate_hz)  # its clock starts after the collection
+            while True:
+                k, deadline = schedule.next()
+                t = k / rate_hz
+                goal, done = session.goal(t)
+                problem = guard.check(t, goal)
+                if problem is not None:
+                    session.fault(f"runtime guard: {problem}; it was not sent")
+                    break  # the last goal sent was within the limits; the servos hold it
+                bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
+                sent, session.last_t = sent + 1, t
+                cycle = (k, deadline - schedule.t0, clock.now() - schedule.t0, goal, t)
+                if owed is not None:  # the answer to last cycle's read (its bytes taken by the write)
+                    settle(owed, read(collect=True))
+                    owed = None
+                if session.to_torque_off:
+                    bus.torque(False, session.to_torque_off)
+                    session.to_torque_off = []
+                if read_every and k % read_every == 0:
+                    if pipe is not None:
+                        pipe.request_state(velocities=False)  # the player needs positions only
+                        owed = cycle
+                    else:
+                        settle(cycle, read(collect=False))
                 else:
-                    settle(cycle, read(collect=False))
-            else:
-                settle(cycle, None)
-            if progress is not None:  # time into the motion itself (0 during the approach)
-                progress(max(0.0, t - session.program.lead_s), schedule.stats, float(np.degrees(session.worst.max())))
-            if done:
-                break
-        if owed is not None:
-            settle(owed, read(collect=True))
+                    settle(cycle, None)
+                if progress is not None:  # time into the motion itself (0 during the approach)
+                    worst = float(np.degrees(session.worst.max()))
+                    progress(max(0.0, t - session.program.lead_s), schedule.stats, worst)
+                if done:
+                    break
+            if owed is not None:
+                settle(owed, read(collect=True))
     except BusError as err:
         session.fault(f"{err}; the servos hold their last goal")
     finally:

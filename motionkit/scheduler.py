@@ -7,14 +7,31 @@ still in the future: the past is never replayed faster.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
 _SPIN_S = 0.001  # the last stretch before a deadline is spun, not slept
+
+
+@contextmanager
+def quiet_collector() -> Iterator[None]:
+    """Keep Python's full garbage collections out of a real-time loop. A full collection walks
+    every tracked object (about 30,000 with numpy, the SDK and typer loaded: 12-14 ms on the
+    development machine, three missed deadlines at 200 Hz); the objects alive when the loop
+    starts are frozen out of it, and the loop's own short-lived ones go by reference counting."""
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 class Clock(Protocol):
