@@ -421,3 +421,22 @@ def test_the_chain_gone_mid_gait_is_a_fault_report_not_a_crash(tmp_path: Path) -
         report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, progress=progress)
     assert report.outcome == "fault", report.message
     assert "the port failed" in report.message and "is the adapter still connected" in report.message
+
+
+def test_the_loop_runs_with_the_heap_frozen_and_gives_it_back() -> None:
+    """Full collections would walk every object of the process (12-14 ms, three deadlines at
+    200 Hz): during playback the objects alive before it are frozen out of them."""
+    import gc
+
+    frozen: list[int] = []
+
+    def progress(t: float, stats: object, worst: float) -> None:
+        frozen.append(gc.get_freeze_count())
+
+    motion = mk.load_motion(TRIPOD)
+    clock = FakeClock()
+    with SimBus(motion.robot, clock=clock.now) as bus:
+        report = play(motion, bus, clock=clock, progress=progress)
+    assert report.outcome == "completed"
+    assert frozen and min(frozen) > 10_000  # numpy, the profiles, the player...
+    assert gc.get_freeze_count() == 0  # unfrozen after
