@@ -367,6 +367,7 @@ class PlayRow:
     max_ms: float
     missed: int
     cycles: int
+    skips: int
 
 
 def _row(name: str, rate: float, every: int, seconds: float, stats: LoopStats) -> PlayRow:
@@ -382,6 +383,7 @@ def _row(name: str, rate: float, every: int, seconds: float, stats: LoopStats) -
         max(late, default=math.nan) * 1e3,
         stats.missed,
         stats.cycles,
+        len(stats.skips),
     )
 
 
@@ -461,13 +463,13 @@ def sustained_rate(motion_path: str, ceiling_hz: float, seconds: float = 5.0) ->
 def render_play(rows: list[PlayRow]) -> str:
     lines = [
         f"{'loop':20} {'rate':>6} {'read':>5} {'s':>4} {'achieved':>9} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} "
-        f"{'missed':>7} {'cycles':>7}"
+        f"{'missed':>7} {'skips':>6} {'cycles':>7}"
     ]
     for r in rows:
         every = f"1/{r.read_every}" if r.read_every else "-"
         lines.append(
             f"{r.bus:20} {r.rate_hz:>6.0f} {every:>5} {r.seconds:>4.0f} {r.achieved_hz:>9.1f} {r.p50_ms:>7.3f} "
-            f"{r.p99_ms:>7.3f} {r.max_ms:>7.3f} {r.missed:>7} {r.cycles:>7}"
+            f"{r.p99_ms:>7.3f} {r.max_ms:>7.3f} {r.missed:>7} {r.skips:>6} {r.cycles:>7}"
         )
     return "\n".join(lines)
 

@@ -771,7 +771,8 @@ def _bench_play(
         rows = play_rows(str(motion), rates, seconds)
         typer.echo(render_play(rows))
         typer.echo(
-            "(lateness of each tick's start after its deadline; a tick a period late is missed and skipped. "
+            "(lateness of each tick's start after its deadline; a tick a period late is missed, and the loop "
+            "skips ahead: 'skips' counts those events, one long pause being one skip of many deadlines. "
             "read 1/k: the servos are read every k-th cycle, as `motionkit play` would)"
         )
         if target_seconds > 0:

@@ -80,6 +80,9 @@ class LoopStats:
     missed: int = 0
     first_s: float = math.nan
     last_s: float = math.nan
+    # each skip ahead: (seconds since the start, deadlines skipped). One long pause (the machine
+    # stopping the process) is one skip of many; a loop too slow for its rate, many small ones.
+    skips: list[tuple[float, int]] = field(default_factory=list)
 
     def record(self, deadline_s: float, started_s: float) -> None:
         if not self.lateness_s:
@@ -104,6 +107,7 @@ class LoopStats:
             f"{self.cycles} cycles at {self.achieved_rate_hz:.1f} Hz (asked {self.rate_hz:g}); jitter "
             f"p50 {self.jitter_s(50) * 1e3:.3f} ms, p99 {self.jitter_s(99) * 1e3:.3f} ms, "
             f"max {max(self.lateness_s, default=0.0) * 1e3:.3f} ms; {self.missed} missed"
+            + (f" in {len(self.skips)} skip(s)" if self.skips else "")
         )
 
 
@@ -127,6 +131,7 @@ class Schedule:
         if now > self.deadline(self.k) + 1 / self.rate_hz:
             behind = math.floor((now - self.t0) * self.rate_hz) + 1
             self.stats.missed += behind - self.k
+            self.stats.skips.append((now - self.t0, behind - self.k))
             self.k = behind
         deadline = self.deadline(self.k)
         self.clock.sleep_until(deadline)

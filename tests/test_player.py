@@ -44,6 +44,8 @@ def test_a_late_tick_is_counted_and_skipped_never_replayed() -> None:
     seen += [schedule.next()[0] for _ in range(3)]
     assert seen == [0, 1, 2, 3, 4, 10, 11, 12]
     assert schedule.stats.missed == 5
+    assert schedule.stats.skips == [(pytest.approx(0.095), 5)]  # one skip, of five deadlines
+    assert schedule.stats.summary().endswith("5 missed in 1 skip(s)")
     # a tick late by less than a period is taken late, not skipped
     clock.advance(0.015)  # now 0.135: tick 13 (due 0.130) is 5 ms late
     k, _ = schedule.next()
