@@ -163,6 +163,11 @@ class _Telemetry:
             self.last_flush = time.monotonic()
 
 
+def _at_rest(state: FloatArray) -> bool:
+    """No velocity and no acceleration left (to rounding)."""
+    return bool(np.abs(state[1:]).max() <= 1e-9)
+
+
 class _Session:
     """One playback's changing state: where the goals are, how tracking goes, how it ends."""
 
@@ -191,9 +196,9 @@ class _Session:
         loop that ends moving starts the ramp to rest, from the last goal's position, velocity
         and acceleration; where no ramp fits the limits yet, the proven program goes on for
         another cycle and the next one tries again."""
-        moving = np.abs(self.state[1:]).max() > 1e-9
+        ending = t_s >= self.program.end_s
         if self.ramp is None and (
-            self.stop.requested or self.outcome == "fault" or (t_s >= self.program.end_s and moving)
+            self.stop.requested or self.outcome == "fault" or (ending and not _at_rest(self.state))
         ):
             if self.stop.requested and self.outcome != "fault":
                 self.outcome, self.message = "stopped", self.stop.reason
@@ -203,7 +208,7 @@ class _Session:
             self.state = self.ramp.evaluate([min(local, self.ramp.duration_s)])[:, 0, :]
             return self.state[0], local >= self.ramp.duration_s
         self.state = self.program.state(t_s)
-        return self.state[0], t_s >= self.program.end_s and np.abs(self.state[1:]).max() <= 1e-9
+        return self.state[0], ending and _at_rest(self.state)
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
         """A reading taken after ``goal`` was sent: tracking error and hardware errors."""

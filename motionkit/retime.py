@@ -245,6 +245,7 @@ def transition(
 # ------------------------------------------------------------------------------------- stops
 # Stop durations tried, shortest first: 4 % apart, from 2 ms to a minute.
 _STOP_GRID_S = np.geomspace(2e-3, _LONGEST_TRANSITION_S, 260)
+_FACTORIALS = np.array([1.0, 1.0, 2.0, 6.0, 24.0])  # k! for the quartic's Taylor coefficients
 
 
 def _quartic_stop_extremes(
@@ -270,17 +271,6 @@ def _quartic_stop_extremes(
     acceleration = np.maximum(np.abs(a0), np.abs((1.0 - s_a) * (aT - 3.0 * k * s_a) / T))
     jerk = np.maximum(np.abs(aT + 3.0 * k), np.abs(3.0 * k - aT)) / (T * T)
     return lowest, highest, velocity, acceleration, jerk
-
-
-def _shifted(coeffs: FloatArray, origins: FloatArray) -> FloatArray:
-    """Power-basis coefficients (order + 1, joints) re-expanded about each of ``origins``:
-    (order + 1, origins, joints)."""
-    order = coeffs.shape[0]
-    k, m = np.arange(order)[:, None], np.arange(order)[None, :]
-    binomial = np.array([[math.comb(b, a) if b >= a else 0 for b in range(order)] for a in range(order)], float)
-    powers = np.where((m >= k)[..., None], origins ** np.maximum(m - k, 0)[..., None], 0.0)  # (k, m, origins)
-    shifted: FloatArray = np.einsum("km,kms,mj->ksj", binomial, powers, coeffs)
-    return shifted
 
 
 def stop_ramp(state: FloatArray, limits: JointLimits) -> PiecewisePolynomial | None:
@@ -316,7 +306,10 @@ def stop_ramp(state: FloatArray, limits: JointLimits) -> PiecewisePolynomial | N
     rest[0] = p0 + T * (0.5 * v0 + a0 * T / 12.0)
     breaks = np.array([0.0, *sorted(set(T.tolist()))])  # (np.unique's first call costs ~10 ms)
     moving = T[None, :] > breaks[:-1, None]  # (segments, joints): still on its quartic
-    coeffs = np.where(moving[None], _shifted(quartic, breaks[:-1]), rest[:, None, :])
+    # each joint's quartic re-expanded at every breakpoint: its Taylor coefficients there
+    whole = PiecewisePolynomial(np.array([0.0, breaks[-1]]), quartic[:, None, :])
+    taylor = whole.evaluate(breaks[:-1], range(5)) / _FACTORIALS[:, None, None]
+    coeffs = np.where(moving[None], taylor, rest[:, None, :])
     return PiecewisePolynomial(breaks, coeffs)
 
 
