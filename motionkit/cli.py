@@ -541,13 +541,13 @@ def record(
     from motionkit.profiles import load_motion, load_robot
     from motionkit.profiles.report import check_document, render_violation
     from motionkit.profiles.writer import write_atomically
-    from motionkit.record import Recording, teach
+    from motionkit.record import TORQUE_AT_END, Recording, set_torque_at_end, teach
 
     if output.suffix != ".toml":
         _bad_input(f"-o {output}: a motion file ends in .toml")
     if method not in METHODS:
         _bad_input(f"--method {method!r} is not a method; `motionkit methods` lists them")
-    if torque_at_end not in ("restore", "on", "off"):
+    if torque_at_end not in TORQUE_AT_END:
         _bad_input(f"--torque-at-end takes restore, on or off, got {torque_at_end!r}")
     if loop and spacing == 0:
         _bad_input("--loop needs a --spacing: the loop closes one spacing after the last keyframe")
@@ -571,18 +571,11 @@ def record(
             bus.torque(False)
         try:
             teach(bus, recording, sys.stdin, typer.echo)
-        except KeyboardInterrupt:
-            typer.echo("\ninterrupted: keeping what was captured")
         except BusError as err:  # the chain went away mid-session: keep what was captured
             failed = str(err)
             typer.echo(f"motionkit: {err}; keeping the {len(recording.poses_rad)} keyframes captured", err=True)
         try:
-            if torque_at_end == "on":
-                bus.torque(True)
-            elif torque_at_end == "restore" and any(was_on):
-                bus.torque(True, [i for i, on in enumerate(was_on) if on])
-            ends = {"on": "torque on, holding", "off": "torque left off", "restore": "torque as it was"}
-            typer.echo(ends[torque_at_end])
+            typer.echo(set_torque_at_end(bus, torque_at_end, was_on))
         except BusError as err:
             failed = str(err)
             typer.echo(f"motionkit: setting the torque at the end failed: {err}", err=True)

@@ -90,22 +90,39 @@ def teach(
     say: Callable[[str], None],
     clock: Callable[[], float] = time.monotonic,
 ) -> Recording:
-    """Capture poses from ``bus`` by the lines of ``commands`` until ``q`` or their end. The
-    caller turns torque off before (and restores it after)."""
+    """Capture poses from ``bus`` by the lines of ``commands`` until ``q``, their end or Ctrl-C.
+    The caller turns torque off before, and sets it after (:func:`set_torque_at_end`)."""
     say(HELP)
-    for line in iter(commands.readline, ""):
-        command = line.strip().lower()
-        if command == "":
-            refused = recording.capture(bus.read_state().positions_rad, clock())
-            say(refused or recording.describe(len(recording.poses_rad) - 1))
-        elif command == "u":
-            count = len(recording.poses_rad)
-            say(f"undone: keyframe {count}" if recording.undo() else "nothing to undo")
-        elif command == "q":
-            break
-        else:
-            say(f"unknown command {command!r}; {HELP}")
+    try:
+        for line in iter(commands.readline, ""):
+            command = line.strip().lower()
+            if command == "":
+                refused = recording.capture(bus.read_state().positions_rad, clock())
+                say(refused or recording.describe(len(recording.poses_rad) - 1))
+            elif command == "u":
+                count = len(recording.poses_rad)
+                say(f"undone: keyframe {count}" if recording.undo() else "nothing to undo")
+            elif command == "q":
+                break
+            else:
+                say(f"unknown command {command!r}; {HELP}")
+    except KeyboardInterrupt:  # Ctrl-C finishes, as q does
+        say("\ninterrupted: keeping what was captured")
     return recording
 
 
-__all__ = ["DEFAULT_SPACING_S", "Recording", "teach"]
+# What each --torque-at-end does, in words.
+TORQUE_AT_END = {"restore": "torque as it was", "on": "torque on, holding", "off": "torque left off"}
+
+
+def set_torque_at_end(bus: ServoBus, mode: str, was_on: list[bool]) -> str:
+    """After teach mode: ``restore`` each servo's torque as it was, ``on`` for all (holding where
+    they are), or ``off`` (as teach mode left them). Returns what was done, in words."""
+    if mode == "on":
+        bus.torque(True)
+    elif mode == "restore" and any(was_on):
+        bus.torque(True, [i for i, on in enumerate(was_on) if on])
+    return TORQUE_AT_END[mode]
+
+
+__all__ = ["DEFAULT_SPACING_S", "TORQUE_AT_END", "Recording", "set_torque_at_end", "teach"]
