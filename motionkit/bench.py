@@ -424,13 +424,11 @@ def emulated_row(motion: AnyMotion, rate: float, seconds: float, every: int | No
         return _play_for(bus, motion, "emulated chain", rate, seconds, k)
 
 
-def play_rows(motion_path: str, rates: tuple[float, ...], seconds: float) -> list[PlayRow]:
+def play_rows(motion: AnyMotion, rates: tuple[float, ...], seconds: float) -> list[PlayRow]:
     """At each rate: the clock alone (the reference), the player on the emulated chain through
     the SDK, and on SimBus in real time; tick lateness against the deadlines."""
     from motionkit.bus.sim import SimBus
-    from motionkit.profiles import load_motion
 
-    motion = load_motion(motion_path)
     rows = []
     for rate in rates:
         rows.append(clock_alone(rate, seconds))
@@ -440,15 +438,12 @@ def play_rows(motion_path: str, rates: tuple[float, ...], seconds: float) -> lis
     return rows
 
 
-def sustained_rate(motion_path: str, ceiling_hz: float, seconds: float = 5.0) -> list[PlayRow]:
+def sustained_rate(motion: AnyMotion, ceiling_hz: float, seconds: float = 5.0) -> list[PlayRow]:
     """The highest rate the player keeps on the emulated chain with no missed deadline, reading
     every cycle (so the bus's ceiling is one write and one position read per period): bisection between
     100 Hz and the ceiling, to 2 %. A rate is kept when one of two trials misses nothing: a
     machine that stalls now and then (the clock alone shows how often) can spoil one trial, but
     a rate out of reach fails both. Returns every trial, in the order run."""
-    from motionkit.profiles import load_motion
-
-    motion = load_motion(motion_path)
     trials: list[PlayRow] = []
     low, high = 100.0, ceiling_hz
     while high - low > 0.02 * ceiling_hz:

@@ -740,14 +740,14 @@ def bench_play(
     if not loaded.curve().periodic:
         _bad_input(f"{motion}: bench play needs a looping motion")
     try:
-        _bench_play(loaded, motion, rates, seconds, target_seconds, trial_seconds)
+        _bench_play(loaded, rates, seconds, target_seconds, trial_seconds)
     except BenchError as err:
         typer.echo(f"motionkit: benchmark run failed: {err}", err=True)
         raise typer.Exit(1) from None
 
 
 def _bench_play(
-    loaded: AnyMotion, motion: Path, rates: tuple[float, ...], seconds: float, target_seconds: float, trials: float
+    loaded: AnyMotion, rates: tuple[float, ...], seconds: float, target_seconds: float, trials: float
 ) -> None:
     from motionkit.bench import (
         ceiling_s,
@@ -761,7 +761,7 @@ def _bench_play(
 
     with _bad_input_exits():
         typer.echo(f"the table: {len(rates)} rates x 3 loops x {seconds:g} s ...", err=True)
-        rows = play_rows(str(motion), rates, seconds)
+        rows = play_rows(loaded, rates, seconds)
         typer.echo(render_play(rows))
         typer.echo(
             "(lateness of each tick's start after its deadline; a tick a period late is missed, and the loop "
@@ -782,7 +782,7 @@ def _bench_play(
         if trials > 0:
             ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads
             typer.echo("\nthe highest-rate search ...", err=True)
-            typer.echo(render_sustained(sustained_rate(str(motion), ceiling, trials), ceiling))
+            typer.echo(render_sustained(sustained_rate(loaded, ceiling, trials), ceiling))
 
 
 def _bad_input(message: str) -> None:

@@ -52,3 +52,25 @@ def test_bench_bus_reports_every_row_beside_its_ceiling() -> None:
     lines = [line.split() for line in result.stdout.splitlines() if line.strip().startswith("1000000")]
     assert len(lines) == 2
     assert lines[0][4] == "962" and lines[1][-3] == "278"  # the ceilings, from packet sizes
+
+
+TRIPOD = HEXAPOD.with_name("tripod.toml")
+
+
+def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
+    short = ["--seconds", "0.5", "--rate", "100", "--target-seconds", "0.5", "--trial-seconds", "0.5"]
+    result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD), *short])
+    assert result.exit_code == 0, result.output
+    rows = [
+        line.split() for line in result.stdout.splitlines() if line.split()[:1] in (["clock"], ["emulated"], ["SimBus"])
+    ]
+    names = [" ".join(r[:2]) for r in rows]
+    assert names == ["clock alone", "emulated chain", "SimBus (real", "clock alone", "emulated chain"]
+    assert rows[1][2] == "100" and rows[1][3] == "1/1"  # 100 Hz, reading every cycle
+    assert "200 Hz on the emulated chain for 0.5 s:" in result.stdout
+    assert "of the bus's ceiling 347 Hz" in result.stdout  # one write and one position read of 18 servos
+
+
+def test_bench_play_refuses_a_motion_that_is_not_a_loop() -> None:
+    result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD.with_name("stand-up.toml"))])
+    assert result.exit_code == 2 and "bench play needs a looping motion" in result.stderr
