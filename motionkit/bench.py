@@ -304,6 +304,7 @@ class LoopbackPort:
         self.queue = bytearray()
         self.is_using = False
         self.is_open = True
+        self.tx_time_per_byte = 0.0  # ms: no line, so no wire time
 
     def clearPort(self) -> None:
         self.queue.clear()

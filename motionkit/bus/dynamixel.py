@@ -30,6 +30,10 @@ from motionkit.servo_models import catalogue
 RETRIES = 3
 FAST_READ_FIRMWARE = 45  # Fast Sync Read needs X series firmware v45 or later (e-manual, Protocol 2.0)
 BROADCAST = 0xFE
+# An answer owed is slept on until this long before its wire time says it is in, then polled for,
+# up to this long after: waking a sleeping process when the bytes land costs a small machine a
+# fifth of a millisecond, a fifteenth of a cycle at 300 Hz.
+_POLL_S = 0.00025
 AX_SPEED_RAD_S = 0.111 * 2 * np.pi / 60  # Present Speed unit (e-manual, AX-12A)
 X_VELOCITY_RAD_S = 0.229 * 2 * np.pi / 60  # Present Velocity unit (e-manual, X series)
 
@@ -81,6 +85,22 @@ class _Received:
         return True  # nothing more is coming: what is missing now is missing
 
 
+class _Outgoing:
+    """A port that keeps what the SDK writes to it: a packet built by the SDK before the line is
+    free (while a state read's answer is still coming in), sent the moment it is."""
+
+    def __init__(self) -> None:
+        self.is_using = False
+        self.packet = b""
+
+    def clearPort(self) -> None:  # the SDK port interface, by its names
+        pass
+
+    def writePort(self, packet: list[int]) -> int:
+        self.packet = bytes(packet)
+        return len(self.packet)
+
+
 class DynamixelBus:
     """Servos of ``robot`` on serial ``port``; see the module docstring.
 
@@ -115,6 +135,7 @@ class DynamixelBus:
         self._high = np.array([j.max_rad for j in joints]) + 1e-9
         self._ids = [j.id for j in joints]
         self._pending = False  # a state read is on the wire, its answer not yet taken
+        self._line_free = 0.0  # (monotonic s) when, by wire time, all sent and owed has crossed the line
         self._requested = False  # request_state was called, collect_state not yet
         self._silent: list[int] = []  # ids missing from the last state read's answer
         self._received: _Received | None = None  # an answer read off the line, not yet parsed
@@ -308,26 +329,29 @@ class DynamixelBus:
 
     def _sync_write(self, name: str, values: list[int], which: list[int] | None = None) -> None:
         """One value per joint (or per joint index in ``which``) to the register ``name``."""
-        from dynamixel_sdk import GroupBulkWrite
+        from dynamixel_sdk import COMM_TX_FAIL, GroupBulkWrite
 
-        self._take_answer()
         joints = self.robot.joints if which is None else [self.robot.joints[i] for i in which]
         fields = {j.model.control_table[name] for j in joints}
+        out = _Outgoing()  # the SDK builds the packet now; it goes out once the line is free
         if len(fields) == 1:
             address, size = next(iter(fields))
             params: list[int] = []
             for servo_id, value in zip([j.id for j in joints], values, strict=True):
                 params.append(servo_id)
                 params += (value % (1 << (8 * size))).to_bytes(size, "little")
-            result = self.handler.syncWriteTxOnly(self.port, address, size, params, len(params))
-            self._check(result, 0, None, f"sync write {name}", 1)
-            return
-        group = GroupBulkWrite(self.port, self.handler)  # the models' fields differ
-        for joint, value in zip(joints, values, strict=True):
-            address, size = joint.model.control_table[name]
-            group.addParam(joint.id, address, size, (value % (1 << (8 * size))).to_bytes(size, "little"))
-        result = group.txPacket()
+            result = self.handler.syncWriteTxOnly(out, address, size, params, len(params))
+        else:
+            group = GroupBulkWrite(out, self.handler)  # the models' fields differ
+            for joint, value in zip(joints, values, strict=True):
+                address, size = joint.model.control_table[name]
+                group.addParam(joint.id, address, size, (value % (1 << (8 * size))).to_bytes(size, "little"))
+            result = group.txPacket()
         self._check(result, 0, None, f"sync write {name}", 1)
+        self._take_answer()
+        self.port.clearPort()  # as the SDK's own send does
+        written = self._send(out.packet)
+        self._check(0 if written == len(out.packet) else COMM_TX_FAIL, 0, None, f"sync write {name}", 1)
 
     @_port_errors
     def read_state(self) -> BusState:
@@ -350,6 +374,8 @@ class DynamixelBus:
             ids, fast = self._ids, self.fast_read
             result = self.handler.syncReadTx(self.port, address, self._length, ids, len(ids), fast)
             self._pending = result == 0  # not sent: the collect reads afresh
+            if self._pending:  # the instruction (14 bytes and one an id) and its answer
+                self._on_line(14 + len(ids) + self._answer_size())
         self._requested = True
 
     @_port_errors
@@ -377,6 +403,15 @@ class DynamixelBus:
             self._await_reply(self._answer_size())
             self._received = _Received(self.port.readPort(1 << 16))
             self.port.is_using = False  # as the SDK's own receive leaves it
+
+    def _send(self, packet: bytes) -> int:
+        self._on_line(len(packet))
+        written: int = self.port.writePort(packet)
+        return written
+
+    def _on_line(self, size: int) -> None:
+        """``size`` more bytes cross the line from now on (after what is already on it)."""
+        self._line_free = max(time.monotonic(), self._line_free) + size * self.port.tx_time_per_byte / 1e3
 
     def _answer_size(self) -> int:
         """Bytes of the answer to the state read: one status packet (fast), or one per servo."""
@@ -458,14 +493,19 @@ class DynamixelBus:
         ser = getattr(self.port, "ser", None)
         if ser is None:
             return  # a port with no file behind it (the benchmark's in-memory port)
+        due = self._line_free
         while (waiting := ser.in_waiting) < size:
-            left_ms = self.port.packet_timeout - self.port.getTimeSinceStart()
-            if left_ms <= 0:
+            left_s = (self.port.packet_timeout - self.port.getTimeSinceStart()) / 1e3
+            if left_s <= 0:
                 return
+            early = due - _POLL_S - time.monotonic()
+            if -2 * _POLL_S < early <= 0:
+                continue  # about due by wire time: poll, to take the answer the moment it lands
+            nap = min(left_s, early) if early > 0 else left_s
             if waiting == 0:
-                select.select([ser.fileno()], [], [], left_ms / 1e3)
+                select.select([ser.fileno()], [], [], nap)  # bytes that land end it
             else:  # part of it is in: the rest takes its wire time
-                time.sleep(min(left_ms, (size - waiting) * self.port.tx_time_per_byte) / 1e3)
+                time.sleep(min(nap, (size - waiting) * self.port.tx_time_per_byte / 1e3))
 
     @staticmethod
     def _x_fields(data: bytes, error: int) -> tuple[int, float, bool]:

@@ -155,8 +155,9 @@ def serve(
                 checked = time.monotonic()
                 if os.getppid() != parent:
                     raise _Stop
-            # physics catches up off the reply path: when it lags and no reply is due soon
-            if now - chain.physics.t_s > _LAG_S and (not due or due[0][0] - now > _LAG_S):
+            # physics catches up off the reply path: when it lags, no reply is due soon, and the
+            # host's next packet is not expected now (reading it late would charge it wire time)
+            if now >= linger_until and now - chain.physics.t_s > _LAG_S and (not due or due[0][0] - now > _LAG_S):
                 chain.sync(now)
     except _Stop:
         pass
