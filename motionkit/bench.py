@@ -356,6 +356,32 @@ def host_cycle_us(robot_path: str, cycles: int = 2000) -> float:
 
 
 # ------------------------------------------------------------------------------ the player
+def cpu_jiffies(line: str | None = None) -> tuple[int, int] | None:
+    """(stolen, all) CPU time of every CPU since boot, in jiffies, from the first line of
+    /proc/stat (or ``line``): "steal" is the time a virtual machine's CPUs were ready to run and
+    the hypervisor ran something else. None where there is no such file (not Linux)."""
+    if line is None:
+        try:
+            with open("/proc/stat", encoding="ascii") as stat:
+                line = stat.readline()
+        except OSError:
+            return None
+    fields = line.split()
+    if len(fields) < 9 or fields[0] != "cpu":
+        return None
+    counts = [int(v) for v in fields[1:9]]  # user nice system idle iowait irq softirq steal (guest is in user)
+    return counts[7], sum(counts)
+
+
+def stolen_since(start: tuple[int, int] | None) -> float:
+    """The share of all CPU time the hypervisor kept from this machine since ``start`` (a
+    :func:`cpu_jiffies` reading); nan where it cannot be told."""
+    end = cpu_jiffies()
+    if start is None or end is None or end[1] <= start[1]:
+        return math.nan
+    return (end[0] - start[0]) / (end[1] - start[1])
+
+
 @dataclass(frozen=True)
 class PlayRow:
     bus: str
@@ -369,9 +395,14 @@ class PlayRow:
     missed: int
     cycles: int
     skips: int
+    # the share of CPU time the hypervisor kept from this machine during the run (nan: unknown);
+    # a stall it causes is the machine's, and the clock alone sees it too
+    stolen: float = math.nan
 
 
-def _row(name: str, rate: float, every: int, seconds: float, stats: LoopStats) -> PlayRow:
+def _row(
+    name: str, rate: float, every: int, seconds: float, stats: LoopStats, start: tuple[int, int] | None
+) -> PlayRow:
     late = stats.lateness_s
     return PlayRow(
         name,
@@ -385,6 +416,7 @@ def _row(name: str, rate: float, every: int, seconds: float, stats: LoopStats) -
         stats.missed,
         stats.cycles,
         len(stats.skips),
+        stolen_since(start),
     )
 
 
@@ -392,11 +424,12 @@ def clock_alone(rate_hz: float, seconds: float) -> PlayRow:
     """The reference: the same schedule on the same clock doing nothing at all. Its lateness is
     the machine's own (the OS waking the process late, a virtual CPU descheduled), a floor no
     loop on this machine can go below."""
+    start = cpu_jiffies()
     with quiet_collector():  # as the player does
         schedule = Schedule(MonotonicClock(), rate_hz)
         while schedule.k < rate_hz * seconds:
             schedule.next()
-    return _row("clock alone (floor)", rate_hz, 0, seconds, schedule.stats)
+    return _row("clock alone (floor)", rate_hz, 0, seconds, schedule.stats, start)
 
 
 def _play_for(bus: ServoBus, motion: AnyMotion, name: str, rate: float, seconds: float, every: int) -> PlayRow:
@@ -408,10 +441,11 @@ def _play_for(bus: ServoBus, motion: AnyMotion, name: str, rate: float, seconds:
         if t >= seconds and not stop.requested:
             stop("benchmark over")
 
+    start = cpu_jiffies()
     report = play(motion, bus, rate_hz=rate, loops=None, stop=stop, progress=progress, read_every=every)
     if report.outcome != "stopped":  # a run that faulted measured something else
         raise BenchError(f"{name} at {rate:g} Hz: {report.outcome}: {report.message}")
-    return _row(name, rate, every, seconds, report.stats)
+    return _row(name, rate, every, seconds, report.stats, start)
 
 
 def emulated_row(motion: AnyMotion, rate: float, seconds: float, every: int | None = None) -> PlayRow:
@@ -459,21 +493,25 @@ def sustained_rate(motion: AnyMotion, ceiling_hz: float, seconds: float = 5.0) -
 def render_play(rows: list[PlayRow]) -> str:
     lines = [
         f"{'loop':20} {'rate':>6} {'read':>5} {'s':>4} {'achieved':>9} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} "
-        f"{'missed':>7} {'skips':>6} {'cycles':>7}"
+        f"{'missed':>7} {'skips':>6} {'cycles':>7} {'stolen':>7}"
     ]
     for r in rows:
         every = f"1/{r.read_every}" if r.read_every else "-"
         lines.append(
             f"{r.bus:20} {r.rate_hz:>6.0f} {every:>5} {r.seconds:>4.0f} {r.achieved_hz:>9.1f} {r.p50_ms:>7.3f} "
-            f"{r.p99_ms:>7.3f} {r.max_ms:>7.3f} {r.missed:>7} {r.skips:>6} {r.cycles:>7}"
+            f"{r.p99_ms:>7.3f} {r.max_ms:>7.3f} {r.missed:>7} {r.skips:>6} {r.cycles:>7} {percent(r.stolen):>7}"
         )
     return "\n".join(lines)
+
+
+def percent(fraction: float) -> str:
+    return "-" if math.isnan(fraction) else f"{fraction:.1%}"
 
 
 def render_sustained(trials: list[PlayRow], ceiling_hz: float) -> str:
     kept = [t.rate_hz for t in trials if t.missed == 0]
     best = max(kept, default=math.nan)
-    tried = ", ".join(f"{t.rate_hz:.0f} Hz: {t.missed} missed" for t in trials)
+    tried = ", ".join(f"{t.rate_hz:.0f} Hz: {t.missed} missed (stolen {percent(t.stolen)})" for t in trials)
     share = f"{best / ceiling_hz:.0%}" if kept else "none kept"
     verdict = "met" if kept and best >= 0.9 * ceiling_hz else "MISSED"
     return (

@@ -614,6 +614,10 @@ def emulate(
     drop: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies to drop.")] = 0.0,
     corrupt: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies whose CRC to corrupt.")] = 0.0,
     silence: Annotated[list[int] | None, typer.Option(help="A servo id that never answers (repeatable).")] = None,
+    late: Annotated[
+        float, typer.Option(min=0.0, max=1.0, help="Fraction of replies to send late (see --late-ms).")
+    ] = 0.0,
+    late_ms: Annotated[float, typer.Option(min=0.0, help="How late a late reply comes, ms.")] = 50.0,
     faults_from: Annotated[
         float, typer.Option(min=0.0, help="Seconds after the start when --drop, --corrupt and --silence begin.")
     ] = 0.0,
@@ -654,6 +658,8 @@ def emulate(
         tuple(_hardware_error(h) for h in hardware_error or ()),
         seed,
         faults_from,
+        late,
+        late_ms / 1e3,
     )
     typer.echo(
         f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True
@@ -753,6 +759,7 @@ def _bench_play(
         ceiling_s,
         clock_alone,
         emulated_row,
+        percent,
         play_rows,
         render_play,
         render_sustained,
@@ -766,7 +773,8 @@ def _bench_play(
         typer.echo(
             "(lateness of each tick's start after its deadline; a tick a period late is missed, and the loop "
             "skips ahead: 'skips' counts those events, one long pause being one skip of many deadlines. "
-            "read 1/k: the servos are read every k-th cycle, as `motionkit play` would)"
+            "read 1/k: the servos are read every k-th cycle, as `motionkit play` would; stolen: the share of "
+            "CPU time the hypervisor kept from this virtual machine during the run, where Linux tells it)"
         )
         if target_seconds > 0:
             typer.echo(f"\nthe 200 Hz target run: 2 x {target_seconds:g} s ...", err=True)
@@ -777,7 +785,7 @@ def _bench_play(
             typer.echo(
                 f"200 Hz on the emulated chain for {target_seconds:g} s: {run.missed} missed, p99 {run.p99_ms:.3f} ms "
                 f"(target 0 missed and p99 <= 0.3 ms: {verdict}); the clock alone: {target[0].missed} missed, "
-                f"p99 {target[0].p99_ms:.3f} ms"
+                f"p99 {target[0].p99_ms:.3f} ms; CPU time stolen during the run: {percent(run.stolen)}"
             )
         if trials > 0:
             ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads

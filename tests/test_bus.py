@@ -230,3 +230,20 @@ def test_return_delay_time_is_honoured_and_set_to_zero_at_open(tmp_path: Path) -
     assert first_ping["replies"][0]["after_us"] == 500.0  # the default: 250 x 2 us
     last = [r for r in records if r["instruction"] == "fast_sync_read"][-1]
     assert last["replies"][0]["after_us"] == 0.0  # after open set it to 0
+
+
+def test_a_late_answer_is_never_taken_for_the_answer_to_a_later_read() -> None:
+    # Protocol 2.0 status packets carry no sequence number: a reply that comes after the host gave
+    # up on it (a stalled servo, or an emulator on a stalled machine) looks like the answer to the
+    # host's next read of that servo. Registers with different values show any mix-up.
+    pan_tilt = ROOT / "profiles" / "pan-tilt" / "robot.toml"
+    robot = mk.load_robot(pan_tilt)
+    truth = {"Max Position Limit": 4095, "Min Position Limit": 0, "Firmware Version": 52, "Return Delay Time": 0}
+    with (
+        Emulator(pan_tilt, extra=["--late", "0.15", "--late-ms", "45", "--seed", "3"]) as emu,
+        DynamixelBus(robot, emu.port, retries=8) as bus,  # many late answers, never eight in a row
+    ):
+        got = [
+            (name, bus.read_register(joint.name, name)) for _ in range(6) for joint in robot.joints for name in truth
+        ]
+    assert got == [(name, value) for _ in range(6) for _ in robot.joints for name, value in truth.items()]

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from typer.testing import CliRunner
 
+from motionkit.bench import cpu_jiffies, percent
 from motionkit.cli import app
 from motionkit.emulator import Emulator
 
@@ -67,6 +69,8 @@ def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
     names = [" ".join(r[:2]) for r in rows]
     assert names == ["clock alone", "emulated chain", "SimBus (real", "clock alone", "emulated chain"]
     assert rows[1][2] == "100" and rows[1][3] == "1/1"  # 100 Hz, reading every cycle
+    if cpu_jiffies() is not None:  # Linux: each run's stolen share of CPU time, last
+        assert all(0.0 <= float(r[-1].rstrip("%")) <= 100.0 for r in rows)
     assert "200 Hz on the emulated chain for 0.5 s:" in result.stdout
     assert "of the bus's ceiling 347 Hz" in result.stdout  # one write and one position read of 18 servos
 
@@ -74,3 +78,12 @@ def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
 def test_bench_play_refuses_a_motion_that_is_not_a_loop() -> None:
     result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD.with_name("stand-up.toml"))])
     assert result.exit_code == 2 and "bench play needs a looping motion" in result.stderr
+
+
+def test_stolen_time_is_read_from_the_cpu_line_of_proc_stat() -> None:
+    # a first line of /proc/stat as this machine printed it: user nice system idle iowait irq
+    # softirq steal guest guest_nice (guest time is counted in user already)
+    line = "cpu  1172474 0 44773 2099832 8752 0 57855 53660 0 0\n"
+    assert cpu_jiffies(line) == (53660, 1172474 + 44773 + 2099832 + 8752 + 57855 + 53660)
+    assert cpu_jiffies("intr 12 0 3") is None and cpu_jiffies("cpu 1 2 3") is None
+    assert percent(0.0123) == "1.2%" and percent(math.nan) == "-"

@@ -255,9 +255,29 @@ class DynamixelBus:
         for attempt in range(1, self.retries + 1):
             value, result, error = call()
             if result == 0 or attempt == self.retries:
+                if attempt > 1:
+                    self._drain(1)  # an answer to an earlier attempt may still be on its way
                 self._check(result, error, servo_id, instruction, attempt)
                 return value, error
+            self._drain(attempt)
         raise AssertionError("unreachable")
+
+    def _drain(self, attempt: int) -> None:
+        """After an attempt with no answer (or a garbled one): the answer may yet come, from a servo
+        (or an emulator on a stalled machine) that answers late, and status packets carry no
+        sequence number, so it would pass for the answer to the next instruction. Wait ``attempt``
+        times the SDK's own wait for an answer, throwing away whatever arrives, then clear the line."""
+        from dynamixel_sdk.port_handler import LATENCY_TIMER
+
+        ser = getattr(self.port, "ser", None)
+        if ser is None:
+            return  # a port with no file behind it (the benchmark's in-memory port)
+        end = time.monotonic() + attempt * (2 * LATENCY_TIMER + 2) / 1e3  # the SDK's timeout, less wire time
+        while (left := end - time.monotonic()) > 0:
+            if select.select([ser.fileno()], [], [], left)[0]:
+                ser.reset_input_buffer()
+                time.sleep(min(left, 0.001))  # let a burst land before the next look
+        ser.reset_input_buffer()
 
     def _read(self, joint: Joint, name: str) -> int:
         address, size = joint.model.control_table[name]
@@ -392,7 +412,8 @@ class DynamixelBus:
             fields, _ = self._x_receive(received)
             if fields is not None:
                 return self._state(fields)
-        return self.read_state()  # lost or garbled: the ordinary read, with its retries
+        self._drain(1)  # lost, late or garbled: let a late answer pass, then the ordinary read
+        return self.read_state()
 
     def _take_answer(self) -> None:
         """Read an answer still owed off the line (its bytes, unparsed), so that whatever is sent
@@ -439,8 +460,12 @@ class DynamixelBus:
             if result == COMM_SUCCESS:
                 fields, result = self._x_receive()
                 if fields is not None:
+                    if attempt > 1:
+                        self._drain(1)  # an answer to an earlier attempt may still be on its way
                     return fields
-            if attempt == self.retries:
+            if attempt < self.retries:
+                self._drain(attempt)
+            else:
                 instruction = "fast sync read" if self.fast_read else "sync read"
                 if self._silent:  # the others answered: name the one that did not
                     servo_id = self._silent[0]

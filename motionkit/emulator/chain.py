@@ -26,8 +26,10 @@ AX_SPEED_UNIT = 0.111 * RPM  # rad/s per unit of Present Speed (e-manual, AX-12A
 
 @dataclass
 class Faults:
-    """Faults to inject. Dropped and corrupted replies and silent ids act from ``from_s`` (the
-    emulator's time) on; ``hardware_errors`` are (servo id, error bits, time s) to raise."""
+    """Faults to inject. Dropped, corrupted and late replies and silent ids act from ``from_s``
+    (the emulator's time) on; ``hardware_errors`` are (servo id, error bits, time s) to raise. A
+    late reply comes ``late_s`` after it was due: past the host's timeout, it meets the host's
+    next instruction (as a servo, or a machine, that stalls would)."""
 
     drop_fraction: float = 0.0
     corrupt_fraction: float = 0.0
@@ -35,6 +37,8 @@ class Faults:
     hardware_errors: tuple[tuple[int, int, float], ...] = ()
     seed: int = 0
     from_s: float = 0.0
+    late_fraction: float = 0.0
+    late_s: float = 0.05
     rng: random.Random = field(init=False)
 
     def __post_init__(self) -> None:
@@ -239,7 +243,10 @@ class ServoChain:
             corrupt = self.faults.corrupt_fraction
             if self.faulty and corrupt and self.faults.rng.random() < corrupt:
                 data = data[:-1] + bytes([data[-1] ^ 0x5A])
-            kept.append(Reply(reply.servo_id, reply.delay_s, data))
+            delay = reply.delay_s
+            if self.faulty and self.faults.late_fraction and self.faults.rng.random() < self.faults.late_fraction:
+                delay += self.faults.late_s
+            kept.append(Reply(reply.servo_id, delay, data))
         return kept
 
     def _delay(self, servo_id: int) -> float:
