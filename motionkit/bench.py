@@ -432,12 +432,23 @@ def clock_alone(rate_hz: float, seconds: float) -> PlayRow:
     return _row("clock alone (floor)", rate_hz, 0, seconds, schedule.stats, start)
 
 
-def _play_for(bus: ServoBus, motion: AnyMotion, name: str, rate: float, seconds: float, every: int) -> PlayRow:
+def _play_for(
+    bus: ServoBus,
+    motion: AnyMotion,
+    name: str,
+    rate: float,
+    seconds: float,
+    every: int,
+    ticks: list[float] | None = None,
+) -> PlayRow:
+    """The player for ``seconds`` of the motion; ``ticks`` gets the clock at the end of each cycle."""
     from motionkit.player import StopRequest, play
 
     stop = StopRequest()
 
     def progress(t: float, stats: LoopStats, worst: float) -> None:
+        if ticks is not None:
+            ticks.append(time.monotonic())
         if t >= seconds and not stop.requested:
             stop("benchmark over")
 
@@ -448,7 +459,9 @@ def _play_for(bus: ServoBus, motion: AnyMotion, name: str, rate: float, seconds:
     return _row(name, rate, every, seconds, report.stats, start)
 
 
-def emulated_row(motion: AnyMotion, rate: float, seconds: float, every: int | None = None) -> PlayRow:
+def emulated_row(
+    motion: AnyMotion, rate: float, seconds: float, every: int | None = None, ticks: list[float] | None = None
+) -> PlayRow:
     """The player on the emulated chain, through the SDK; reading every ``every``-th cycle
     (default: as :func:`read_every_for` chooses, as ``motionkit play`` does)."""
     from motionkit.bus.dynamixel import DynamixelBus
@@ -456,7 +469,16 @@ def emulated_row(motion: AnyMotion, rate: float, seconds: float, every: int | No
 
     with Emulator(motion.robot.path) as emu, DynamixelBus(motion.robot, emu.port) as bus:
         k = every or read_every_for(len(motion.joints), bus.baud, rate, motion.robot.protocol)
-        return _play_for(bus, motion, "emulated chain", rate, seconds, k)
+        return _play_for(bus, motion, "emulated chain", rate, seconds, k, ticks)
+
+
+def flat_out_cycle_s(motion: AnyMotion, ceiling_hz: float, seconds: float) -> float:
+    """The player's cycle when asked for twice the bus's ceiling (so each cycle starts as soon as
+    the last one's answer is in), reading every cycle: the median time from one cycle's end to the
+    next's. The median leaves out the machine's stalls, which the no-miss search cannot."""
+    ticks: list[float] = []
+    emulated_row(motion, 2 * ceiling_hz, seconds, every=1, ticks=ticks)
+    return float(np.median(np.diff(ticks))) if len(ticks) > 2 else math.nan
 
 
 def play_rows(motion: AnyMotion, rates: tuple[float, ...], seconds: float) -> list[PlayRow]:
@@ -506,6 +528,14 @@ def render_play(rows: list[PlayRow]) -> str:
 
 def percent(fraction: float) -> str:
     return "-" if math.isnan(fraction) else f"{fraction:.1%}"
+
+
+def render_flat_out(cycle_s: float, ceiling_hz: float) -> str:
+    return (
+        f"flat out (asked {2 * ceiling_hz:.0f} Hz, reading every cycle): median cycle {cycle_s * 1e3:.3f} ms, "
+        f"{1 / cycle_s:.0f} cycles/s, {1 / (cycle_s * ceiling_hz):.0%} of the ceiling; the cycle on the wire alone "
+        f"is {1e3 / ceiling_hz:.3f} ms"
+    )
 
 
 def render_sustained(trials: list[PlayRow], ceiling_hz: float) -> str:

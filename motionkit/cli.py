@@ -759,8 +759,10 @@ def _bench_play(
         ceiling_s,
         clock_alone,
         emulated_row,
+        flat_out_cycle_s,
         percent,
         play_rows,
+        render_flat_out,
         render_play,
         render_sustained,
         sustained_rate,
@@ -790,6 +792,7 @@ def _bench_play(
         if trials > 0:
             ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads
             typer.echo("\nthe highest-rate search ...", err=True)
+            typer.echo(render_flat_out(flat_out_cycle_s(loaded, ceiling, trials), ceiling))
             typer.echo(render_sustained(sustained_rate(loaded, ceiling, trials), ceiling))
 
 

@@ -73,6 +73,9 @@ def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
         assert all(0.0 <= float(r[-1].rstrip("%")) <= 100.0 for r in rows)
     assert "200 Hz on the emulated chain for 0.5 s:" in result.stdout
     assert "of the bus's ceiling 347 Hz" in result.stdout  # one write and one position read of 18 servos
+    flat_out = next(line for line in result.stdout.splitlines() if line.startswith("flat out"))
+    cycle_ms = float(flat_out.split("median cycle ")[1].split()[0])
+    assert cycle_ms > 2.88 and "the cycle on the wire alone is 2.880 ms" in flat_out  # no cycle beats the wire
 
 
 def test_bench_play_refuses_a_motion_that_is_not_a_loop() -> None:
