@@ -619,10 +619,16 @@ def emulate(
     ] = 0.0,
     late_ms: Annotated[float, typer.Option(min=0.0, help="How late a late reply comes, ms.")] = 50.0,
     faults_from: Annotated[
-        float, typer.Option(min=0.0, help="Seconds after the start when --drop, --corrupt and --silence begin.")
+        float,
+        typer.Option(
+            min=0.0,
+            help="Seconds after the start when --drop, --corrupt, --late and --silence begin, and from which "
+            "--hardware-error times count (a 'faults' line on input begins them at once).",
+        ),
     ] = 0.0,
     hardware_error: Annotated[
-        list[str] | None, typer.Option(help="ID:BITS@SECONDS: raise a hardware error then (repeatable).")
+        list[str] | None,
+        typer.Option(help="ID:BITS@SECONDS: raise a hardware error that long after the faults begin (repeatable)."),
     ] = None,
     start_deg: Annotated[str | None, typer.Option(help="Comma-separated start pose, degrees, robot order.")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the fault injection.")] = 0,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
@@ -19,3 +20,15 @@ settings.register_profile(
 )
 settings.register_profile("dev", deadline=None, max_examples=100, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+
+
+@pytest.fixture(autouse=True)
+def patient_sdk(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SDK waits for an answer 2 x LATENCY_TIMER + 2 ms (34 ms: a USB adapter's 16 ms latency
+    timer, twice). The emulator is a process on the same machine, and a loaded machine (a busy
+    core, a hypervisor that takes the CPU) can stop it for longer than that. Tests assert on what
+    was answered, never on how fast, so they give it 100 ms instead; the player's timing is
+    measured by ``motionkit bench play``, not here."""
+    from dynamixel_sdk import port_handler
+
+    monkeypatch.setattr(port_handler, "LATENCY_TIMER", 100)

@@ -321,25 +321,31 @@ def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: P
 
 # -------------------------------------------------------- faults injected during playback
 def play_with_faults(tmp_path: Path, *faults: str) -> tuple[mk.PlayReport, Path, Path]:
-    """The tripod, forever, on an emulated chain whose faults start 2 s in (about two strides
-    into the gait); bounded by a stop request 8 s into the motion should no fault come."""
+    """The tripod, forever, on an emulated chain whose faults begin 2 s into the motion (about two
+    strides into the gait: the player's progress arms them, however long the start took on a
+    loaded machine); bounded by a stop request 8 s into the motion should no fault come."""
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.emulator import Emulator
 
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     motion = mk.load_motion(TRIPOD)
     stop = StopRequest()
-
-    def progress(t: float, stats: object, worst: float) -> None:
-        if t > 8.0:
-            stop("no fault came")
-
+    armed: list[float] = []
     with (
-        Emulator(motion.robot.path, trace=trace, extra=list(faults)) as emu,
+        Emulator(motion.robot.path, trace=trace, extra=[*faults, "--faults-from", "3600"]) as emu,
         DynamixelBus(motion.robot, emu.port) as bus,
         log.open("w", encoding="utf-8") as out,
     ):
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if t > 2.0 and not armed:
+                emu.arm_faults()
+                armed.append(t)
+            if t > 8.0:
+                stop("no fault came")
+
         report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
+    assert armed, "the faults were never armed"
     return report, trace, log
 
 
@@ -349,7 +355,7 @@ def goals_in(trace: Path) -> list[dict[str, int]]:
 
 
 def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path) -> None:
-    report, trace, log = play_with_faults(tmp_path, "--drop", "1.0", "--faults-from", "2.0")
+    report, trace, log = play_with_faults(tmp_path, "--drop", "1.0")
     assert report.outcome == "fault", report.message
     assert "fast sync read failed after 3 attempt(s)" in report.message
     assert "the rest of the chain was stopped smoothly" in report.message
@@ -357,7 +363,7 @@ def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path
 
 
 def test_a_servo_silenced_mid_gait_is_named_and_the_rest_stop_smoothly(tmp_path: Path) -> None:
-    report, trace, log = play_with_faults(tmp_path, "--silence", "7", "--faults-from", "2.0")
+    report, trace, log = play_with_faults(tmp_path, "--silence", "7")
     assert report.outcome == "fault", report.message
     joint = mk.load_motion(TRIPOD).robot.joints[6]
     assert joint.id == 7
@@ -366,7 +372,7 @@ def test_a_servo_silenced_mid_gait_is_named_and_the_rest_stop_smoothly(tmp_path:
 
 
 def test_an_overload_mid_gait_torques_that_servo_off_and_stops_the_others_smoothly(tmp_path: Path) -> None:
-    report, trace, log = play_with_faults(tmp_path, "--hardware-error", "5:0x20@2.0")
+    report, trace, log = play_with_faults(tmp_path, "--hardware-error", "5:0x20@0")
     joint = mk.load_motion(TRIPOD).robot.joints[4]
     assert joint.id == 5
     assert report.outcome == "fault", report.message

@@ -63,6 +63,16 @@ class Emulator:
                 refused.append(answer.removeprefix("refused: "))
         return refused
 
+    def arm_faults(self, timeout_s: float = 10.0) -> None:
+        """Make the emulator's timed faults begin now (see ``motionkit emulate --faults-from``);
+        returns once it has."""
+        if self.process is None or self.process.stdin is None:
+            raise EmulatorError("the emulator is not running")
+        self.process.stdin.write("faults\n")
+        self.process.stdin.flush()
+        if not self._line(timeout_s).startswith("faults from "):
+            raise EmulatorError("the emulator did not answer the faults command")
+
     def _line(self, timeout_s: float) -> str:
         """The next line the emulator prints ("" if none within ``timeout_s``). Read from the
         pipe's descriptor, below any buffering, so a line already in is never waited for."""

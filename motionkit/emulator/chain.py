@@ -27,9 +27,9 @@ AX_SPEED_UNIT = 0.111 * RPM  # rad/s per unit of Present Speed (e-manual, AX-12A
 @dataclass
 class Faults:
     """Faults to inject. Dropped, corrupted and late replies and silent ids act from ``from_s``
-    (the emulator's time) on; ``hardware_errors`` are (servo id, error bits, time s) to raise. A
-    late reply comes ``late_s`` after it was due: past the host's timeout, it meets the host's
-    next instruction (as a servo, or a machine, that stalls would)."""
+    (the emulator's time) on; ``hardware_errors`` are (servo id, error bits, seconds after
+    ``from_s``) to raise. A late reply comes ``late_s`` after it was due: past the host's timeout,
+    it meets the host's next instruction (as a servo, or a machine, that stalls would)."""
 
     drop_fraction: float = 0.0
     corrupt_fraction: float = 0.0
@@ -95,6 +95,11 @@ class ServoChain:
         self.published = False
         return None
 
+    def arm_faults(self, t_s: float) -> None:
+        """The timed faults begin at ``t_s`` (instead of ``Faults.from_s``)."""
+        self.faults.from_s = t_s
+        self.faulty = False  # until the next instruction's time says otherwise
+
     def sync(self, t_s: float) -> None:
         """Simulate to ``t_s``."""
         self._faults_due(t_s)
@@ -144,7 +149,7 @@ class ServoChain:
     def _faults_due(self, t_s: float) -> None:
         for fault in self.faults.hardware_errors:
             servo_id, bits, at = fault
-            if at <= t_s and fault not in self.raised and servo_id in self.index:
+            if self.faults.from_s + at <= t_s and fault not in self.raised and servo_id in self.index:
                 self.raised.add(fault)
                 k = self.index[servo_id]
                 regs = self.registers[k]

@@ -4,6 +4,7 @@ It prints the device path on its first line of output, then serves until SIGINT 
 Lines on its ``commands`` input (standard input for ``motionkit emulate``) pose limp servos by
 hand: ``hand ID DEG`` puts the joint of servo ``ID`` at ``DEG`` degrees, as a person would; each
 is answered on the output, ``moved ID`` or ``refused: why`` (a servo with torque on resists).
+``faults`` makes the timed faults begin now, answered ``faults from SECONDS``.
 Packets take their wire time (10 bits a byte at the robot's baud rate) in both directions, and
 each servo waits its Return Delay Time before answering, so timing measured against the
 emulator means what it would mean on a real bus. Keep it in its own process: in a thread of the
@@ -45,23 +46,32 @@ class _Stop(Exception):
     pass
 
 
-def _hand(chain: ServoChain, line: str, answer: IO[str] | None) -> None:
-    """One ``hand ID DEG`` line, answered by one line: ``moved ID``, or ``refused: why``."""
+def _command(chain: ServoChain, line: str, answer: IO[str] | None, now: float) -> None:
+    """One line of input, answered by one line: ``hand ID DEG`` by ``moved ID`` or ``refused: why``;
+    ``faults`` (the timed faults begin now) by ``faults from SECONDS``."""
     words = line.split()
     if not words:
         return
+    if words == ["faults"]:
+        chain.arm_faults(now)
+        reply = f"faults from {now:.3f} s"
+    else:
+        reply = _hand(chain, line, words)
+    if answer is not None:
+        answer.write(reply + "\n")
+        answer.flush()
+
+
+def _hand(chain: ServoChain, line: str, words: list[str]) -> str:
+    """A ``hand ID DEG`` line: what to answer."""
     try:
         if words[0] != "hand" or len(words) != 3:
             raise ValueError
         servo_id, degrees = int(words[1]), float(words[2])
     except ValueError:
-        reply = f"refused: cannot read {line.strip()!r}; expected 'hand ID DEG'"
-    else:
-        refused = chain.move_by_hand(servo_id, math.radians(degrees))
-        reply = f"refused: {refused}" if refused else f"moved {servo_id}"
-    if answer is not None:
-        answer.write(reply + "\n")
-        answer.flush()
+        return f"refused: cannot read {line.strip()!r}; expected 'hand ID DEG' or 'faults'"
+    refused = chain.move_by_hand(servo_id, math.radians(degrees))
+    return f"refused: {refused}" if refused else f"moved {servo_id}"
 
 
 def serve(
@@ -120,7 +130,7 @@ def serve(
                 typed += chunk
                 *lines, typed = typed.split(b"\n")
                 for line in lines:
-                    _hand(chain, line.decode("utf-8", "replace"), announce)
+                    _command(chain, line.decode("utf-8", "replace"), announce, now)
             if ready:
                 data = os.read(master, _CHUNK)
                 for packet in parser.feed(data):
