@@ -256,9 +256,10 @@ def play(
     see the module docstring. Raises PlayError when playback cannot start (nothing moves);
     every later problem ends in a smooth stop and a report.
 
-    On a :class:`~motionkit.bus.base.PipelinedBus` the state read is sent right after the goals
-    and its answer taken in the next cycle, after that cycle's goals: tracking (and a fault it
-    finds) lags by a cycle, but the reply's wire time passes while the host sleeps.
+    On a :class:`~motionkit.bus.base.PipelinedBus` the state read is sent right behind the goals
+    and its answer taken in the next cycle, after that cycle's goals and read: tracking (and a
+    fault it finds) lags by a cycle, but the reply's wire time passes while the host sleeps, and
+    the host's own work (parsing, tracking, the log) happens while the line is busy.
     """
     if isinstance(curve, Playable):
         limits = limits or curve.limits
@@ -338,15 +339,17 @@ def play(
                 bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
                 sent, session.last_t = sent + 1, t
                 cycle = (k, deadline - schedule.t0, clock.now() - schedule.t0, goal, t)
+                reading = bool(read_every) and k % read_every == 0
+                if reading and pipe is not None:  # right behind the goals, before any other work
+                    pipe.request_state(velocities=False)  # the player needs positions only
                 if owed is not None:  # the answer to last cycle's read (its bytes taken by the write)
                     settle(owed, read(collect=True))
                     owed = None
                 if session.to_torque_off:
                     bus.torque(False, session.to_torque_off)
                     session.to_torque_off = []
-                if read_every and k % read_every == 0:
+                if reading and read_every:  # (a failed read just now stops the reads: it was reported)
                     if pipe is not None:
-                        pipe.request_state(velocities=False)  # the player needs positions only
                         owed = cycle
                     else:
                         settle(cycle, read(collect=False))

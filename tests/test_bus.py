@@ -247,3 +247,21 @@ def test_a_late_answer_is_never_taken_for_the_answer_to_a_later_read() -> None:
             (name, bus.read_register(joint.name, name)) for _ in range(6) for joint in robot.joints for name in truth
         ]
     assert got == [(name, value) for _ in range(6) for _ in robot.joints for name, value in truth.items()]
+
+
+def test_state_reads_asked_ahead_are_collected_in_the_order_asked() -> None:
+    robot = mk.load_robot(HEXAPOD)
+    with Emulator(HEXAPOD) as emu, DynamixelBus(robot, emu.port) as bus:
+        held = bus.read_state().positions_rad
+        bus.torque(True)
+        bus.request_state(velocities=True)
+        bus.write_goals(held)  # takes the first answer off the line before it sends
+        bus.request_state(velocities=False)  # a second read on the line, the first not yet parsed
+        first, second = bus.collect_state(), bus.collect_state()
+        with pytest.raises(BusError, match="collect_state without request_state"):
+            bus.collect_state()
+    assert np.all(np.isfinite(first.velocities_rad_s)) and np.all(np.isnan(second.velocities_rad_s))
+    tick = robot.joints[0].model.rad_per_tick
+    assert np.allclose(first.positions_rad, held, atol=2 * tick) and np.allclose(
+        second.positions_rad, held, atol=2 * tick
+    )

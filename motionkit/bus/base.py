@@ -117,8 +117,9 @@ class PipelinedBus(ServoBus, Protocol):
     """A bus whose state read can be split: ask now, take the answer later.
 
     The player asks right after it sends a cycle's goals and takes the answer in the next cycle,
-    right after that cycle's goals, so the reply's wire time passes while the host sleeps. Any
-    call in between first takes the answer off the line, so nothing is sent over it.
+    right after that cycle's goals and request, so the reply's wire time passes while the host
+    sleeps. Any call in between first takes the answer off the line, so nothing is sent over it;
+    answers are collected in the order they were asked for.
     """
 
     def request_state(self, velocities: bool = True) -> None:
@@ -127,5 +128,6 @@ class PipelinedBus(ServoBus, Protocol):
         ...
 
     def collect_state(self) -> BusState:
-        """The answer to the last :meth:`request_state` (retrying as ``read_state`` does)."""
+        """The answer to the earliest :meth:`request_state` not yet collected (retrying as
+        ``read_state`` does where it was lost)."""
         ...

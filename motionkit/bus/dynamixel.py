@@ -15,6 +15,7 @@ import os
 import select
 import termios
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Concatenate, ParamSpec, TypeVar
@@ -134,12 +135,14 @@ class DynamixelBus:
         self._low = np.array([j.min_rad for j in joints]) - 1e-9
         self._high = np.array([j.max_rad for j in joints]) + 1e-9
         self._ids = [j.id for j in joints]
-        self._pending = False  # a state read is on the wire, its answer not yet taken
+        self._pending = 0  # a state read's answer is owed on the line: its bytes a servo (0: none)
         self._line_free = 0.0  # (monotonic s) when, by wire time, all sent and owed has crossed the line
-        self._requested = False  # request_state was called, collect_state not yet
+        self._requested = 0  # request_state calls not yet collected
+        # answers taken off the line (None: the request was not sent), not yet collected, in the
+        # order asked, each with its bytes a servo
+        self._answers: deque[tuple[_Received | None, int]] = deque()
         self._silent: list[int] = []  # ids missing from the last state read's answer
-        self._received: _Received | None = None  # an answer read off the line, not yet parsed
-        self._length = 8  # bytes a servo of the state read on the wire: 8 with velocities, 4 without
+        self._length = 8  # bytes a servo of the state read being parsed: 8 with velocities, 4 without
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
@@ -387,42 +390,45 @@ class DynamixelBus:
         0.7 ms less per read of 18 servos) and the state's velocities are NaN. Protocol 1.0 reads
         servo by servo, so there the whole read happens at the collect."""
         self._take_answer()
-        self._received = None
-        self._length = 8 if velocities else 4
+        length = 8 if velocities else 4
+        self._requested += 1
         if self.protocol == 2:
-            address = 136 - self._length  # Present Velocity (128) and Present Position (132)
+            address = 136 - length  # Present Velocity (128) and Present Position (132)
             ids, fast = self._ids, self.fast_read
-            result = self.handler.syncReadTx(self.port, address, self._length, ids, len(ids), fast)
-            self._pending = result == 0  # not sent: the collect reads afresh
-            if self._pending:  # the instruction (14 bytes and one an id) and its answer
-                self._on_line(14 + len(ids) + self._answer_size())
-        self._requested = True
+            if self.handler.syncReadTx(self.port, address, length, ids, len(ids), fast) == 0:
+                self._pending = length
+                self._on_line(14 + len(ids) + self._answer_size(length))  # the instruction, then its answer
+                return
+        self._answers.append((None, length))  # not sent: the collect reads afresh
 
     @_port_errors
     def collect_state(self) -> BusState:
-        """The answer to :meth:`request_state`. Call it after the next ``write_goals`` to send
-        those goals as early as the line allows: the write takes the answer's bytes off the
-        line first, and this parses them (with the SDK's own parser) afterwards."""
+        """The answer to the earliest :meth:`request_state` not yet collected. Call it after the
+        next ``write_goals`` (and the next request, even) to send those as early as the line
+        allows: each takes the answer's bytes off the line first, and this parses them (with the
+        SDK's own parser) afterwards."""
         if not self._requested:
             raise BusError("collect_state without request_state")
-        self._requested = False
-        self._take_answer()
-        received, self._received = self._received, None
+        self._requested -= 1
+        if not self._answers:
+            self._take_answer()
+        received, self._length = self._answers.popleft()
         if received is not None:
             fields, _ = self._x_receive(received)
             if fields is not None:
                 return self._state(fields)
-        self._drain(1)  # lost, late or garbled: let a late answer pass, then the ordinary read
+            self._drain(1)  # lost, late or garbled: let a late answer pass, then the ordinary read
         return self.read_state()
 
     def _take_answer(self) -> None:
-        """Read an answer still owed off the line (its bytes, unparsed), so that whatever is sent
-        next does not meet it on the half-duplex bus, and the SDK's flush does not lose it."""
+        """Read an answer still owed off the line (its bytes, unparsed, for :meth:`collect_state`),
+        so that whatever is sent next does not meet it on the half-duplex bus, and the SDK's flush
+        does not lose it."""
         if self._pending:
-            self._pending = False
-            self.port.setPacketTimeout((11 + self._length) * len(self._ids))  # a fresh timeout from now
-            self._await_reply(self._answer_size())
-            self._received = _Received(self.port.readPort(1 << 16))
+            length, self._pending = self._pending, 0
+            self.port.setPacketTimeout((11 + length) * len(self._ids))  # a fresh timeout from now
+            self._await_reply(self._answer_size(length))
+            self._answers.append((_Received(self.port.readPort(1 << 16)), length))
             self.port.is_using = False  # as the SDK's own receive leaves it
 
     def _send(self, packet: bytes) -> int:
@@ -434,10 +440,11 @@ class DynamixelBus:
         """``size`` more bytes cross the line from now on (after what is already on it)."""
         self._line_free = max(time.monotonic(), self._line_free) + size * self.port.tx_time_per_byte / 1e3
 
-    def _answer_size(self) -> int:
-        """Bytes of the answer to the state read: one status packet (fast), or one per servo."""
+    def _answer_size(self, length: int) -> int:
+        """Bytes of the answer to a state read of ``length`` bytes a servo: one status packet
+        (fast), or one per servo."""
         n = len(self._ids)
-        return 8 + (self._length + 4) * n if self.fast_read else (11 + self._length) * n
+        return 8 + (length + 4) * n if self.fast_read else (11 + length) * n
 
     # ------------------------------------------------------------------------ state reads
     def _state(self, raw: list[tuple[int, float, bool]]) -> BusState:
