@@ -388,6 +388,46 @@ def test_an_overload_mid_gait_torques_that_servo_off_and_stops_the_others_smooth
     assert all(abs(before[i] - last[i]) <= 1 for i in last)
 
 
+def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gait_goes_on(tmp_path: Path) -> None:
+    """The emulator stopped (SIGSTOP) for longer than the SDK waits for an answer, as a machine
+    that stalls a process stops it: its answers come late, all at once. The bus throws the late
+    ones away instead of taking one for the answer to a later read, and the player carries on."""
+    import os
+    import threading
+
+    from dynamixel_sdk import port_handler
+
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    motion = mk.load_motion(TRIPOD)
+    stop = StopRequest()
+    stall_s = 1.5 * (2 * port_handler.LATENCY_TIMER + 2) / 1e3  # half as long again as the timeout
+    stalled: list[float] = []
+    with (
+        Emulator(motion.robot.path, trace=trace) as emu,
+        DynamixelBus(motion.robot, emu.port) as bus,
+        log.open("w", encoding="utf-8") as out,
+    ):
+        assert emu.process is not None
+        pid = emu.process.pid
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if t > 1.5 and not stalled:
+                stalled.append(t)
+                os.kill(pid, signal.SIGSTOP)
+                threading.Timer(stall_s, os.kill, (pid, signal.SIGCONT)).start()
+            if t > 4.0:
+                stop("the stall is over")
+
+        report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
+    assert stalled
+    assert report.outcome == "stopped" and report.message == "the stall is over", report.message
+    assert report.stats.missed >= 10  # the stall was real: a dozen deadlines and more went by
+    assert quantised_limits_hold(trace, log) > 300  # and every goal on the wire kept the limits
+
+
 def test_where_no_stop_ramp_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: pytest.MonkeyPatch) -> None:
     """A state the closed-form ramp cannot stop within the limits (stop_ramp says None) defers the
     stop by a cycle: the proven motion goes on, and the next cycle asks again."""

@@ -417,7 +417,13 @@ class DynamixelBus:
             fields, _ = self._x_receive(received)
             if fields is not None:
                 return self._state(fields)
-            self._drain(1)  # lost, late or garbled: let a late answer pass, then the ordinary read
+            # lost, late or garbled: let a late answer pass, then the ordinary read. A read asked
+            # for since is given up too: its answer could not be told from the late one
+            if self._pending:
+                self._answers.append((None, self._pending))
+                self._pending = 0
+                self.port.is_using = False  # as the SDK's own receive would leave it
+            self._drain(1)
         return self.read_state()
 
     def _take_answer(self) -> None:
