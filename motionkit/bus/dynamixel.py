@@ -137,7 +137,6 @@ class DynamixelBus:
         self._ids = [j.id for j in joints]
         self._pending = 0  # a state read's answer is owed on the line: its bytes a servo (0: none)
         self._line_free = 0.0  # (monotonic s) when, by wire time, all sent and owed has crossed the line
-        self._requested = 0  # request_state calls not yet collected
         # answers taken off the line (None: the request was not sent), not yet collected, in the
         # order asked, each with its bytes a servo
         self._answers: deque[tuple[_Received | None, int]] = deque()
@@ -391,7 +390,6 @@ class DynamixelBus:
         servo by servo, so there the whole read happens at the collect."""
         self._take_answer()
         length = 8 if velocities else 4
-        self._requested += 1
         if self.protocol == 2:
             address = 136 - length  # Present Velocity (128) and Present Position (132)
             ids, fast = self._ids, self.fast_read
@@ -407,10 +405,9 @@ class DynamixelBus:
         next ``write_goals`` (and the next request, even) to send those as early as the line
         allows: each takes the answer's bytes off the line first, and this parses them (with the
         SDK's own parser) afterwards."""
-        if not self._requested:
-            raise BusError("collect_state without request_state")
-        self._requested -= 1
         if not self._answers:
+            if not self._pending:
+                raise BusError("collect_state without request_state")
             self._take_answer()
         received, self._length = self._answers.popleft()
         if received is not None:
@@ -525,9 +522,11 @@ class DynamixelBus:
         return out, COMM_SUCCESS
 
     def _await_reply(self, size: int) -> None:
-        """Sleep until ``size`` bytes of answer are in (or the SDK's timeout is up). The SDK's own
-        receive polls in a busy loop, which on a small machine takes the CPU from whoever is
-        answering (the emulator); after this it finds the answer complete."""
+        """Wait until ``size`` bytes of answer are in (or the SDK's timeout is up): asleep until the
+        answer is nearly due by wire time, then polling for at most ``2 * _POLL_S``, then asleep
+        again. The SDK's own receive polls in a busy loop all along, which on a small machine
+        takes the CPU from whoever is answering (the emulator); after this it finds the answer
+        complete."""
         ser = getattr(self.port, "ser", None)
         if ser is None:
             return  # a port with no file behind it (the benchmark's in-memory port)
