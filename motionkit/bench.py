@@ -538,14 +538,32 @@ def render_flat_out(cycle_s: float, ceiling_hz: float) -> str:
     )
 
 
+def target_met(run: PlayRow) -> bool:
+    """The 200 Hz target: no missed deadline, p99 lateness at most 0.3 ms."""
+    return run.missed == 0 and run.p99_ms <= 0.3
+
+
+def render_target(floor: PlayRow, run: PlayRow) -> str:
+    """The 200 Hz target run's verdict, beside the clock alone run just before it."""
+    return (
+        f"200 Hz on the emulated chain for {run.seconds:g} s: {run.missed} missed, p99 {run.p99_ms:.3f} ms "
+        f"(target 0 missed and p99 <= 0.3 ms: {'met' if target_met(run) else 'MISSED'}); the clock alone: "
+        f"{floor.missed} missed, p99 {floor.p99_ms:.3f} ms; CPU time stolen during the run: {percent(run.stolen)}"
+    )
+
+
+def sustained_met(trials: list[PlayRow], ceiling_hz: float) -> bool:
+    """The highest rate kept is at least 90 % of the bus's ceiling."""
+    return any(t.missed == 0 and t.rate_hz >= 0.9 * ceiling_hz for t in trials)
+
+
 def render_sustained(trials: list[PlayRow], ceiling_hz: float) -> str:
     kept = [t.rate_hz for t in trials if t.missed == 0]
-    best = max(kept, default=math.nan)
+    best = f"{max(kept):.0f} Hz ({max(kept) / ceiling_hz:.0%})" if kept else "none"
     tried = ", ".join(f"{t.rate_hz:.0f} Hz: {t.missed} missed (stolen {percent(t.stolen)})" for t in trials)
-    share = f"{best / ceiling_hz:.0%}" if kept else "none kept"
-    verdict = "met" if kept and best >= 0.9 * ceiling_hz else "MISSED"
+    verdict = "met" if sustained_met(trials, ceiling_hz) else "MISSED"
     return (
-        f"highest rate kept with no missed deadline, reading every cycle: {best:.0f} Hz of the bus's ceiling "
-        f"{ceiling_hz:.0f} Hz ({share}; target >= 90 %: {verdict})\n(trials of {trials[0].seconds:g} s, a second "
+        f"highest rate kept with no missed deadline, reading every cycle: {best} of the bus's ceiling "
+        f"{ceiling_hz:.0f} Hz (target >= 90 %: {verdict})\n(trials of {trials[0].seconds:g} s, a second "
         f"one where the first missed: {tried})"
     )

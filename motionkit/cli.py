@@ -723,11 +723,11 @@ def bench_bus(
         rows = bus_rows(str(robot), tuple(baud or (1_000_000, 4_000_000)), seconds)
         host = host_cycle_us(str(robot))
     typer.echo(render_bus(rows))
-    verdict = "met" if host <= 250 else "MISSED"
     typer.echo(
         f"host work per write + fast sync read cycle, the port answering at once: {host:.0f} us "
-        f"(target <= 250 us: {verdict})"
+        f"(target <= 250 us: {'met' if host <= 250 else 'MISSED'})"
     )
+    raise typer.Exit(0 if host <= 250 else 1)
 
 
 @bench_app.command("play")
@@ -752,27 +752,33 @@ def bench_play(
     if not loaded.curve().periodic:
         _bad_input(f"{motion}: bench play needs a looping motion")
     try:
-        _bench_play(loaded, rates, seconds, target_seconds, trial_seconds)
+        met = _bench_play(loaded, rates, seconds, target_seconds, trial_seconds)
     except BenchError as err:
         typer.echo(f"motionkit: benchmark run failed: {err}", err=True)
         raise typer.Exit(1) from None
+    raise typer.Exit(0 if met else 1)
 
 
 def _bench_play(
     loaded: AnyMotion, rates: tuple[float, ...], seconds: float, target_seconds: float, trials: float
-) -> None:
+) -> bool:
+    """The benchmark's output; whether every target it ran was met."""
     from motionkit.bench import (
         ceiling_s,
         clock_alone,
         emulated_row,
         flat_out_cycle_s,
-        percent,
         play_rows,
         render_flat_out,
         render_play,
         render_sustained,
+        render_target,
+        sustained_met,
         sustained_rate,
+        target_met,
     )
+
+    met = True
 
     with _bad_input_exits():
         typer.echo(f"the table: {len(rates)} rates x 3 loops x {seconds:g} s ...", err=True)
@@ -788,18 +794,16 @@ def _bench_play(
             typer.echo(f"\nthe 200 Hz target run: 2 x {target_seconds:g} s ...", err=True)
             target = [clock_alone(200.0, target_seconds), emulated_row(loaded, 200.0, target_seconds)]
             typer.echo(render_play(target))
-            run = target[1]
-            verdict = "met" if run.missed == 0 and run.p99_ms <= 0.3 else "MISSED"
-            typer.echo(
-                f"200 Hz on the emulated chain for {target_seconds:g} s: {run.missed} missed, p99 {run.p99_ms:.3f} ms "
-                f"(target 0 missed and p99 <= 0.3 ms: {verdict}); the clock alone: {target[0].missed} missed, "
-                f"p99 {target[0].p99_ms:.3f} ms; CPU time stolen during the run: {percent(run.stolen)}"
-            )
+            typer.echo(render_target(*target))
+            met = target_met(target[1])
         if trials > 0:
             ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads
             typer.echo("\nthe highest-rate search ...", err=True)
             typer.echo(render_flat_out(flat_out_cycle_s(loaded, ceiling, trials), ceiling))
-            typer.echo(render_sustained(sustained_rate(loaded, ceiling, trials), ceiling))
+            searched = sustained_rate(loaded, ceiling, trials)
+            typer.echo(render_sustained(searched, ceiling))
+            met = met and sustained_met(searched, ceiling)
+    return met
 
 
 def _bad_input(message: str) -> None:

@@ -50,7 +50,8 @@ def test_emulate_refuses_bad_arguments() -> None:
 
 def test_bench_bus_reports_every_row_beside_its_ceiling() -> None:
     result = runner.invoke(app, ["bench", "bus", "--seconds", "0.3", "--baud", "1000000"])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == (1 if "MISSED" in result.stdout else 0), result.output  # 1: a target missed
+    assert "(target <= 250 us: " in result.stdout
     lines = [line.split() for line in result.stdout.splitlines() if line.strip().startswith("1000000")]
     assert len(lines) == 2
     assert lines[0][4] == "962" and lines[1][-3] == "278"  # the ceilings, from packet sizes
@@ -62,7 +63,9 @@ TRIPOD = HEXAPOD.with_name("tripod.toml")
 def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
     short = ["--seconds", "0.5", "--rate", "100", "--target-seconds", "0.5", "--trial-seconds", "0.5"]
     result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD), *short])
-    assert result.exit_code == 0, result.output
+    verdicts = [line for line in result.stdout.splitlines() if "(target " in line]
+    assert len(verdicts) == 2, result.output  # the 200 Hz run's and the search's
+    assert result.exit_code == (1 if any("MISSED" in v for v in verdicts) else 0), result.output
     rows = [
         line.split() for line in result.stdout.splitlines() if line.split()[:1] in (["clock"], ["emulated"], ["SimBus"])
     ]
