@@ -49,29 +49,28 @@ class Emulator:
     def move_by_hand(self, pose_deg: dict[int, float], timeout_s: float = 10.0) -> list[str]:
         """Pose limp servos as a hand would: servo id -> its joint's angle, degrees. Returns once
         the emulator has done it, with its refusals (a servo with torque on resists)."""
-        if self.process is None or self.process.stdin is None or self.process.stdout is None:
-            raise EmulatorError("the emulator is not running")
-        for servo_id, degrees in pose_deg.items():
-            self.process.stdin.write(f"hand {servo_id} {degrees!r}\n")
-        self.process.stdin.flush()
-        refused = []
-        for _ in pose_deg:
-            answer = self._line(timeout_s)
-            if not answer:
-                raise EmulatorError("the emulator did not answer a hand move")
-            if answer.startswith("refused: "):
-                refused.append(answer.removeprefix("refused: "))
-        return refused
+        answers = self._ask([f"hand {servo_id} {degrees!r}" for servo_id, degrees in pose_deg.items()], timeout_s)
+        return [a.removeprefix("refused: ") for a in answers if a.startswith("refused: ")]
 
     def arm_faults(self, timeout_s: float = 10.0) -> None:
         """Make the emulator's timed faults begin now (see ``motionkit emulate --faults-from``);
         returns once it has."""
-        if self.process is None or self.process.stdin is None:
+        if not self._ask(["faults"], timeout_s)[0].startswith("faults from "):
+            raise EmulatorError("the emulator did not start its faults")
+
+    def _ask(self, lines: list[str], timeout_s: float) -> list[str]:
+        """Send command lines on the emulator's input; its answer to each, one line apiece."""
+        if self.process is None or self.process.stdin is None or self.process.stdout is None:
             raise EmulatorError("the emulator is not running")
-        self.process.stdin.write("faults\n")
+        self.process.stdin.write("".join(f"{line}\n" for line in lines))
         self.process.stdin.flush()
-        if not self._line(timeout_s).startswith("faults from "):
-            raise EmulatorError("the emulator did not answer the faults command")
+        answers = []
+        for line in lines:
+            answer = self._line(timeout_s)
+            if not answer:
+                raise EmulatorError(f"the emulator did not answer {line!r}")
+            answers.append(answer)
+        return answers
 
     def _line(self, timeout_s: float) -> str:
         """The next line the emulator prints ("" if none within ``timeout_s``). Read from the

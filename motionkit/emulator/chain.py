@@ -242,17 +242,21 @@ class ServoChain:
         for reply in replies:
             if not self._speaks(reply.servo_id, instruction):
                 continue
-            if self.faulty and self.faults.drop_fraction and self.faults.rng.random() < self.faults.drop_fraction:
+            if self._happens(self.faults.drop_fraction):
                 continue
             data = reply.data
-            corrupt = self.faults.corrupt_fraction
-            if self.faulty and corrupt and self.faults.rng.random() < corrupt:
+            if self._happens(self.faults.corrupt_fraction):
                 data = data[:-1] + bytes([data[-1] ^ 0x5A])
             delay = reply.delay_s
-            if self.faulty and self.faults.late_fraction and self.faults.rng.random() < self.faults.late_fraction:
+            if self._happens(self.faults.late_fraction):
                 delay += self.faults.late_s
             kept.append(Reply(reply.servo_id, delay, data))
         return kept
+
+    def _happens(self, fraction: float) -> bool:
+        """Whether a fault that strikes ``fraction`` of replies strikes this one (a draw from the
+        seeded generator only where the fault is asked for, so each fault's draws are its own)."""
+        return self.faulty and fraction > 0 and self.faults.rng.random() < fraction
 
     def _delay(self, servo_id: int) -> float:
         return self.registers[self.index[servo_id]].get("Return Delay Time") * 2e-6
