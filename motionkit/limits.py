@@ -218,17 +218,25 @@ def _overall(values: FloatArray, times: FloatArray, better: Callable[..., Any]) 
     return values[seg, cols], times[seg, cols]
 
 
-def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport:
-    """Exact extremes of ``curve`` against ``limits``; see :class:`LimitReport`."""
-    if limits.joints != curve.joints:
-        raise ValueError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
-    names = limits.names or ()
+def position_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Exact lowest and highest position per joint, and when: ``(min_rad, min_t_s, max_rad,
+    max_t_s)``, each (joints,). The position half of :func:`check_limits`, for callers (the move
+    generator) that need only it."""
     where, values = _candidates(curve, 0)
     starts, h = curve.breakpoints_s[:-1, None], np.diff(curve.breakpoints_s)[:, None]
     low, low_at = _select(where, values, np.less)
     high, high_at = _select(where, values, np.greater)
     min_pos, min_t = _overall(low, starts + h * low_at, np.less)
     max_pos, max_t = _overall(high, starts + h * high_at, np.greater)
+    return min_pos, min_t, max_pos, max_t
+
+
+def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport:
+    """Exact extremes of ``curve`` against ``limits``; see :class:`LimitReport`."""
+    if limits.joints != curve.joints:
+        raise ValueError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
+    names = limits.names or ()
+    min_pos, min_t, max_pos, max_t = position_range(curve)
 
     continuity = continuity_report(curve)
     peaks, peak_times, segment_peaks_ = [], [], []

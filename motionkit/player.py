@@ -27,8 +27,8 @@ from motionkit.bus.base import (
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError, MotionkitError
 from motionkit.limits import JointLimits, check_limits
+from motionkit.moves import JointState, MoveGenerator
 from motionkit.profiles.motion import Playable
-from motionkit.retime import stop_ramp, transition
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule, quiet_collector
 
 FLUSH_S = 0.1  # the telemetry log is flushed at least this often
@@ -36,6 +36,12 @@ FLUSH_S = 0.1  # the telemetry log is flushed at least this often
 # long) leaves servos that stop by themselves.
 WATCHDOG_S = 0.5
 _GUARD_SLACK = 1e-6  # relative: finite differences of a proven curve stay inside to rounding
+# Goals that stop for longer than two periods, and at least this long, are a gap (the host
+# stalled, or the bus retried): the servos stand at the last goal, at rest (a position-controlled
+# servo whose goal stops changing closes on it within milliseconds), and the goals go on from
+# there. Shorter pauses are the staircase every player at 100 Hz sends anyway, and a loop that
+# cannot keep its rate (asked more than the bus carries) is slow, not stalled.
+_GAP_MIN_S = 0.010
 
 
 class PlayError(MotionkitError):
@@ -65,32 +71,128 @@ class PlayReport:
     names: tuple[str, ...]
     max_tracking_rad: FloatArray
     rms_tracking_rad: FloatArray
+    gaps: int = 0  # times the goals stopped (the host stalled, the bus retried) and went on from rest
 
     @property
     def ok(self) -> bool:
         return self.outcome != "fault"
 
 
-class _Program:
-    """Approach, then the motion (a number of loops, or forever), as one function of time."""
+@dataclass
+class _Piece:
+    """A curve the goals follow from loop time ``t0_s`` (its ``start_s`` then) to ``end_s``.
 
-    def __init__(self, approach: PiecewisePolynomial, motion: PiecewisePolynomial, loops: int | None) -> None:
-        self.approach, self.motion = approach, motion
-        self.lead_s = approach.duration_s
-        self.end_s = math.inf if loops is None else self.lead_s + motion.duration_s * loops
+    A move ends in its target state; a motion (``motion=True``) may end moving (a loop played a
+    number of times), where the stop to rest takes over.
+    """
+
+    curve: PiecewisePolynomial
+    t0_s: float
+    end_s: float
+    motion: bool = False
 
     def state(self, t_s: float) -> FloatArray:
-        """(3, joints): position, velocity, acceleration at ``t_s`` from the start."""
-        if t_s < self.lead_s:
-            result: FloatArray = self.approach.evaluate([self.approach.start_s + t_s])[:, 0, :]
-            return result
-        # a loop goes on past its last round until the stop ramp takes over; a motion that is
-        # not a loop rests on its last pose
-        local = self.motion.start_s + t_s - self.lead_s
-        if not self.motion.periodic:
-            local = min(local, self.motion.end_s)
-        state: FloatArray = self.motion.evaluate([local])[:, 0, :]
-        return state
+        """(3, joints): p, v, a at loop time ``t_s``."""
+        return self.at_local(t_s - self.t0_s)
+
+    def at_local(self, u_s: float) -> FloatArray:
+        """(3, joints): p, v, a ``u_s`` into the curve; a curve that is not a loop rests on its
+        last state after its end, a loop goes on round."""
+        local = self.curve.start_s + u_s
+        if not self.curve.periodic:
+            local = min(max(local, self.curve.start_s), self.curve.end_s)
+        result: FloatArray = self.curve.evaluate([local])[:, 0, :]
+        return result
+
+
+class _Timeline:
+    """Loop time to commanded state: the approach, the motion, and every move planned since
+    (the rejoin after a gap, the stop), one after another."""
+
+    def __init__(self, generator: MoveGenerator, start: JointState, motion: PiecewisePolynomial, loops: int | None):
+        self.generator = generator
+        approach = generator.move(start, JointState.of(motion, motion.start_s))
+        lead = 0.0 if approach is None else approach.duration_s
+        self.pieces: list[_Piece] = [] if approach is None else [_Piece(approach, 0.0, lead)]
+        end = math.inf if loops is None else lead + motion.duration_s * loops
+        self.pieces.append(_Piece(motion, lead, end, motion=True))
+        self.at_rest_end = start.positions_rad  # where a timeline that ends resting stands
+
+    @property
+    def end_s(self) -> float:
+        return self.pieces[-1].end_s
+
+    def piece(self, t_s: float) -> _Piece:
+        """The piece in charge at loop time ``t_s`` (the last, once every piece has ended)."""
+        for piece in self.pieces:
+            if t_s < piece.end_s:
+                return piece
+        return self.pieces[-1]
+
+    def motion_time(self, t_s: float) -> float:
+        """Time into the motion itself at loop time ``t_s`` (0 before it begins)."""
+        motion = next((p for p in self.pieces if p.motion), None)
+        return 0.0 if motion is None else max(0.0, t_s - motion.t0_s)
+
+    def state(self, t_s: float) -> FloatArray:
+        return self.piece(t_s).state(t_s)
+
+    def replace(self, t_s: float, curve: PiecewisePolynomial) -> None:
+        """From loop time ``t_s`` on, follow ``curve`` (a move ending at rest) and nothing else."""
+        self.pieces = [_Piece(curve, t_s, t_s + curve.duration_s)]
+
+    def rejoin(self, t_s: float, last_t_s: float, held: JointState) -> None:
+        """After a gap: from ``held`` (at rest where the last goal was, at loop time
+        ``last_t_s``) back onto the timeline, which resumes later by the gap (never skipping
+        ahead). A move ends where it was going; the motion is rejoined a move's length later
+        than where it was left, and the pieces after it wait as long."""
+        current = self.piece(last_t_s)
+        index = self.pieces.index(current)
+        if not current.motion:
+            target = JointState.from_array(current.state(current.end_s))
+            move = self.generator.move(held, target)
+            joined = [] if move is None else [_Piece(move, t_s, t_s + move.duration_s)]
+            self._shift(index + 1, (t_s + (0.0 if move is None else move.duration_s)) - current.end_s)
+            self.pieces[index : index + 1] = joined
+            return
+        move, aim = self._catch(held, current, last_t_s - current.t0_s)
+        delay = t_s + (0.0 if move is None else move.duration_s) - aim - current.t0_s
+        current.t0_s += delay
+        self._shift(index + 1, delay)
+        current.end_s += delay
+        if move is not None:
+            self.pieces.insert(index, _Piece(move, t_s, t_s + move.duration_s))
+
+    def _catch(self, held: JointState, motion: _Piece, left_at: float) -> tuple[PiecewisePolynomial | None, float]:
+        """A move from ``held`` onto the motion, and the motion's own time where it arrives:
+        as long after ``left_at`` as the move takes (a fixed point, found in a few plans);
+        where that state cannot be reached within the position limits, a later one."""
+        ahead = 0.0
+        for attempt in range(_REJOIN_PLANS):
+            aim = left_at + ahead
+            try:
+                move = self.generator.move(held, JointState.from_array(motion.at_local(aim)))
+            except LimitError:
+                ahead = max(ahead, 0.05) * 2.0  # overshoots on the way there: aim further along
+                continue
+            took = 0.0 if move is None else move.duration_s
+            if attempt >= 2 or abs(took - ahead) <= 1e-3:
+                return move, aim
+            ahead = took
+        raise LimitError("no move back onto the motion keeps the position limits")
+
+    def _shift(self, first: int, delay: float) -> None:
+        for piece in self.pieces[first:]:
+            piece.t0_s += delay
+            piece.end_s += delay
+
+
+_REJOIN_PLANS = 8
+
+
+def _hold(positions_rad: FloatArray) -> PiecewisePolynomial:
+    """Standing still at ``positions_rad`` (a constant curve of a millisecond)."""
+    return PiecewisePolynomial(np.array([0.0, 1e-3]), positions_rad[None, None, :])
 
 
 @dataclass
@@ -123,9 +225,14 @@ class _Guard:
         self.history = [*self.history[-1:], (t_s, goal)]
         return None
 
+    def rest(self) -> None:
+        """After a gap the servos stand at the last goal: the goals before it no longer count."""
+        self.history = self.history[-1:]
+
 
 class _Telemetry:
-    """Per cycle: scheduled and actual send time, commanded and measured positions (deg)."""
+    """Per cycle: the tick's deadline, when its goal was sent (the time it is for, taken just
+    before the write), commanded and measured positions (deg)."""
 
     def __init__(self, out: IO[str] | None, names: tuple[str, ...], header: list[str]) -> None:
         self.out, self.last_flush = out, time.monotonic()
@@ -172,15 +279,17 @@ class _Session:
     """One playback's changing state: where the goals are, how tracking goes, how it ends."""
 
     def __init__(
-        self, program: _Program, limits: JointLimits, stop: StopRequest, tolerance_rad: float, window_s: float
+        self, timeline: _Timeline, limits: JointLimits, stop: StopRequest, tolerance_rad: float, window_s: float
     ) -> None:
-        self.program, self.limits, self.stop = program, limits, stop
+        self.timeline, self.limits, self.stop = timeline, limits, stop
         self.names = limits.names or ()
         self.tolerance_rad, self.window_s = tolerance_rad, window_s
         self.outcome, self.message = "completed", "the motion ran to its end"
-        self.state, self.last_t = program.state(0.0), 0.0  # the last goal sent: its p, v, a and time
-        self.ramp: PiecewisePolynomial | None = None  # the stop to rest, once one is under way
-        self.ramp_t0 = 0.0
+        self.state, self.last_t = timeline.state(0.0), 0.0  # the last goal sent: its p, v, a and time
+        self.last_sent = 0.0  # when that goal had gone out (the write returned)
+        self.last_bus = 0.0  # when a call to the bus last returned
+        self.stopping = False  # the stop to rest is under way
+        self.gaps = 0
         joints = limits.joints
         self.worst, self.errors_sq, self.reads = np.zeros(joints), np.zeros(joints), 0
         self.over_since: float | None = None
@@ -191,24 +300,59 @@ class _Session:
         if self.outcome != "fault":  # the first fault is the one to report
             self.outcome, self.message = "fault", message
 
+    def gap(self, t_s: float) -> float:
+        """How long the line went without a goal before loop time ``t_s``: since the last goal
+        went out, or between its planning and its going out (the host stalled in the write)."""
+        return max(t_s - self.last_sent, self.last_sent - self.last_t)
+
+    def silence(self, t_s: float) -> float:
+        """How long the host left the line quiet before loop time ``t_s`` (retries inside a bus
+        call are not quiet: the servos heard them, and so did their watchdog)."""
+        return max(t_s - max(self.last_bus, self.last_sent), self.last_sent - self.last_t)
+
+    def rejoin(self, t_s: float, watchdog_s: float | None) -> None:
+        """After a gap the servos stand at the last goal: from there, at rest, a move back onto
+        the timeline (which resumes later by the gap), or, during a stop, nothing more. A
+        silence the servos' bus watchdog saw out has stopped them already: playback ends there."""
+        self.gaps += 1
+        held = JointState.at_rest(self.state[0])
+        self.state = held.as_array()
+        quiet = self.silence(t_s)
+        if watchdog_s is not None and quiet >= watchdog_s:
+            self.fault(
+                f"the goals stopped for {quiet:.2f} s (the host stalled), longer than the servos' bus watchdog "
+                f"({watchdog_s:g} s): they stopped by themselves, and playback ends there"
+            )
+            self.stopping = True
+        if not self.stopping:
+            try:
+                self.timeline.rejoin(t_s, self.last_t, held)
+                return
+            except LimitError as err:
+                self.fault(f"after a gap in the goals: {err}; the servos hold their last goal")
+                self.stopping = True
+        self.timeline.replace(t_s, _hold(held.positions_rad))
+
     def goal(self, t_s: float) -> tuple[FloatArray, bool]:
-        """The goal for time ``t_s`` and whether it is the last. A stop request, a fault, or a
-        loop that ends moving starts the ramp to rest, from the last goal's position, velocity
-        and acceleration; where no ramp fits the limits yet, the proven program goes on for
-        another cycle and the next one tries again."""
-        ending = t_s >= self.program.end_s
-        if self.ramp is None and (
-            self.stop.requested or self.outcome == "fault" or (ending and not _at_rest(self.state))
+        """The goal for loop time ``t_s`` and whether it is the last. A stop request, a fault, or
+        a loop that ends moving starts the stop to rest, from the last goal's position, velocity
+        and acceleration; where none keeps the limits yet (moving fast close to a position
+        limit), the proven motion goes on for another cycle and the next one tries again."""
+        timeline = self.timeline
+        if not self.stopping and (
+            self.stop.requested or self.outcome == "fault" or (t_s >= timeline.end_s and not _at_rest(self.state))
         ):
             if self.stop.requested and self.outcome != "fault":
                 self.outcome, self.message = "stopped", self.stop.reason
-            self.ramp, self.ramp_t0 = stop_ramp(self.state, self.limits), self.last_t
-        if self.ramp is not None:
-            local = t_s - self.ramp_t0
-            self.state = self.ramp.evaluate([min(local, self.ramp.duration_s)])[:, 0, :]
-            return self.state[0], local >= self.ramp.duration_s
-        self.state = self.program.state(t_s)
-        return self.state[0], ending and _at_rest(self.state)
+            try:
+                ramp = timeline.generator.stop(JointState.from_array(self.state))
+            except LimitError:
+                pass  # not yet: see above
+            else:
+                timeline.replace(self.last_t, _hold(self.state[0]) if ramp is None else ramp)
+                self.stopping = True
+        self.state = timeline.state(t_s)
+        return self.state[0], t_s >= timeline.end_s and _at_rest(self.state)
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
         """A reading taken after ``goal`` was sent: tracking error and hardware errors."""
@@ -226,13 +370,23 @@ class _Session:
             return
         since = t_s if self.over_since is None else self.over_since
         self.over_since = since
-        if t_s - since >= self.window_s and self.ramp is None:
+        if t_s - since >= self.window_s and not self.stopping:
             j = int(np.argmax(error))
             self.fault(
                 f"joint {self.names[j]} lags its goal by {math.degrees(error[j]):.1f} deg for {t_s - since:.2f} s "
                 f"(tolerance {math.degrees(self.tolerance_rad):.0f} deg): "
                 "blocked, overloaded or too slow for the motion"
             )
+
+
+def _warm(generator: MoveGenerator, motion: PiecewisePolynomial) -> None:
+    """A stop and a move planned once before the loop: numpy's first calls cost milliseconds."""
+    state = JointState.of(motion, motion.start_s)
+    moving = JointState(state.positions_rad, np.full(state.joints, 1e-3), np.zeros(state.joints))
+    with contextlib.suppress(LimitError):
+        for curve in (generator.stop(moving), generator.move(moving, JointState.at_rest(state.positions_rad))):
+            if curve is not None:
+                curve.evaluate([0.5 * curve.duration_s])
 
 
 def play(
@@ -291,16 +445,14 @@ def play(
             f"joint {names[j]} is at {math.degrees(present.positions_rad[j]):.1f} deg, outside its limits "
             f"{math.degrees(limits.min_rad[j]):.0f}..{math.degrees(limits.max_rad[j]):.0f}; move it by hand first"
         )
-    start = np.stack([present.positions_rad, np.zeros(limits.joints), np.zeros(limits.joints)])
-    first = motion.evaluate([motion.start_s])[:, 0, :]
+    generator = MoveGenerator(limits)
     try:
-        approach = transition(start, first, limits)
-    except ValueError as err:
+        timeline = _Timeline(generator, JointState.at_rest(present.positions_rad), motion, loops)
+    except LimitError as err:
         raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
-    session = _Session(_Program(approach, motion, loops), limits, stop, tracking_tolerance_rad, tracking_window_s)
-    ramp = stop_ramp(session.state, limits)  # once before the loop: first calls into numpy cost more
-    if ramp is not None:
-        ramp.evaluate([0.5 * ramp.duration_s])
+    session = _Session(timeline, limits, stop, tracking_tolerance_rad, tracking_window_s)
+    _warm(generator, motion)
+    gap_s = max(2.0 / rate_hz, _GAP_MIN_S)
     pipe = bus if isinstance(bus, PipelinedBus) else None
     bus.torque(True)
     watchdog = getattr(bus, "arm_watchdog", None)  # buses whose servos have one
@@ -318,6 +470,8 @@ def play(
             read_every = 0  # keep sending the stop to the servos that still listen
             session.fault(f"{err}; the rest of the chain was stopped smoothly")
             return None
+        finally:
+            session.last_bus = clock.now() - schedule.t0
 
     def settle(cycle: tuple[int, float, float, FloatArray, float], reading: BusState | None) -> None:
         k, scheduled, sent_s, goal, t = cycle
@@ -330,15 +484,20 @@ def play(
             schedule = Schedule(clock, rate_hz)  # its clock starts after the collection
             while True:
                 k, deadline = schedule.next()
-                t = k / rate_hz
+                if pipe is not None:
+                    pipe.clear_line()  # last cycle's answer first, so the goals go out when planned
+                t = clock.now() - schedule.t0  # goals are for the time they go out, not the tick's
+                if sent and session.gap(t) > gap_s:
+                    session.rejoin(t, WATCHDOG_S if watchdog is not None else None)
+                    guard.rest()
                 goal, done = session.goal(t)
                 problem = guard.check(t, goal)
                 if problem is not None:
                     session.fault(f"runtime guard: {problem}; it was not sent")
                     break  # the last goal sent was within the limits; the servos hold it
                 bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
-                sent, session.last_t = sent + 1, t
-                cycle = (k, deadline - schedule.t0, clock.now() - schedule.t0, goal, t)
+                sent, session.last_t, session.last_sent = sent + 1, t, clock.now() - schedule.t0
+                cycle = (k, deadline - schedule.t0, t, goal, t)
                 reading = bool(read_every) and k % read_every == 0
                 if reading and pipe is not None:  # right behind the goals, before any other work
                     pipe.request_state(velocities=False)  # the player needs positions only
@@ -357,7 +516,7 @@ def play(
                     settle(cycle, None)
                 if progress is not None:  # time into the motion itself (0 during the approach)
                     worst = float(np.degrees(session.worst.max()))
-                    progress(max(0.0, t - session.program.lead_s), schedule.stats, worst)
+                    progress(timeline.motion_time(t), schedule.stats, worst)
                 if done:
                     break
             if owed is not None:
@@ -383,7 +542,7 @@ def play(
         bus.read_state()
     rms = np.sqrt(session.errors_sq / max(session.reads, 1))
     duration = clock.now() - schedule.t0
-    return PlayReport(session.outcome, message, schedule.stats, duration, sent, names, session.worst, rms)
+    return PlayReport(session.outcome, message, schedule.stats, duration, sent, names, session.worst, rms, session.gaps)
 
 
 __all__ = ["LimitError", "PlayError", "PlayReport", "StopRequest", "play"]

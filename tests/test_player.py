@@ -171,10 +171,21 @@ def played_goals(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [r for r in writes[on + 1 :] if r["address"] == 116]
 
 
-def quantised_limits_hold(trace: Path, log: Path) -> int:
-    """Goals of every sync write in the emulator's trace (what was on the wire), at the times the
-    player's log scheduled them: within the limits, and finite differences within the limits
-    plus what whole ticks allow. Returns the number of goals checked."""
+# The emulator stamps a packet when it takes it off the line; against the time its goal is for,
+# that stamp may be late by this much (the two processes' scheduling), more only across a stall.
+RECEIVE_SLACK_S = 0.002
+
+
+def quantised_limits_hold(trace: Path, log: Path, clock: str = "emulator") -> int:
+    """Goals of every sync write in the emulator's trace (what was on the wire): within the
+    limits, and consecutive goals within the velocity limit by the time between their sends;
+    finite differences of three within the acceleration limit by the times the goals are for,
+    except across a gap (where the servos stood at the last goal, stopped by the stall, not by a
+    goal). Whole ticks of quantisation are allowed. ``clock`` says whose times judge the pairs:
+    the emulator's (when each packet arrived, give or take ``RECEIVE_SLACK_S``; right where the
+    player's process was stopped, perhaps between planning a goal and sending it) or the
+    player's (its log; right where the emulator's own process was stopped, so that it took what
+    came in all at once). Returns the number of goals checked."""
     motion = mk.load_motion(TRIPOD)
     joints = motion.robot.joints
     records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
@@ -182,19 +193,36 @@ def quantised_limits_hold(trace: Path, log: Path) -> int:
     ticks = np.array([[w["values"][str(j.id)] for j in joints] for w in writes], dtype=np.float64)
     angles = np.array([j.from_ticks(ticks[:, k]) for k, j in enumerate(joints)]).T
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
-    t = np.array([float(r[1]) for r in rows if len(r) > 3])[: len(writes)]
-    assert len(t) == len(writes)  # one logged cycle per goal sent
+    planned = np.array([float(r[2]) for r in rows if len(r) > 3])[: len(writes)]
+    assert len(planned) == len(writes)  # one logged cycle per goal sent
     rpt = joints[0].model.rad_per_tick
     limits = motion.limits
     assert np.all(angles >= limits.min_rad - rpt) and np.all(angles <= limits.max_rad + rpt)
-    dt = np.diff(t)[:, None]
+    if clock == "emulator":
+        sent, slack = np.array([w["t_s"] for w in writes]), RECEIVE_SLACK_S
+    else:
+        sent, slack = planned, 0.0
+    step = np.abs(np.diff(angles, axis=0))
+    room = limits.max_velocity_rad_s * (np.diff(sent) + slack)[:, None] + rpt + 1e-9
+    assert np.all(step <= room), _worst(step, room, sent)
+    dt = np.diff(planned)[:, None]
     v = np.diff(angles, axis=0) / dt
-    assert np.all(np.abs(v) <= limits.max_velocity_rad_s + rpt / dt + 1e-9)
-    a = 2 * np.diff(v, axis=0) / (t[2:] - t[:-2])[:, None]
+    a = 2 * np.diff(v, axis=0) / (planned[2:] - planned[:-2])[:, None]
     # each goal is off its curve by at most half a tick: that much on a second divided difference
-    allowance = 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:])
-    assert np.all(np.abs(a) <= limits.max_acceleration_rad_s2 + allowance + 1e-9)
+    allowance = limits.max_acceleration_rad_s2 + 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:]) + 1e-9
+    period = float(np.median(dt))
+    steady = (dt[:-1] <= 2 * period * 1.01) & (dt[1:] <= 2 * period * 1.01)  # not across a gap
+    over = (np.abs(a) > allowance) & steady
+    assert not over.any(), _worst(np.where(steady, a, 0.0), allowance, planned[1:])
     return len(writes)
+
+
+def _worst(values: np.ndarray, limit: np.ndarray, t: np.ndarray) -> str:
+    """Where a value is furthest beyond its limit, in words."""
+    excess = np.abs(values) / limit
+    i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    bound = np.broadcast_to(limit, excess.shape)[i, j]
+    return f"goal {i} (t={t[i]:.4f} s), joint {j}: {values[i, j]:.4g} against {bound:.4g}"
 
 
 def play_command(*args: str) -> list[str]:
@@ -425,25 +453,28 @@ def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gai
     assert stalled
     assert report.outcome == "stopped" and report.message == "the stall is over", report.message
     assert report.stats.missed >= 10  # the stall was real: a dozen deadlines and more went by
-    assert quantised_limits_hold(trace, log) > 300  # and every goal on the wire kept the limits
+    assert quantised_limits_hold(trace, log, clock="player") > 300  # and every goal on the wire kept the limits
 
 
-def test_where_no_stop_ramp_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A state the closed-form ramp cannot stop within the limits (stop_ramp says None) defers the
-    stop by a cycle: the proven motion goes on, and the next cycle asks again."""
-    import motionkit.player as player
-    from motionkit.retime import stop_ramp
+def test_where_no_stop_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A state the move generator cannot stop within the limits (LimitError: moving fast close to
+    a position limit) defers the stop by a cycle: the proven motion goes on, and the next cycle
+    asks again."""
+    from motionkit.moves import JointState, MoveGenerator
 
     asked: list[float] = []
+    real_stop = MoveGenerator.stop
 
-    def not_yet(state: np.ndarray, limits: mk.JointLimits) -> mk.PiecewisePolynomial | None:
-        asked.append(float(state[0, 0]))
-        return None if len(asked) <= 5 else stop_ramp(state, limits)
+    def not_yet(self: MoveGenerator, start: JointState) -> mk.PiecewisePolynomial | None:
+        asked.append(float(start.positions_rad[0]))
+        if len(asked) <= 6:  # the first call is the warm-up before the loop
+            raise mk.LimitError("not yet")
+        return real_stop(self, start)
 
-    monkeypatch.setattr(player, "stop_ramp", not_yet)
+    monkeypatch.setattr(MoveGenerator, "stop", not_yet)
     _, report, t, goals, motion = run_on_model(loops=None, stop_at=1.0)
     assert report.outcome == "stopped", report.message
-    assert len(asked) == 6 and len(set(asked)) == 6  # asked again at each next cycle, the motion going on
+    assert len(asked) == 7 and len(set(asked[1:])) == 6  # asked again at each next cycle, the motion going on
     dt = np.diff(t)[:, None]
     v = np.diff(goals, axis=0) / dt
     assert np.all(np.abs(v) <= motion.limits.max_velocity_rad_s + 1e-6)

@@ -131,3 +131,9 @@ class PipelinedBus(ServoBus, Protocol):
         """The answer to the earliest :meth:`request_state` not yet collected (retrying as
         ``read_state`` does where it was lost)."""
         ...
+
+    def clear_line(self) -> None:
+        """Take an answer still owed off the line now (unparsed: :meth:`collect_state` parses
+        it), waiting for it if need be, so that what is sent next goes out at once. The player
+        calls it before it computes a cycle's goals, so the goals are for the time they go out."""
+        ...

@@ -423,6 +423,10 @@ class DynamixelBus:
             self._drain(1)
         return self.read_state()
 
+    @_port_errors
+    def clear_line(self) -> None:
+        self._take_answer()
+
     def _take_answer(self) -> None:
         """Read an answer still owed off the line (its bytes, unparsed, for :meth:`collect_state`),
         so that whatever is sent next does not meet it on the half-duplex bus, and the SDK's flush

@@ -1,8 +1,9 @@
 """Sequences: other motions played one after another (stand, walk x4, sit), joined smoothly.
 
 Where one part ends in the state (pose, velocity, acceleration) the next starts in, they join
-directly. Elsewhere a quintic transition moves from one state to the other: C2 at both ends,
-and as short as the limits allow unless the file gives ``transition_s``.
+directly. Elsewhere a move of the move generator (:mod:`motionkit.moves`) goes from one state to
+the other: C2 at both ends, within the limits, as short as they allow, or ``transition_s`` long
+where the file gives that and the limits allow it (longer where they do not).
 """
 
 from __future__ import annotations
@@ -12,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from motionkit.curve import FloatArray, PiecewisePolynomial, join
-from motionkit.errors import ProfileError
+from motionkit.curve import PiecewisePolynomial, join
+from motionkit.errors import LimitError, ProfileError
 from motionkit.limits import JointLimits
+from motionkit.moves import JointState, MoveGenerator
 from motionkit.profiles.motion import Motion, Playable, resolve_robot
 from motionkit.profiles.robot import Robot
 from motionkit.profiles.schema import Section
-from motionkit.retime import transition
 
 SEQUENCE_MOTION_KEYS = ("name", "robot")
 PART_KEYS = ("motion", "loops", "transition_s")
@@ -45,12 +46,6 @@ class SequenceMotion(Playable):
     loop: bool = False
 
 
-def _state(curve: PiecewisePolynomial, t_s: float) -> FloatArray:
-    """Position, velocity and acceleration at ``t_s``, shape (3, joints)."""
-    state: FloatArray = curve.evaluate([t_s], (0, 1, 2))[:, 0, :]
-    return state
-
-
 def _part_curve(part: Part, joints: tuple[str, ...]) -> PiecewisePolynomial:
     curve = part.motion.curve()
     order = [part.motion.joints.index(j) for j in joints]
@@ -60,18 +55,20 @@ def _part_curve(part: Part, joints: tuple[str, ...]) -> PiecewisePolynomial:
 
 def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: JointLimits) -> PiecewisePolynomial:
     pieces: list[PiecewisePolynomial] = []
+    generator = MoveGenerator(limits)
     for index, part in enumerate(parts):
         curve = _part_curve(part, joints)
         repeats = 1 if part.motion.loop else part.loops
         for _ in range(repeats):
             if pieces:
-                before, after = _state(pieces[-1], pieces[-1].end_s), _state(curve, curve.start_s)
-                given = part.transition_s
-                if given is not None or np.abs(before - after).max() > _SAME_STATE:
+                before, after = JointState.of(pieces[-1], pieces[-1].end_s), JointState.of(curve, curve.start_s)
+                if np.abs(before.as_array() - after.as_array()).max() > _SAME_STATE:
                     try:
-                        pieces.append(transition(before, after, limits, given))
-                    except ValueError as err:
+                        move = generator.move(before, after, part.transition_s)
+                    except LimitError as err:
                         raise ProfileError(str(path), f"sequence entry {index}: {err}") from None
+                    if move is not None:
+                        pieces.append(move)
             pieces.append(curve)
     return join(pieces)
 
