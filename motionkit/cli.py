@@ -321,6 +321,12 @@ def _player_header(loaded: AnyMotion, rate: float) -> list[str]:
 def _report_play(report: PlayReport) -> None:
     typer.echo(f"\n{report.outcome}: {report.message}", err=True)
     typer.echo(f"{report.goals_sent} goals in {report.duration_s:.2f} s; {report.stats.summary()}", err=True)
+    if report.gaps:
+        typer.echo(
+            f"{report.gaps} gap(s) in the goals (the host stalled or the bus retried): each time the servos were "
+            "taken at rest at the last goal, and the motion went on from there, later by the gap",
+            err=True,
+        )
     worst = int(np.argmax(report.max_tracking_rad)) if report.names else 0
     if report.names:
         typer.echo(

@@ -289,6 +289,112 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))
 
 
+def logged_rows(log: Path) -> int:
+    return log.read_text(encoding="utf-8").count("\n") if log.exists() else 0
+
+
+@pytest.mark.parametrize("stall_s", [0.3, 1.0])
+def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_path: Path, stall_s: float) -> None:
+    """The player's process stopped (SIGSTOP) mid-gait, as a loaded machine or a swapping laptop
+    stops it, then let go. Judged by the emulator's own clock (when each goal arrived): no pair
+    of consecutive goals beyond the limits. Under the bus watchdog (0.5 s) the gait goes on, from
+    where the servos stood; past it the servos have stopped themselves, and playback ends."""
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    process = subprocess.Popen(
+        play_command("--forever", "--log", str(log), "--trace", str(trace)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    wait_for_lines(log, 300)  # well into the gait
+    process.send_signal(signal.SIGSTOP)
+    time.sleep(stall_s)
+    process.send_signal(signal.SIGCONT)
+    if stall_s < 0.5:
+        wait_for_lines(log, logged_rows(log) + 200)  # the gait goes on
+        process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    if stall_s < 0.5:
+        assert process.returncode == 130, err
+        assert "gap(s) in the goals" in err
+    else:
+        assert process.returncode == 1, err
+        assert "longer than the servos' bus watchdog (0.5 s): they stopped by themselves" in err
+    assert quantised_limits_hold(trace, log, clock="emulator") > 300
+    arrived = np.array([w["t_s"] for w in played_goals([json.loads(x) for x in trace.read_text().splitlines()])])
+    assert np.diff(arrived).max() >= 0.9 * stall_s  # the stall was real, and is in the trace
+
+
+def test_a_host_stall_during_the_stop_ends_it_where_the_servos_stand(tmp_path: Path) -> None:
+    """The loop held up mid-stop (its progress callback sleeps, as a stalled host would) on the
+    emulated chain: the stop does not jump to where its ramp would be, and every pair of goals
+    keeps the limits by the time between their sends."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    motion = mk.load_motion(TRIPOD)
+    stop = StopRequest()
+    stalled: list[float] = []
+    with (
+        Emulator(motion.robot.path, trace=trace) as emu,
+        DynamixelBus(motion.robot, emu.port) as bus,
+        log.open("w", encoding="utf-8") as out,
+    ):
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if t > 1.5 and not stop.requested:
+                stop("mid-gait")
+            elif stop.requested and not stalled:
+                stalled.append(t)
+                time.sleep(0.2)  # the next goal goes out 0.2 s late: mid-stop
+
+        report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
+    assert stalled
+    assert report.outcome == "stopped" and report.gaps == 1, report.message
+    assert quantised_limits_hold(trace, log, clock="emulator") > 100
+    before, last = goals_in(trace)[-2:]
+    assert all(abs(before[i] - last[i]) <= 1 for i in last)  # at rest at the end
+
+
+def test_the_emulator_stopped_during_the_stop_is_waited_out(tmp_path: Path) -> None:
+    """The chain stalled past the SDK's timeout during the stop: the retries hold the loop while
+    the servos hold their last goal, and the stop goes on from there, never jumping ahead."""
+    import os
+    import threading
+
+    from dynamixel_sdk import port_handler
+
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    motion = mk.load_motion(TRIPOD)
+    stop = StopRequest()
+    stall_s = 1.5 * (2 * port_handler.LATENCY_TIMER + 2) / 1e3
+    stalled: list[float] = []
+    with (
+        Emulator(motion.robot.path, trace=trace) as emu,
+        DynamixelBus(motion.robot, emu.port) as bus,
+        log.open("w", encoding="utf-8") as out,
+    ):
+        assert emu.process is not None
+        pid = emu.process.pid
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if t > 1.5 and not stop.requested:
+                stop("mid-gait")
+            elif stop.requested and not stalled:
+                stalled.append(t)
+                os.kill(pid, signal.SIGSTOP)
+                threading.Timer(stall_s, os.kill, (pid, signal.SIGCONT)).start()
+
+        report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
+    assert stalled
+    assert report.outcome == "stopped" and report.gaps >= 1, report.message
+    assert quantised_limits_hold(trace, log, clock="player") > 100
+
+
 def emulators_tracing_to(trace: Path) -> list[int]:
     """Pids of emulator processes writing ``trace`` (Linux: read from /proc)."""
     found = []
