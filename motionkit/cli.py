@@ -736,6 +736,26 @@ def bench_bus(
     raise typer.Exit(0 if host <= 250 else 1)
 
 
+@bench_app.command("moves")
+def bench_moves(
+    robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits to plan within.")] = Path(
+        "profiles/hexapod/robot.toml"
+    ),
+    plans: Annotated[int, typer.Option(min=10, help="Plans of each kind of move.")] = 500,
+    seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
+) -> None:
+    """The move generator beside Ruckig alone: plan time and move duration for the same random states."""
+    from motionkit.bench_moves import move_rows, render_moves
+    from motionkit.profiles import load_robot
+
+    with _bad_input_exits():
+        limits = load_robot(robot).limits()
+    typer.echo(f"planning {plans} moves of each kind for {robot} ({limits.joints} joints)...", err=True)
+    rows = move_rows(limits, plans, seed)
+    typer.echo(render_moves(rows, limits.joints))
+    raise typer.Exit(0 if all(r.passed for r in rows) else 1)
+
+
 @bench_app.command("play")
 def bench_play(
     motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),

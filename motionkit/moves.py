@@ -121,7 +121,7 @@ def _phases(profiles: list[Any]) -> tuple[list[int], list[list[float]]]:
     return counts, fields
 
 
-def _to_curve(trajectory: Trajectory, end: JointState) -> PiecewisePolynomial:
+def to_curve(trajectory: Trajectory, end: JointState) -> PiecewisePolynomial:
     """Ruckig's trajectory as one cubic PiecewisePolynomial on the union of every joint's
     phase boundaries; after its own profile ends, a joint is in ``end``'s state."""
     duration = float(trajectory.duration)
@@ -162,7 +162,7 @@ def _to_curve(trajectory: Trajectory, end: JointState) -> PiecewisePolynomial:
     return PiecewisePolynomial(breaks, coeffs)
 
 
-def _cubic_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray]:
+def cubic_position_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray]:
     """Exact lowest and highest position per joint of a cubic curve, (joints,) each: at the
     segments' ends and where the velocity (a quadratic) has a root inside a segment."""
     c0, c1, c2, c3 = curve.coeffs
@@ -204,12 +204,14 @@ class MoveGenerator:
         self.jerk_limited = jerk is not None
         self.max_jerk_rad_s3 = limits.max_acceleration_rad_s2 / jerk_time_s if jerk is None else jerk
         self._otg = Ruckig(joints)
-        self._input = InputParameter(joints)
-        self._trajectory = Trajectory(joints)
+        # Ruckig's input (the limits it is given, and the last plan's states) and its last
+        # trajectory: for the benchmark, which plans beside it with the same limits
+        self.ruckig_input = InputParameter(joints)
+        self.ruckig_trajectory = Trajectory(joints)
         inside = 1.0 - _MARGIN
-        self._input.max_velocity = (limits.max_velocity_rad_s * inside).tolist()
-        self._input.max_acceleration = (limits.max_acceleration_rad_s2 * inside).tolist()
-        self._input.max_jerk = (self.max_jerk_rad_s3 * inside).tolist()
+        self.ruckig_input.max_velocity = (limits.max_velocity_rad_s * inside).tolist()
+        self.ruckig_input.max_acceleration = (limits.max_acceleration_rad_s2 * inside).tolist()
+        self.ruckig_input.max_jerk = (self.max_jerk_rad_s3 * inside).tolist()
         self._jerk_raised = False
 
     # ---------------------------------------------------------------------------- public
@@ -260,7 +262,7 @@ class MoveGenerator:
         if start.is_at_rest:
             return None
         self._load(start)
-        inp = self._input
+        inp = self.ruckig_input
         inp.control_interface = ControlInterface.Velocity
         inp.synchronization = Synchronization.No
         zeros = [0.0] * start.joints
@@ -271,11 +273,11 @@ class MoveGenerator:
         j = 0
         for attempt in range(1 if self.jerk_limited else _JERK_RETRIES + 1):
             if attempt:
-                self._input.max_jerk = [4.0 * j for j in self._input.max_jerk]
+                self.ruckig_input.max_jerk = [4.0 * j for j in self.ruckig_input.max_jerk]
                 self._jerk_raised = True
             self._calculate("stop")
-            end = self._trajectory.at_time(self._trajectory.duration)[0]
-            curve = _to_curve(self._trajectory, JointState.at_rest(end))
+            end = self.ruckig_trajectory.at_time(self.ruckig_trajectory.duration)[0]
+            curve = to_curve(self.ruckig_trajectory, JointState.at_rest(end))
             outside = self._outside(curve)
             if outside is None:
                 return curve
@@ -289,9 +291,9 @@ class MoveGenerator:
     def _load(self, start: JointState) -> None:
         if start.joints != self.limits.joints:
             raise ValueError(f"the state has {start.joints} joints, the limits {self.limits.joints}")
-        self._input.current_position = start.positions_rad.tolist()
-        self._input.current_velocity = start.velocities_rad_s.tolist()
-        self._input.current_acceleration = start.accelerations_rad_s2.tolist()
+        self.ruckig_input.current_position = start.positions_rad.tolist()
+        self.ruckig_input.current_velocity = start.velocities_rad_s.tolist()
+        self.ruckig_input.current_acceleration = start.accelerations_rad_s2.tolist()
         if not self.jerk_limited:
             self._fit_jerk(start)
 
@@ -304,15 +306,15 @@ class MoveGenerator:
         with np.errstate(divide="ignore", invalid="ignore"):
             needed = np.where((v * a > 0) & (a != 0), 1.25 * a * a / (2 * np.maximum(room, 1e-12)), 0.0)
         if np.any(needed > self.max_jerk_rad_s3):
-            self._input.max_jerk = (np.maximum(needed, self.max_jerk_rad_s3) * (1 - _MARGIN)).tolist()
+            self.ruckig_input.max_jerk = (np.maximum(needed, self.max_jerk_rad_s3) * (1 - _MARGIN)).tolist()
             self._jerk_raised = True
         elif self._jerk_raised:
-            self._input.max_jerk = (self.max_jerk_rad_s3 * (1 - _MARGIN)).tolist()
+            self.ruckig_input.max_jerk = (self.max_jerk_rad_s3 * (1 - _MARGIN)).tolist()
             self._jerk_raised = False
 
     def _plan(self, start: JointState, target: JointState, duration_s: float | None) -> PiecewisePolynomial:
         self._load(start)
-        inp = self._input
+        inp = self.ruckig_input
         inp.control_interface = ControlInterface.Position
         inp.synchronization = Synchronization.Time
         inp.target_position = target.positions_rad.tolist()
@@ -320,10 +322,10 @@ class MoveGenerator:
         inp.target_acceleration = target.accelerations_rad_s2.tolist()
         inp.minimum_duration = duration_s
         self._calculate("move")
-        return _to_curve(self._trajectory, target)
+        return to_curve(self.ruckig_trajectory, target)
 
     def _calculate(self, what: str) -> None:
-        result = self._otg.calculate(self._input, self._trajectory)
+        result = self._otg.calculate(self.ruckig_input, self.ruckig_trajectory)
         if result not in (Result.Working, Result.Finished):
             raise LimitError(f"no {what} within the limits from this state (the move generator said {result.name})")
 
@@ -350,7 +352,7 @@ class MoveGenerator:
     def _outside(self, curve: PiecewisePolynomial) -> int | None:
         """The first joint whose exact position range on ``curve`` leaves its limits, or None.
         (Computed here: Ruckig's own position extrema miss some time-synchronised profiles.)"""
-        low, high = _cubic_range(curve)
+        low, high = cubic_position_range(curve)
         limits = self.limits
         bad = np.flatnonzero((low < limits.min_rad - _POSITION_SLACK) | (high > limits.max_rad + _POSITION_SLACK))
         return int(bad[0]) if bad.size else None
@@ -371,4 +373,4 @@ def stop(start: JointState, limits: JointLimits) -> PiecewisePolynomial | None:
     return MoveGenerator(limits).stop(start)
 
 
-__all__ = ["DEFAULT_JERK_TIME_S", "JointState", "MoveGenerator", "move", "stop"]
+__all__ = ["DEFAULT_JERK_TIME_S", "JointState", "MoveGenerator", "cubic_position_range", "move", "stop", "to_curve"]

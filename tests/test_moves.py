@@ -193,8 +193,23 @@ def test_the_conversion_is_exact_against_the_generator_itself() -> None:
     target = target_for(limits, rng, "rest")
     curve = generator.move(start, target)
     assert curve is not None
-    trajectory = generator._trajectory  # the direct move's (no brake first was needed)
+    trajectory = generator.ruckig_trajectory  # the direct move's (no brake first was needed)
     for t in np.linspace(0, curve.duration_s, 41):
         p, v, a = trajectory.at_time(float(t))
         np.testing.assert_allclose(curve.evaluate([t])[:, 0, :], np.array([p, v, a]), atol=1e-10)
     assert math.isclose(curve.duration_s, trajectory.duration)
+
+
+def test_bench_moves_prints_every_kind_beside_ruckig_with_its_verdict() -> None:
+    from typer.testing import CliRunner
+
+    from motionkit.cli import app
+
+    result = CliRunner().invoke(app, ["bench", "moves", "--plans", "20", "--robot", "profiles/pan-tilt/robot.toml"])
+    rows = [line.split() for line in result.stdout.splitlines() if line.split()[-1:] in (["met"], ["MISSED"])]
+    assert [" ".join(r[:2]) for r in rows] == ["rest to", "moving to", "moving to", "stop to"], result.output
+    assert result.exit_code == (1 if any(r[-1] == "MISSED" for r in rows) else 0), result.output
+    for row in rows:
+        ratio_p50, ratio_max = float(row[-5]), float(row[-4])
+        assert math.isnan(ratio_max) or 1.0 - 1e-9 <= ratio_p50 <= ratio_max  # never shorter than time-optimal
+    assert "targets: one plan for 2 joints within 1 ms (p99)" in result.stdout

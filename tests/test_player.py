@@ -258,6 +258,37 @@ def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Pa
     assert np.allclose(first[3 : 3 + 18], np.array(start.split(","), dtype=np.float64), atol=0.1)
 
 
+def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tmp_path: Path) -> None:
+    """The pan-tilt scan starts at 0, 0, where the emulated chain stands: there is nothing to
+    approach, and the motion starts at once."""
+    scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
+    log = tmp_path / "play.csv"
+    done = subprocess.run(
+        [sys.executable, "-m", "motionkit", "play", str(scan), "--log", str(log)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "completed: the motion ran to its end" in done.stderr
+    assert "Traceback" not in done.stderr and "Warning" not in done.stderr
+    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    assert float(rows[-1][1]) >= 8.0  # one whole loop of the scan
+
+
+def test_the_same_motion_played_twice_in_a_row_completes_both_times() -> None:
+    """The second play starts where the first ended: at the motion's own first pose (a loop's
+    end is its start), which once failed with 'no approach to the first pose'."""
+    motion = mk.load_motion(ROOT / "profiles" / "pan-tilt" / "scan.toml")
+    clock = FakeClock()
+    with SimBus(motion.robot, clock=clock.now) as bus:
+        first = play(motion, bus, rate_hz=100.0, clock=clock)
+        second = play(motion, bus, rate_hz=100.0, clock=clock)
+    assert first.outcome == second.outcome == "completed", (first.message, second.message)
+    assert second.goals_sent == pytest.approx(first.goals_sent, abs=60)
+
+
 def wait_for_lines(log: Path, lines: int, timeout_s: float = 60.0) -> None:
     """Until the player's log holds ``lines`` lines (bounded: a hung player fails the test)."""
     deadline = time.monotonic() + timeout_s
