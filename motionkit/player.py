@@ -1,8 +1,11 @@
 """The player: the one real-time loop that streams a curve to a bus, safely.
 
-From where the robot is, a C2 approach fitted to the limits; then the motion, sampled at each
-tick's scheduled time; every goal checked before it is sent; tracking watched; and on a stop
-request or a fault, a deceleration to rest within the limits, then hold (or torque off).
+From where the robot is, a move of the move generator to the motion's first state; then the
+motion, each goal for the time it goes out; every goal checked before it is sent; tracking
+watched; after a gap in the goals (the host stalled, the bus retried) the servos are taken at
+rest where they stood and the motion rejoined from there; and on a stop request or a fault, a
+deceleration to rest within the limits, then hold (or torque off). The same loop runs a live
+robot (:mod:`motionkit.live`), whose script changes the timeline while it runs.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from motionkit.bus.base import (
     BusState,
     PipelinedBus,
     ServoBus,
+    ServoError,
     describe_hardware_error,
 )
 from motionkit.curve import FloatArray, PiecewisePolynomial
@@ -30,6 +34,7 @@ from motionkit.limits import JointLimits, check_limits
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.profiles.motion import Playable
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule, quiet_collector
+from motionkit.timeline import Piece, Timeline, hold
 
 FLUSH_S = 0.1  # the telemetry log is flushed at least this often
 # During playback the servos' bus watchdog is armed this long: a host that dies (or stalls this
@@ -76,123 +81,6 @@ class PlayReport:
     @property
     def ok(self) -> bool:
         return self.outcome != "fault"
-
-
-@dataclass
-class _Piece:
-    """A curve the goals follow from loop time ``t0_s`` (its ``start_s`` then) to ``end_s``.
-
-    A move ends in its target state; a motion (``motion=True``) may end moving (a loop played a
-    number of times), where the stop to rest takes over.
-    """
-
-    curve: PiecewisePolynomial
-    t0_s: float
-    end_s: float
-    motion: bool = False
-
-    def state(self, t_s: float) -> FloatArray:
-        """(3, joints): p, v, a at loop time ``t_s``."""
-        return self.at_local(t_s - self.t0_s)
-
-    def at_local(self, u_s: float) -> FloatArray:
-        """(3, joints): p, v, a ``u_s`` into the curve; a curve that is not a loop rests on its
-        last state after its end, a loop goes on round."""
-        local = self.curve.start_s + u_s
-        if not self.curve.periodic:
-            local = min(max(local, self.curve.start_s), self.curve.end_s)
-        result: FloatArray = self.curve.evaluate([local])[:, 0, :]
-        return result
-
-
-class _Timeline:
-    """Loop time to commanded state: the approach, the motion, and every move planned since
-    (the rejoin after a gap, the stop), one after another."""
-
-    def __init__(self, generator: MoveGenerator, start: JointState, motion: PiecewisePolynomial, loops: int | None):
-        self.generator = generator
-        approach = generator.move(start, JointState.of(motion, motion.start_s))
-        lead = 0.0 if approach is None else approach.duration_s
-        self.pieces: list[_Piece] = [] if approach is None else [_Piece(approach, 0.0, lead)]
-        end = math.inf if loops is None else lead + motion.duration_s * loops
-        self.pieces.append(_Piece(motion, lead, end, motion=True))
-        self.at_rest_end = start.positions_rad  # where a timeline that ends resting stands
-
-    @property
-    def end_s(self) -> float:
-        return self.pieces[-1].end_s
-
-    def piece(self, t_s: float) -> _Piece:
-        """The piece in charge at loop time ``t_s`` (the last, once every piece has ended)."""
-        for piece in self.pieces:
-            if t_s < piece.end_s:
-                return piece
-        return self.pieces[-1]
-
-    def motion_time(self, t_s: float) -> float:
-        """Time into the motion itself at loop time ``t_s`` (0 before it begins)."""
-        motion = next((p for p in self.pieces if p.motion), None)
-        return 0.0 if motion is None else max(0.0, t_s - motion.t0_s)
-
-    def state(self, t_s: float) -> FloatArray:
-        return self.piece(t_s).state(t_s)
-
-    def replace(self, t_s: float, curve: PiecewisePolynomial) -> None:
-        """From loop time ``t_s`` on, follow ``curve`` (a move ending at rest) and nothing else."""
-        self.pieces = [_Piece(curve, t_s, t_s + curve.duration_s)]
-
-    def rejoin(self, t_s: float, last_t_s: float, held: JointState) -> None:
-        """After a gap: from ``held`` (at rest where the last goal was, at loop time
-        ``last_t_s``) back onto the timeline, which resumes later by the gap (never skipping
-        ahead). A move ends where it was going; the motion is rejoined a move's length later
-        than where it was left, and the pieces after it wait as long."""
-        current = self.piece(last_t_s)
-        index = self.pieces.index(current)
-        if not current.motion:
-            target = JointState.from_array(current.state(current.end_s))
-            move = self.generator.move(held, target)
-            joined = [] if move is None else [_Piece(move, t_s, t_s + move.duration_s)]
-            self._shift(index + 1, (t_s + (0.0 if move is None else move.duration_s)) - current.end_s)
-            self.pieces[index : index + 1] = joined
-            return
-        move, aim = self._catch(held, current, last_t_s - current.t0_s)
-        delay = t_s + (0.0 if move is None else move.duration_s) - aim - current.t0_s
-        current.t0_s += delay
-        self._shift(index + 1, delay)
-        current.end_s += delay
-        if move is not None:
-            self.pieces.insert(index, _Piece(move, t_s, t_s + move.duration_s))
-
-    def _catch(self, held: JointState, motion: _Piece, left_at: float) -> tuple[PiecewisePolynomial | None, float]:
-        """A move from ``held`` onto the motion, and the motion's own time where it arrives:
-        as long after ``left_at`` as the move takes (a fixed point, found in a few plans);
-        where that state cannot be reached within the position limits, a later one."""
-        ahead = 0.0
-        for attempt in range(_REJOIN_PLANS):
-            aim = left_at + ahead
-            try:
-                move = self.generator.move(held, JointState.from_array(motion.at_local(aim)))
-            except LimitError:
-                ahead = max(ahead, 0.05) * 2.0  # overshoots on the way there: aim further along
-                continue
-            took = 0.0 if move is None else move.duration_s
-            if attempt >= 2 or abs(took - ahead) <= 1e-3:
-                return move, aim
-            ahead = took
-        raise LimitError("no move back onto the motion keeps the position limits")
-
-    def _shift(self, first: int, delay: float) -> None:
-        for piece in self.pieces[first:]:
-            piece.t0_s += delay
-            piece.end_s += delay
-
-
-_REJOIN_PLANS = 8
-
-
-def _hold(positions_rad: FloatArray) -> PiecewisePolynomial:
-    """Standing still at ``positions_rad`` (a constant curve of a millisecond)."""
-    return PiecewisePolynomial(np.array([0.0, 1e-3]), positions_rad[None, None, :])
 
 
 @dataclass
@@ -279,26 +167,30 @@ class _Session:
     """One playback's changing state: where the goals are, how tracking goes, how it ends."""
 
     def __init__(
-        self, timeline: _Timeline, limits: JointLimits, stop: StopRequest, tolerance_rad: float, window_s: float
+        self, timeline: Timeline, limits: JointLimits, stop: StopRequest, tolerance_rad: float, window_s: float
     ) -> None:
         self.timeline, self.limits, self.stop = timeline, limits, stop
         self.names = limits.names or ()
         self.tolerance_rad, self.window_s = tolerance_rad, window_s
         self.outcome, self.message = "completed", "the motion ran to its end"
+        self.fault_error: type[MotionkitError] | None = None  # what kind of fault, for a live robot to raise
         self.state, self.last_t = timeline.state(0.0), 0.0  # the last goal sent: its p, v, a and time
         self.last_sent = 0.0  # when that goal had gone out (the write returned)
         self.last_bus = 0.0  # when a call to the bus last returned
         self.stopping = False  # the stop to rest is under way
+        self.endless = False  # a live robot: holds when the timeline ends, until closed
         self.gaps = 0
         joints = limits.joints
         self.worst, self.errors_sq, self.reads = np.zeros(joints), np.zeros(joints), 0
         self.over_since: float | None = None
         self.limp: set[int] = set()  # servos torqued off after a hardware error
         self.to_torque_off: list[int] = []
+        self.measured: FloatArray | None = None  # the last measured positions
+        self.measured_t = math.nan
 
-    def fault(self, message: str) -> None:
+    def fault(self, message: str, kind: type[MotionkitError] = PlayError) -> None:
         if self.outcome != "fault":  # the first fault is the one to report
-            self.outcome, self.message = "fault", message
+            self.outcome, self.message, self.fault_error = "fault", message, kind
 
     def gap(self, t_s: float) -> float:
         """How long the line went without a goal before loop time ``t_s``: since the last goal
@@ -331,37 +223,48 @@ class _Session:
             except LimitError as err:
                 self.fault(f"after a gap in the goals: {err}; the servos hold their last goal")
                 self.stopping = True
-        self.timeline.replace(t_s, _hold(held.positions_rad))
+        self.timeline.command(t_s, [hold(held.positions_rad, t_s, self.timeline.owner_at(self.last_t))])
+
+    def begin_stop(self) -> bool:
+        """The stop to rest from the last goal's position, velocity and acceleration, in place
+        of everything the timeline held; False where none keeps the limits yet (moving fast
+        close to a position limit: the proven motion goes on, and the next cycle asks again)."""
+        try:
+            ramp = self.timeline.generator.stop(JointState.from_array(self.state))
+        except LimitError:
+            return False
+        owner = self.timeline.owner_at(self.last_t)
+        if ramp is None:
+            piece = hold(self.state[0], self.last_t, owner)
+        else:
+            piece = Piece(ramp, self.last_t, self.last_t + ramp.duration_s, owner=owner)
+        self.timeline.command(self.last_t, [piece])
+        self.stopping = True
+        return True
 
     def goal(self, t_s: float) -> tuple[FloatArray, bool]:
         """The goal for loop time ``t_s`` and whether it is the last. A stop request, a fault, or
-        a loop that ends moving starts the stop to rest, from the last goal's position, velocity
-        and acceleration; where none keeps the limits yet (moving fast close to a position
-        limit), the proven motion goes on for another cycle and the next one tries again."""
+        a loop that ends moving starts the stop to rest (see :meth:`begin_stop`)."""
         timeline = self.timeline
         if not self.stopping and (
             self.stop.requested or self.outcome == "fault" or (t_s >= timeline.end_s and not _at_rest(self.state))
         ):
             if self.stop.requested and self.outcome != "fault":
                 self.outcome, self.message = "stopped", self.stop.reason
-            try:
-                ramp = timeline.generator.stop(JointState.from_array(self.state))
-            except LimitError:
-                pass  # not yet: see above
-            else:
-                timeline.replace(self.last_t, _hold(self.state[0]) if ramp is None else ramp)
-                self.stopping = True
+            self.begin_stop()
         self.state = timeline.state(t_s)
-        return self.state[0], t_s >= timeline.end_s and _at_rest(self.state)
+        ended = t_s >= timeline.end_s and _at_rest(self.state)
+        return self.state[0], ended and (not self.endless or self.stopping)
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
         """A reading taken after ``goal`` was sent: tracking error and hardware errors."""
+        self.measured, self.measured_t = reading.positions_rad, t_s
         error = np.abs(reading.positions_rad - goal)
         self.worst, self.errors_sq = np.maximum(self.worst, error), self.errors_sq + error**2
         self.reads += 1
         for j, bits in enumerate(reading.hardware_errors):
             if bits and j not in self.limp:
-                self.fault(f"joint {self.names[j]}: {describe_hardware_error(bits)}")
+                self.fault(f"joint {self.names[j]}: {describe_hardware_error(bits)}", ServoError)
                 if bits & TORQUE_OFF_ERRORS:
                     self.limp.add(j)
                     self.to_torque_off.append(j)
@@ -379,14 +282,109 @@ class _Session:
             )
 
 
-def _warm(generator: MoveGenerator, motion: PiecewisePolynomial) -> None:
+def _warm(generator: MoveGenerator, state: JointState) -> None:
     """A stop and a move planned once before the loop: numpy's first calls cost milliseconds."""
-    state = JointState.of(motion, motion.start_s)
     moving = JointState(state.positions_rad, np.full(state.joints, 1e-3), np.zeros(state.joints))
     with contextlib.suppress(LimitError):
         for curve in (generator.stop(moving), generator.move(moving, JointState.at_rest(state.positions_rad))):
             if curve is not None:
                 curve.evaluate([0.5 * curve.duration_s])
+
+
+@dataclass
+class Loop:
+    """The real-time loop on an open bus: absolute deadlines, goals for the time they go out,
+    the runtime guard, pipelined reads, tracking, gaps, the stop, telemetry. ``play`` runs it
+    to a motion's end; a live robot runs it until closed, changing its timeline as it goes
+    (``on_tick``, called at the start of every cycle with the loop time)."""
+
+    bus: ServoBus
+    session: _Session
+    rate_hz: float
+    clock: Clock
+    telemetry: _Telemetry
+    read_every: int = 1
+    progress: Callable[[float, LoopStats, float], None] | None = None
+    on_tick: Callable[[float], None] | None = None
+    watchdog: Callable[[float | None], None] | None = None
+    sent: int = 0
+    schedule: Schedule | None = None
+
+    def run(self) -> None:
+        """Until the session is done (the motion's end, or a stop); bus errors end in a fault."""
+        bus, session, clock = self.bus, self.session, self.clock
+        pipe = bus if isinstance(bus, PipelinedBus) else None
+        guard = _Guard(session.limits)
+        gap_s = max(2.0 / self.rate_hz, _GAP_MIN_S)
+        watchdog_s = WATCHDOG_S if self.watchdog is not None else None
+        owed: tuple[int, float, float, FloatArray, float] | None = None  # a cycle whose reading is on its way
+        read_every = self.read_every
+
+        def read(collect: bool) -> BusState | None:
+            nonlocal read_every
+            try:
+                return pipe.collect_state() if collect and pipe is not None else bus.read_state()
+            except BusError as err:
+                read_every = 0  # keep sending the stop to the servos that still listen
+                session.fault(f"{err}; the rest of the chain was stopped smoothly", type(err))
+                return None
+            finally:
+                session.last_bus = clock.now() - schedule.t0
+
+        def settle(cycle: tuple[int, float, float, FloatArray, float], reading: BusState | None) -> None:
+            k, scheduled, sent_s, goal, t = cycle
+            if reading is not None:
+                session.take(reading, goal, t)
+            self.telemetry.row(k, scheduled, sent_s, goal, None if reading is None else reading.positions_rad)
+
+        try:
+            with quiet_collector():
+                schedule = self.schedule = Schedule(clock, self.rate_hz)  # its clock starts after the collection
+                while True:
+                    k, deadline = schedule.next()
+                    if pipe is not None:
+                        pipe.clear_line()  # last cycle's answer first, so the goals go out when planned
+                    t = clock.now() - schedule.t0  # goals are for the time they go out, not the tick's
+                    if self.sent and session.gap(t) > gap_s:
+                        session.rejoin(t, watchdog_s)
+                        guard.rest()
+                    if self.on_tick is not None:
+                        self.on_tick(t)
+                    goal, done = session.goal(t)
+                    problem = guard.check(t, goal)
+                    if problem is not None:
+                        session.fault(f"runtime guard: {problem}; it was not sent")
+                        break  # the last goal sent was within the limits; the servos hold it
+                    bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
+                    self.sent, session.last_t, session.last_sent = self.sent + 1, t, clock.now() - schedule.t0
+                    cycle = (k, deadline - schedule.t0, t, goal, t)
+                    reading = bool(read_every) and k % read_every == 0
+                    if reading and pipe is not None:  # right behind the goals, before any other work
+                        pipe.request_state(velocities=False)  # the player needs positions only
+                    if owed is not None:  # the answer to last cycle's read (its bytes taken off the line)
+                        settle(owed, read(collect=True))
+                        owed = None
+                    if session.to_torque_off:
+                        bus.torque(False, session.to_torque_off)
+                        session.to_torque_off = []
+                    if reading and read_every:  # (a failed read just now stops the reads: it was reported)
+                        if pipe is not None:
+                            owed = cycle
+                        else:
+                            settle(cycle, read(collect=False))
+                    else:
+                        settle(cycle, None)
+                    if self.progress is not None:  # time into the motion itself (0 during the approach)
+                        worst = float(np.degrees(session.worst.max()))
+                        self.progress(session.timeline.motion_time(t), schedule.stats, worst)
+                    if done:
+                        break
+                if owed is not None:
+                    settle(owed, read(collect=True))
+        except BusError as err:
+            session.fault(f"{err}; the servos hold their last goal", type(err))
+        finally:
+            self.telemetry.flush()
 
 
 def play(
@@ -421,7 +419,6 @@ def play(
     if limits is None:
         raise PlayError("a curve needs its JointLimits to be played")
     clock = clock or MonotonicClock()
-    stop = stop or StopRequest()
     if loops is not None and loops > 1 and not curve.periodic:
         raise PlayError(f"loops={loops} needs a looping motion")
     if loops is None and not curve.periodic:
@@ -436,6 +433,26 @@ def play(
     report = check_limits(motion, limits)
     if not report.ok:
         raise PlayError(f"at speed {speed:g} the motion breaks its limits: {report.violations[0]}; nothing was sent")
+    start = JointState.at_rest(read_start(bus, limits))
+    generator = MoveGenerator(limits)
+    timeline = Timeline(generator, start)
+    try:
+        timeline.command(0.0, timeline.into_motion(start, motion, loops, 0.0, owner=1))
+    except LimitError as err:
+        raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
+    session = _Session(timeline, limits, stop or StopRequest(), tracking_tolerance_rad, tracking_window_s)
+    _warm(generator, JointState.of(motion, motion.start_s))
+    loop = Loop(
+        bus, session, rate_hz, clock, _Telemetry(log, limits.names or (), log_header or []), read_every, progress
+    )
+    begin(bus, loop)
+    loop.run()
+    message = end(bus, loop, torque_off_at_end)
+    return loop_report(loop, message)
+
+
+def read_start(bus: ServoBus, limits: JointLimits) -> FloatArray:
+    """Where the robot is; refused (PlayError) with a joint outside its limits."""
     names = limits.names or ()
     present = bus.read_state()
     outside = np.flatnonzero((present.positions_rad < limits.min_rad) | (present.positions_rad > limits.max_rad))
@@ -445,104 +462,46 @@ def play(
             f"joint {names[j]} is at {math.degrees(present.positions_rad[j]):.1f} deg, outside its limits "
             f"{math.degrees(limits.min_rad[j]):.0f}..{math.degrees(limits.max_rad[j]):.0f}; move it by hand first"
         )
-    generator = MoveGenerator(limits)
-    try:
-        timeline = _Timeline(generator, JointState.at_rest(present.positions_rad), motion, loops)
-    except LimitError as err:
-        raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
-    session = _Session(timeline, limits, stop, tracking_tolerance_rad, tracking_window_s)
-    _warm(generator, motion)
-    gap_s = max(2.0 / rate_hz, _GAP_MIN_S)
-    pipe = bus if isinstance(bus, PipelinedBus) else None
+    return present.positions_rad
+
+
+def begin(bus: ServoBus, loop: Loop) -> None:
+    """Torque on (holding where each servo is), and the bus watchdog armed where the servos have one."""
     bus.torque(True)
-    watchdog = getattr(bus, "arm_watchdog", None)  # buses whose servos have one
+    watchdog = getattr(bus, "arm_watchdog", None)
     if watchdog is not None:
         watchdog(WATCHDOG_S)
-    guard, telemetry = _Guard(limits), _Telemetry(log, names, log_header or [])
-    sent = 0
-    owed: tuple[int, float, float, FloatArray, float] | None = None  # a cycle whose reading is on its way
+        loop.watchdog = watchdog
 
-    def read(collect: bool) -> BusState | None:
-        nonlocal read_every
+
+def end(bus: ServoBus, loop: Loop, torque_off: bool) -> str:
+    """After the loop: the watchdog cleared, torque off if asked, one round trip so that every
+    write before it has reached the servos. The session's message, with what failed here."""
+    message = loop.session.message
+    if loop.watchdog is not None:
         try:
-            return pipe.collect_state() if collect and pipe is not None else bus.read_state()
-        except BusError as err:
-            read_every = 0  # keep sending the stop to the servos that still listen
-            session.fault(f"{err}; the rest of the chain was stopped smoothly")
-            return None
-        finally:
-            session.last_bus = clock.now() - schedule.t0
-
-    def settle(cycle: tuple[int, float, float, FloatArray, float], reading: BusState | None) -> None:
-        k, scheduled, sent_s, goal, t = cycle
-        if reading is not None:
-            session.take(reading, goal, t)
-        telemetry.row(k, scheduled, sent_s, goal, None if reading is None else reading.positions_rad)
-
-    try:
-        with quiet_collector():
-            schedule = Schedule(clock, rate_hz)  # its clock starts after the collection
-            while True:
-                k, deadline = schedule.next()
-                if pipe is not None:
-                    pipe.clear_line()  # last cycle's answer first, so the goals go out when planned
-                t = clock.now() - schedule.t0  # goals are for the time they go out, not the tick's
-                if sent and session.gap(t) > gap_s:
-                    session.rejoin(t, WATCHDOG_S if watchdog is not None else None)
-                    guard.rest()
-                goal, done = session.goal(t)
-                problem = guard.check(t, goal)
-                if problem is not None:
-                    session.fault(f"runtime guard: {problem}; it was not sent")
-                    break  # the last goal sent was within the limits; the servos hold it
-                bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
-                sent, session.last_t, session.last_sent = sent + 1, t, clock.now() - schedule.t0
-                cycle = (k, deadline - schedule.t0, t, goal, t)
-                reading = bool(read_every) and k % read_every == 0
-                if reading and pipe is not None:  # right behind the goals, before any other work
-                    pipe.request_state(velocities=False)  # the player needs positions only
-                if owed is not None:  # the answer to last cycle's read (its bytes taken by the write)
-                    settle(owed, read(collect=True))
-                    owed = None
-                if session.to_torque_off:
-                    bus.torque(False, session.to_torque_off)
-                    session.to_torque_off = []
-                if reading and read_every:  # (a failed read just now stops the reads: it was reported)
-                    if pipe is not None:
-                        owed = cycle
-                    else:
-                        settle(cycle, read(collect=False))
-                else:
-                    settle(cycle, None)
-                if progress is not None:  # time into the motion itself (0 during the approach)
-                    worst = float(np.degrees(session.worst.max()))
-                    progress(timeline.motion_time(t), schedule.stats, worst)
-                if done:
-                    break
-            if owed is not None:
-                settle(owed, read(collect=True))
-    except BusError as err:
-        session.fault(f"{err}; the servos hold their last goal")
-    finally:
-        telemetry.flush()
-    message = session.message
-    if watchdog is not None:
-        try:
-            watchdog(None)
+            loop.watchdog(None)
         except BusError as err:
             message += f"; clearing the bus watchdog failed: {err}"
-    if torque_off_at_end:
+    if torque_off:
         try:
             bus.torque(False)
         except BusError as err:
             message += f"; torque off failed: {err}"
-    # one round trip, so every write before it has reached the servos; a failure here was
-    # already reported, or the chain is gone: nothing more to do
+    # a failure here was already reported, or the chain is gone: nothing more to do
     with contextlib.suppress(BusError):
         bus.read_state()
+    return message
+
+
+def loop_report(loop: Loop, message: str) -> PlayReport:
+    session, schedule = loop.session, loop.schedule
+    assert schedule is not None
     rms = np.sqrt(session.errors_sq / max(session.reads, 1))
-    duration = clock.now() - schedule.t0
-    return PlayReport(session.outcome, message, schedule.stats, duration, sent, names, session.worst, rms, session.gaps)
+    duration = loop.clock.now() - schedule.t0
+    return PlayReport(
+        session.outcome, message, schedule.stats, duration, loop.sent, session.names, session.worst, rms, session.gaps
+    )
 
 
-__all__ = ["LimitError", "PlayError", "PlayReport", "StopRequest", "play"]
+__all__ = ["LimitError", "Loop", "PlayError", "PlayReport", "StopRequest", "play"]

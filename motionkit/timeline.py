@@ -1,0 +1,197 @@
+"""What the player's goals follow: pieces of curve, one after another, on the loop's clock.
+
+A piece is a move of the move generator or a motion, placed at a loop time. The timeline turns
+loop time into the commanded state (position, velocity, acceleration), and every change to what
+the robot does is a change to its pieces, planned from the commanded state at that moment, so
+position, velocity and acceleration stay continuous: a new target replaces the pieces from now
+on, a queued one is appended, a stop replaces them with a move to rest, and after a gap in the
+goals (the host stalled) the robot is taken at rest where it stood and brought back onto the
+timeline, which resumes later by the gap.
+
+Each piece belongs to an ``owner`` (the id of the command that made it; 0: none), so a live
+robot can tell a script when its move is done, replaced or cancelled.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.errors import LimitError
+from motionkit.moves import JointState, MoveGenerator
+
+_REJOIN_PLANS = 8
+HOLD_S = 1e-3  # the span of a hold piece (a hold goes on after its end all the same)
+
+
+@dataclass
+class Piece:
+    """A curve the goals follow from loop time ``t0_s`` (its ``start_s`` then) to ``end_s``.
+
+    A move ends in its target state and rests there after its end; a motion (``motion=True``)
+    that is a loop goes on round, and may end moving (where the stop to rest takes over).
+    """
+
+    curve: PiecewisePolynomial
+    t0_s: float
+    end_s: float
+    motion: bool = False
+    owner: int = 0
+
+    def state(self, t_s: float) -> FloatArray:
+        """(3, joints): p, v, a at loop time ``t_s``."""
+        return self.at_local(t_s - self.t0_s)
+
+    def at_local(self, u_s: float) -> FloatArray:
+        """(3, joints): p, v, a ``u_s`` into the curve; a curve that is not a loop rests on its
+        last state after its end, a loop goes on round."""
+        local = self.curve.start_s + u_s
+        if not self.curve.periodic:
+            local = min(max(local, self.curve.start_s), self.curve.end_s)
+        result: FloatArray = self.curve.evaluate([local])[:, 0, :]
+        return result
+
+    def end_state(self) -> JointState:
+        return JointState.from_array(self.state(self.end_s))
+
+
+def hold(positions_rad: FloatArray, t_s: float = 0.0, owner: int = 0) -> Piece:
+    """Standing still at ``positions_rad`` from loop time ``t_s`` on."""
+    curve = PiecewisePolynomial(np.array([0.0, HOLD_S]), np.asarray(positions_rad, dtype=np.float64)[None, None, :])
+    return Piece(curve, t_s, t_s + HOLD_S, owner=owner)
+
+
+class Timeline:
+    """Loop time to commanded state: the pieces the goals follow, one after another."""
+
+    def __init__(self, generator: MoveGenerator, start: JointState) -> None:
+        self.generator = generator
+        self.pieces: list[Piece] = [hold(start.positions_rad)]
+
+    # ------------------------------------------------------------------------ reading
+    @property
+    def end_s(self) -> float:
+        return self.pieces[-1].end_s
+
+    def piece(self, t_s: float) -> Piece:
+        """The piece in charge at loop time ``t_s`` (the last, once every piece has ended)."""
+        for piece in self.pieces:
+            if t_s < piece.end_s:
+                return piece
+        return self.pieces[-1]
+
+    def state(self, t_s: float) -> FloatArray:
+        """(3, joints): the commanded p, v, a at loop time ``t_s``."""
+        return self.piece(t_s).state(t_s)
+
+    def motion_time(self, t_s: float) -> float:
+        """Time into the (first) motion at loop time ``t_s`` (0 before it begins)."""
+        motion = next((p for p in self.pieces if p.motion), None)
+        return 0.0 if motion is None else max(0.0, t_s - motion.t0_s)
+
+    def owners(self) -> set[int]:
+        return {p.owner for p in self.pieces}
+
+    def owner_at(self, t_s: float) -> int:
+        return self.piece(t_s).owner
+
+    # ---------------------------------------------------------------------- planning
+    def moves_to(
+        self, start: JointState, target: JointState, t_s: float, duration_s: float | None, owner: int
+    ) -> list[Piece]:
+        """A move from ``start`` (at loop time ``t_s``) to ``target``; none if already there."""
+        curve = self.generator.move(start, target, duration_s)
+        if curve is None:
+            return [hold(target.positions_rad, t_s, owner)] if target.is_at_rest else []
+        return [Piece(curve, t_s, t_s + curve.duration_s, owner=owner)]
+
+    def into_motion(
+        self, start: JointState, motion: PiecewisePolynomial, loops: int | None, t_s: float, owner: int
+    ) -> list[Piece]:
+        """A blend from ``start`` (at loop time ``t_s``) into ``motion``'s first state, then the
+        motion, ``loops`` times (None: forever)."""
+        pieces = self.moves_to(start, JointState.of(motion, motion.start_s), t_s, None, owner)
+        lead = pieces[-1].end_s if pieces else t_s
+        end = math.inf if loops is None else lead + motion.duration_s * loops
+        return [*pieces, Piece(motion, lead, end, motion=True, owner=owner)]
+
+    def start_of_next(self, t_s: float, queue: bool) -> tuple[JointState, float]:
+        """Where a new command starts: from the commanded state at ``t_s``; or, ``queue``d
+        behind pieces still to run, from the end of the last one (its target state)."""
+        last = self.pieces[-1]
+        if queue and last.end_s > t_s:
+            if math.isinf(last.end_s):
+                raise LimitError("the motion before it plays forever: nothing can be queued after it")
+            return last.end_state(), last.end_s
+        return JointState.from_array(self.state(t_s)), t_s
+
+    def command(self, t_s: float, pieces: list[Piece], queue: bool = False) -> list[int]:
+        """Follow ``pieces`` from loop time ``t_s`` on (``queue``: after the pieces still to
+        run); the owners whose pieces this replaced."""
+        if queue and self.pieces[-1].end_s > t_s:
+            self.pieces += pieces
+            return []
+        replaced = sorted(self.owners() - {p.owner for p in pieces} - {0})
+        self.pieces = pieces or [hold(self.state(t_s)[0], t_s)]
+        return replaced
+
+    def drop_before(self, t_s: float) -> list[int]:
+        """Forget pieces that ended before ``t_s`` (keeping the last); the owners no piece is
+        left for (their moves are done)."""
+        before = self.owners()
+        while len(self.pieces) > 1 and self.pieces[0].end_s <= t_s:
+            self.pieces.pop(0)
+        return sorted(before - self.owners() - {0})
+
+    # ---------------------------------------------------------------------------- gaps
+    def rejoin(self, t_s: float, last_t_s: float, held: JointState) -> None:
+        """After a gap: from ``held`` (at rest where the last goal was, at loop time
+        ``last_t_s``) back onto the timeline, which resumes later by the gap (never skipping
+        ahead). A move ends where it was going; the motion is rejoined a move's length later
+        than where it was left, and the pieces after it wait as long."""
+        current = self.piece(last_t_s)
+        index = self.pieces.index(current)
+        if not current.motion:
+            target = current.end_state()
+            joined = self.moves_to(held, target, t_s, None, current.owner)
+            end = joined[-1].end_s if joined else t_s
+            self._shift(index + 1, end - current.end_s)
+            self.pieces[index : index + 1] = joined or [hold(held.positions_rad, t_s, current.owner)]
+            return
+        move, aim = self._catch(held, current, last_t_s - current.t0_s)
+        took = 0.0 if move is None else move.duration_s
+        delay = t_s + took - aim - current.t0_s
+        current.t0_s += delay
+        current.end_s += delay
+        self._shift(index + 1, delay)
+        if move is not None:
+            self.pieces.insert(index, Piece(move, t_s, t_s + took, owner=current.owner))
+
+    def _catch(self, held: JointState, motion: Piece, left_at: float) -> tuple[PiecewisePolynomial | None, float]:
+        """A move from ``held`` onto the motion, and the motion's own time where it arrives:
+        as long after ``left_at`` as the move takes (a fixed point, found in a few plans);
+        where that state cannot be reached within the position limits, a later one."""
+        ahead = 0.0
+        for attempt in range(_REJOIN_PLANS):
+            aim = left_at + ahead
+            try:
+                move = self.generator.move(held, JointState.from_array(motion.at_local(aim)))
+            except LimitError:
+                ahead = max(ahead, 0.05) * 2.0  # overshoots on the way there: aim further along
+                continue
+            took = 0.0 if move is None else move.duration_s
+            if attempt >= 2 or abs(took - ahead) <= 1e-3:
+                return move, aim
+            ahead = took
+        raise LimitError("no move back onto the motion keeps the position limits")
+
+    def _shift(self, first: int, delay: float) -> None:
+        for piece in self.pieces[first:]:
+            piece.t0_s += delay
+            piece.end_s += delay
+
+
+__all__ = ["HOLD_S", "Piece", "Timeline", "hold"]
