@@ -11,6 +11,7 @@ robot (:mod:`motionkit.live`), whose script changes the timeline while it runs.
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 import time
 from collections.abc import Callable
@@ -173,7 +174,7 @@ class _Session:
         self.names = limits.names or ()
         self.tolerance_rad, self.window_s = tolerance_rad, window_s
         self.outcome, self.message = "completed", "the motion ran to its end"
-        self.fault_error: type[MotionkitError] | None = None  # what kind of fault, for a live robot to raise
+        self.fault_error: MotionkitError | None = None  # the fault as an error, for a live robot to raise
         self.state, self.last_t = timeline.state(0.0), 0.0  # the last goal sent: its p, v, a and time
         self.last_sent = 0.0  # when that goal had gone out (the write returned)
         self.last_bus = 0.0  # when a call to the bus last returned
@@ -188,9 +189,14 @@ class _Session:
         self.measured: FloatArray | None = None  # the last measured positions
         self.measured_t = math.nan
 
-    def fault(self, message: str, kind: type[MotionkitError] = PlayError) -> None:
-        if self.outcome != "fault":  # the first fault is the one to report
-            self.outcome, self.message, self.fault_error = "fault", message, kind
+    def fault(self, message: str, error: MotionkitError | None = None) -> None:
+        """The first fault is the one to report: its words, and the error it is (a PlayError
+        unless a bus error or a servo's says otherwise), with the same words."""
+        if self.outcome != "fault":
+            self.outcome, self.message = "fault", message
+            raised = copy.copy(error) if error is not None else PlayError(message)
+            raised.args = (message,)
+            self.fault_error = raised
 
     def gap(self, t_s: float) -> float:
         """How long the line went without a goal before loop time ``t_s``: since the last goal
@@ -254,7 +260,7 @@ class _Session:
             self.begin_stop()
         self.state = timeline.state(t_s)
         ended = t_s >= timeline.end_s and _at_rest(self.state)
-        return self.state[0], ended and (not self.endless or self.stopping)
+        return self.state[0], ended and (not self.endless or self.stop.requested or self.outcome == "fault")
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
         """A reading taken after ``goal`` was sent: tracking error and hardware errors."""
@@ -264,7 +270,8 @@ class _Session:
         self.reads += 1
         for j, bits in enumerate(reading.hardware_errors):
             if bits and j not in self.limp:
-                self.fault(f"joint {self.names[j]}: {describe_hardware_error(bits)}", ServoError)
+                message = f"joint {self.names[j]}: {describe_hardware_error(bits)}"
+                self.fault(message, ServoError(message, servo_id=-1, bits=bits))
                 if bits & TORQUE_OFF_ERRORS:
                     self.limp.add(j)
                     self.to_torque_off.append(j)
@@ -326,7 +333,7 @@ class Loop:
                 return pipe.collect_state() if collect and pipe is not None else bus.read_state()
             except BusError as err:
                 read_every = 0  # keep sending the stop to the servos that still listen
-                session.fault(f"{err}; the rest of the chain was stopped smoothly", type(err))
+                session.fault(f"{err}; the rest of the chain was stopped smoothly", err)
                 return None
             finally:
                 session.last_bus = clock.now() - schedule.t0
@@ -382,7 +389,7 @@ class Loop:
                 if owed is not None:
                     settle(owed, read(collect=True))
         except BusError as err:
-            session.fault(f"{err}; the servos hold their last goal", type(err))
+            session.fault(f"{err}; the servos hold their last goal", err)
         finally:
             self.telemetry.flush()
 

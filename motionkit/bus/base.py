@@ -29,13 +29,19 @@ class CommError(BusError):
         super().__init__(message)
         self.servo_id, self.instruction, self.attempts = servo_id, instruction, attempts
 
+    def __reduce__(self) -> tuple[type, tuple[str, int | None, str, int]]:  # whole across a process's pipe
+        return type(self), (str(self), self.servo_id, self.instruction, self.attempts)
+
 
 class ServoError(BusError):
     """A servo answered with an error: its hardware error status, or a refused instruction."""
 
     def __init__(self, message: str, servo_id: int, bits: int = 0) -> None:
         super().__init__(message)
-        self.servo_id, self.bits = servo_id, bits
+        self.servo_id, self.bits = servo_id, bits  # servo_id -1: not known where it was found
+
+    def __reduce__(self) -> tuple[type, tuple[str, int, int]]:  # whole across a process's pipe
+        return type(self), (str(self), self.servo_id, self.bits)
 
 
 # Hardware Error Status (address 70 on the X series), bit by bit: what it means and what to do.
