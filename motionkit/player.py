@@ -120,8 +120,9 @@ class _Guard:
 
 
 class _Telemetry:
-    """Per cycle: the tick's deadline, when its goal was sent (the time it is for, taken just
-    before the write), commanded and measured positions (deg)."""
+    """Per cycle: the tick's deadline, when its goal was sent (the write returned), commanded and
+    measured positions (deg), and last the loop time the goal was planned for (taken just before
+    the write; they differ by the write's own time, or by a stall of the host inside it)."""
 
     def __init__(self, out: IO[str] | None, names: tuple[str, ...], header: list[str]) -> None:
         self.out, self.last_flush = out, time.monotonic()
@@ -134,13 +135,15 @@ class _Telemetry:
                 "sent_s",
                 *(f"{n}_cmd_deg" for n in names),
                 *(f"{n}_meas_deg" for n in names),
+                "planned_s",
             ]
             out.write(",".join(columns) + "\n")
             out.flush()
 
-    def row(self, k: int, scheduled: float, sent: float, goal: FloatArray, measured: FloatArray | None) -> None:
+    def row(self, cycle: tuple[int, float, float, FloatArray, float], measured: FloatArray | None) -> None:
         if self.out is None:
             return
+        k, scheduled, sent, goal, planned = cycle
         meas = np.degrees(measured) if measured is not None else np.full(goal.size, np.nan)
         cells = [
             str(k),
@@ -148,6 +151,7 @@ class _Telemetry:
             f"{sent:.6f}",
             *(f"{v:.4f}" for v in np.degrees(goal)),
             *(f"{v:.4f}" for v in meas),
+            f"{planned:.6f}",
         ]
         self.out.write(",".join(cells) + "\n")
         if time.monotonic() - self.last_flush >= FLUSH_S:
@@ -339,10 +343,10 @@ class Loop:
                 session.last_bus = clock.now() - schedule.t0
 
         def settle(cycle: tuple[int, float, float, FloatArray, float], reading: BusState | None) -> None:
-            k, scheduled, sent_s, goal, t = cycle
+            goal, t = cycle[3], cycle[4]
             if reading is not None:
                 session.take(reading, goal, t)
-            self.telemetry.row(k, scheduled, sent_s, goal, None if reading is None else reading.positions_rad)
+            self.telemetry.row(cycle, None if reading is None else reading.positions_rad)
 
         try:
             with quiet_collector():
@@ -364,7 +368,7 @@ class Loop:
                         break  # the last goal sent was within the limits; the servos hold it
                     bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
                     self.sent, session.last_t, session.last_sent = self.sent + 1, t, clock.now() - schedule.t0
-                    cycle = (k, deadline - schedule.t0, t, goal, t)
+                    cycle = (k, deadline - schedule.t0, session.last_sent, goal, t)
                     reading = bool(read_every) and k % read_every == 0
                     if reading and pipe is not None:  # right behind the goals, before any other work
                         pipe.request_state(velocities=False)  # the player needs positions only

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import threading
 import time
@@ -13,52 +12,19 @@ import pytest
 
 import motionkit as mk
 from motionkit.live import connect
+from tests.judge import goal_writes, judge
 
 ROOT = Path(__file__).resolve().parent.parent
 PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
 HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
-RECEIVE_SLACK_S = 0.002  # the emulator's stamp of a packet may be this late (two processes' scheduling)
 
 
 def goals_on_the_wire(trace: Path, robot: mk.profiles.robot.Robot) -> tuple[np.ndarray, np.ndarray]:
     """Every Goal Position sync write after torque came on: arrival times (s) and joint angles (rad)."""
-    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
-    writes = [r for r in records if r.get("instruction") == "sync_write"]
-    on = next(i for i, r in enumerate(writes) if r["address"] == 64 and 1 in r["values"].values())
-    goals = [r for r in writes[on + 1 :] if r["address"] == 116]
-    ticks = np.array([[g["values"][str(j.id)] for j in robot.joints] for g in goals], dtype=np.float64)
+    goals = goal_writes(trace)
+    ticks = np.array([[g["values"][str(j.id)] for j in robot.joints] for g in goals], dtype=np.float64)  # type: ignore[index]
     angles = np.array([j.from_ticks(ticks[:, k]) for k, j in enumerate(robot.joints)]).T
-    return np.array([g["t_s"] for g in goals]), angles
-
-
-def assert_no_jump(trace: Path, log: Path, robot: mk.profiles.robot.Robot) -> int:
-    """Within the limits; consecutive goals within the velocity limit by the time between their
-    arrivals; three in a row within the acceleration limit by the times the goals were planned
-    for (the loop's log), except across a gap in the goals; a tick of quantisation allowed.
-    Returns the number of goals judged."""
-    t, q = goals_on_the_wire(trace, robot)
-    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
-    planned = np.array([float(r[2]) for r in rows])
-    assert len(planned) == len(t), (len(planned), len(t))  # one logged cycle per goal on the wire
-    limits = robot.limits()
-    rpt = robot.joints[0].model.rad_per_tick
-    assert np.all(q >= limits.min_rad - rpt) and np.all(q <= limits.max_rad + rpt)
-    step = np.abs(np.diff(q, axis=0))
-    room = limits.max_velocity_rad_s * (np.diff(t) + RECEIVE_SLACK_S)[:, None] + rpt + 1e-9
-    assert np.all(step <= room), f"a step of {np.degrees(step.max()):.2f} deg"
-    dt = np.diff(planned)[:, None]
-    v = np.diff(q, axis=0) / dt
-    a = 2 * np.diff(v, axis=0) / (planned[2:] - planned[:-2])[:, None]
-    allowance = limits.max_acceleration_rad_s2 + 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:]) + 1e-9
-    period = float(np.median(dt))
-    steady = (dt[:-1] <= 2 * period * 1.01) & (dt[1:] <= 2 * period * 1.01)
-    over = (np.abs(a) > allowance) & steady
-    if over.any():
-        i, j = np.argwhere(over)[0]
-        pytest.fail(
-            f"goal {i + 1} of {len(t)} (t={planned[i + 1]:.3f} s), joint {j}: {np.degrees(a[i, j]):.0f} deg/s^2"
-        )
-    return len(t)
+    return np.array([g["t_s"] for g in goals], dtype=np.float64), angles
 
 
 def test_a_goto_replaced_mid_motion_blends_and_the_first_says_replaced(tmp_path: Path) -> None:
@@ -73,7 +39,7 @@ def test_a_goto_replaced_mid_motion_blends_and_the_first_says_replaced(tmp_path:
         assert first.wait(1.0).outcome == "replaced"
         assert done.outcome == "completed", done
         np.testing.assert_allclose(np.degrees(head.state().positions_rad), [-40.0, 20.0], atol=0.01)
-    assert assert_no_jump(trace, log, robot) > 50
+    assert judge(trace, log, robot) > 50
     assert head.report.outcome == "stopped" and head.report.message == "closed by the script"
 
 
@@ -87,8 +53,8 @@ def test_set_target_at_50_hz_follows_a_moving_target(tmp_path: Path) -> None:
             time.sleep(0.02)
         head.stop()
         measured = head.state().measured_positions_rad
-    t, q = goals_on_the_wire(trace, robot)
-    assert_no_jump(trace, log, robot)
+    _, q = goals_on_the_wire(trace, robot)
+    judge(trace, log, robot)
     swept = np.degrees(q.max(axis=0) - q.min(axis=0))
     assert swept[0] > 40 and swept[1] > 20  # it followed the circle, not stood still
     assert np.all(np.isfinite(measured))
@@ -104,7 +70,7 @@ def test_play_then_an_immediate_play_of_another_motion(tmp_path: Path) -> None:
         report = ripple.wait(30.0)
         assert tripod.wait(1.0).outcome == "replaced"
         assert report.outcome == "completed", report
-    assert assert_no_jump(trace, log, robot) > 100
+    assert judge(trace, log, robot) > 100
 
 
 def test_cancel_mid_move_stops_smoothly_and_holds(tmp_path: Path) -> None:
@@ -120,7 +86,7 @@ def test_cancel_mid_move_stops_smoothly_and_holds(tmp_path: Path) -> None:
         held = head.state()
         assert np.abs(held.velocities_rad_s).max() < 1e-9
         assert 0.0 < math.degrees(held.positions_rad[0]) < 80.0  # stopped on the way, not at the target
-    assert assert_no_jump(trace, log, robot) > 10
+    assert judge(trace, log, robot) > 10
 
 
 def test_a_target_outside_the_limits_and_bad_arguments_are_refused_before_anything_moves() -> None:
@@ -171,4 +137,4 @@ def test_a_busy_script_thread_does_not_hold_the_loop_up(tmp_path: Path) -> None:
     longest = float(np.diff(t).max())
     assert min(stretches) > 0.2  # each stretch held the lock that long
     assert longest < 0.5 * min(stretches), (longest, stretches)
-    assert assert_no_jump(trace, log, robot) > 100
+    assert judge(trace, log, robot) > 100

@@ -11,7 +11,6 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -20,6 +19,7 @@ import motionkit as mk
 from motionkit.bus.sim import SimBus
 from motionkit.player import PlayError, StopRequest, play
 from motionkit.scheduler import FakeClock, Schedule
+from tests.judge import goal_writes, judge
 
 ROOT = Path(__file__).resolve().parent.parent
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
@@ -162,67 +162,9 @@ def test_tracking_out_of_tolerance_stops_with_a_report() -> None:
 
 
 # ------------------------------------------------------------ end to end on the emulator
-def played_goals(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The Goal Position sync writes of playback: those after torque came on (the one before it
-    sets each goal to where the servo is, so torque on holds it there)."""
-    writes = [r for r in records if r.get("instruction") == "sync_write"]
-    on = next(i for i, r in enumerate(writes) if r["address"] == 64 and 1 in r["values"].values())
-    assert writes[on - 1]["address"] == 116  # the hold, just before
-    return [r for r in writes[on + 1 :] if r["address"] == 116]
-
-
-# The emulator stamps a packet when it takes it off the line; against the time its goal is for,
-# that stamp may be late by this much (the two processes' scheduling), more only across a stall.
-RECEIVE_SLACK_S = 0.002
-
-
-def quantised_limits_hold(trace: Path, log: Path, clock: str = "emulator") -> int:
-    """Goals of every sync write in the emulator's trace (what was on the wire): within the
-    limits, and consecutive goals within the velocity limit by the time between their sends;
-    finite differences of three within the acceleration limit by the times the goals are for,
-    except across a gap (where the servos stood at the last goal, stopped by the stall, not by a
-    goal). Whole ticks of quantisation are allowed. ``clock`` says whose times judge the pairs:
-    the emulator's (when each packet arrived, give or take ``RECEIVE_SLACK_S``; right where the
-    player's process was stopped, perhaps between planning a goal and sending it) or the
-    player's (its log; right where the emulator's own process was stopped, so that it took what
-    came in all at once). Returns the number of goals checked."""
-    motion = mk.load_motion(TRIPOD)
-    joints = motion.robot.joints
-    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
-    writes = played_goals(records)
-    ticks = np.array([[w["values"][str(j.id)] for j in joints] for w in writes], dtype=np.float64)
-    angles = np.array([j.from_ticks(ticks[:, k]) for k, j in enumerate(joints)]).T
-    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
-    planned = np.array([float(r[2]) for r in rows if len(r) > 3])[: len(writes)]
-    assert len(planned) == len(writes)  # one logged cycle per goal sent
-    rpt = joints[0].model.rad_per_tick
-    limits = motion.limits
-    assert np.all(angles >= limits.min_rad - rpt) and np.all(angles <= limits.max_rad + rpt)
-    if clock == "emulator":
-        sent, slack = np.array([w["t_s"] for w in writes]), RECEIVE_SLACK_S
-    else:
-        sent, slack = planned, 0.0
-    step = np.abs(np.diff(angles, axis=0))
-    room = limits.max_velocity_rad_s * (np.diff(sent) + slack)[:, None] + rpt + 1e-9
-    assert np.all(step <= room), _worst(step, room, sent)
-    dt = np.diff(planned)[:, None]
-    v = np.diff(angles, axis=0) / dt
-    a = 2 * np.diff(v, axis=0) / (planned[2:] - planned[:-2])[:, None]
-    # each goal is off its curve by at most half a tick: that much on a second divided difference
-    allowance = limits.max_acceleration_rad_s2 + 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:]) + 1e-9
-    period = float(np.median(dt))
-    steady = (dt[:-1] <= 2 * period * 1.01) & (dt[1:] <= 2 * period * 1.01)  # not across a gap
-    over = (np.abs(a) > allowance) & steady
-    assert not over.any(), _worst(np.where(steady, a, 0.0), allowance, planned[1:])
-    return len(writes)
-
-
-def _worst(values: np.ndarray, limit: np.ndarray, t: np.ndarray) -> str:
-    """Where a value is furthest beyond its limit, in words."""
-    excess = np.abs(values) / limit
-    i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
-    bound = np.broadcast_to(limit, excess.shape)[i, j]
-    return f"goal {i} (t={t[i]:.4f} s), joint {j}: {values[i, j]:.4g} against {bound:.4g}"
+def quantised_limits_hold(trace: Path, log: Path) -> int:
+    """The tripod's goals on the wire, judged (see tests.judge.judge)."""
+    return judge(trace, log, mk.load_motion(TRIPOD).robot)
 
 
 def play_command(*args: str) -> list[str]:
@@ -351,8 +293,8 @@ def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_pat
     else:
         assert process.returncode == 1, err
         assert "longer than the servos' bus watchdog (0.5 s): they stopped by themselves" in err
-    assert quantised_limits_hold(trace, log, clock="emulator") > 300
-    arrived = np.array([w["t_s"] for w in played_goals([json.loads(x) for x in trace.read_text().splitlines()])])
+    assert quantised_limits_hold(trace, log) > 300
+    arrived = np.array([w["t_s"] for w in goal_writes(trace)])
     assert np.diff(arrived).max() >= 0.9 * stall_s  # the stall was real, and is in the trace
 
 
@@ -383,7 +325,7 @@ def test_a_host_stall_during_the_stop_ends_it_where_the_servos_stand(tmp_path: P
         report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
     assert stalled
     assert report.outcome == "stopped" and report.gaps == 1, report.message
-    assert quantised_limits_hold(trace, log, clock="emulator") > 100
+    assert quantised_limits_hold(trace, log) > 100
     before, last = goals_in(trace)[-2:]
     assert all(abs(before[i] - last[i]) <= 1 for i in last)  # at rest at the end
 
@@ -423,7 +365,7 @@ def test_the_emulator_stopped_during_the_stop_is_waited_out(tmp_path: Path) -> N
         report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
     assert stalled
     assert report.outcome == "stopped" and report.gaps >= 1, report.message
-    assert quantised_limits_hold(trace, log, clock="player") > 100
+    assert quantised_limits_hold(trace, log) > 100
 
 
 def emulators_tracing_to(trace: Path) -> list[int]:
@@ -515,8 +457,7 @@ def play_with_faults(tmp_path: Path, *faults: str) -> tuple[mk.PlayReport, Path,
 
 
 def goals_in(trace: Path) -> list[dict[str, int]]:
-    records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
-    return [r["values"] for r in played_goals(records)]
+    return [r["values"] for r in goal_writes(trace)]  # type: ignore[misc]
 
 
 def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path) -> None:
@@ -590,7 +531,7 @@ def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gai
     assert stalled
     assert report.outcome == "stopped" and report.message == "the stall is over", report.message
     assert report.stats.missed >= 10  # the stall was real: a dozen deadlines and more went by
-    assert quantised_limits_hold(trace, log, clock="player") > 300  # and every goal on the wire kept the limits
+    assert quantised_limits_hold(trace, log) > 300  # and every goal on the wire kept the limits
 
 
 def test_where_no_stop_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: pytest.MonkeyPatch) -> None:
