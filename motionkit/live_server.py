@@ -170,9 +170,9 @@ class _Server:
             self.stop_request("the script ended")
         if self.pending_stop is not None:
             self._stop_now(self.pending_stop, t)
+        self._publish()  # first: a script told of a move's end then reads the state it ended in
         self._fault_out()
-        self._completions(self.session.last_t)  # by the last goal sent: the state the script sees
-        self._publish()
+        self._completions(self.session.last_t)  # by the last goal sent: the state just published
 
     def _apply(self, message: tuple[Any, ...], t: float) -> None:
         kind = message[0]

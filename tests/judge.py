@@ -11,9 +11,10 @@ import numpy as np
 import motionkit as mk
 
 # The host's own scheduling may hold a goal up by this much between planning it and its bytes
-# leaving (a process preempted on a busy machine); longer is a stall, which the player treats
-# as a gap (over 10 ms), and across which the servos are taken at rest.
-SCHEDULING_S = 0.002
+# leaving: a process preempted on a busy machine (two busy cores beside the suite on this 2-core
+# machine held goals up by up to 4.2 ms). A stall is longer, and the player treats it as a gap
+# (over 10 ms): the servos are taken at rest, and this judge does not excuse it.
+SCHEDULING_S = 0.005
 
 
 def goal_writes(trace: Path) -> list[dict[str, object]]:
@@ -44,7 +45,7 @@ def judge(trace: Path, log: Path, robot: mk.profiles.robot.Robot) -> int:
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
     whole = [r for r in rows if len(r) == 4 + 2 * len(joints)][: len(writes)]
     assert len(whole) == len(writes), (len(whole), len(writes))  # one logged cycle per goal on the wire
-    written, planned = (np.array([float(r[k]) for r in whole]) for k in (2, -1))
+    scheduled, written, planned = (np.array([float(r[k]) for r in whole]) for k in (1, 2, -1))
     arrived = np.array([w["t_s"] for w in writes], dtype=np.float64)
     interval = np.maximum(np.diff(written), np.diff(arrived))
     limits = robot.limits()
@@ -58,8 +59,12 @@ def judge(trace: Path, log: Path, robot: mk.profiles.robot.Robot) -> int:
     a = 2 * np.diff(v, axis=0) / (planned[2:] - planned[:-2])[:, None]
     # each goal is off its curve by at most half a tick: that much on a second divided difference
     allowance = limits.max_acceleration_rad_s2 + 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:]) + 1e-9
-    period = float(np.median(dt))
-    steady = (dt[:-1] <= 2 * period * 1.01) & (dt[1:] <= 2 * period * 1.01)  # not across a gap
+    # a gap before a goal, as the player tells one: the line went without a goal for longer than
+    # two periods (at least 10 ms), since the last write or inside it
+    period = float(np.diff(scheduled).min())  # deadlines are k / rate: the least step is a period
+    gap_s = max(2 * period, 0.010) * 0.999  # (the log rounds to microseconds)
+    after_gap = (planned[1:] - written[:-1] > gap_s) | (written[:-1] - planned[:-1] > gap_s)
+    steady = ~(after_gap[:-1] | after_gap[1:])[:, None]
     assert not np.any((np.abs(a) > allowance) & steady), _worst(
         "acceleration", np.where(steady, a, 0.0), allowance, planned[1:]
     )
