@@ -756,6 +756,28 @@ def bench_moves(
     raise typer.Exit(0 if all(r.passed for r in rows) else 1)
 
 
+@bench_app.command("live")
+def bench_live(
+    seconds: Annotated[float, typer.Option(min=1.0, help="Seconds the script's thread is busy (or idle).")] = 10.0,
+    rate: Annotated[float, typer.Option(min=1.0, help="The loop's rate, Hz.")] = 200.0,
+) -> None:
+    """The live robot's loop (tripod, emulated hexapod) with the script idle, with its thread
+    spinning, and the same player in a thread of the script beside it."""
+    from motionkit.bench_live import TRIPOD, in_thread_row, live_row, render_live
+
+    typer.echo(f"three runs of {seconds:g} s at {rate:g} Hz on the emulated hexapod...", err=True)
+    rows = [
+        live_row(TRIPOD, busy=False, seconds=seconds, rate_hz=rate),
+        live_row(TRIPOD, busy=True, seconds=seconds, rate_hz=rate),
+        in_thread_row(TRIPOD, seconds=seconds, rate_hz=rate),
+    ]
+    typer.echo(render_live(rows))
+    typer.echo(
+        "timing is each tick's start after its deadline over the whole run (the first second, the blend in, "
+        "included); the live robot's loop runs in a process of its own"
+    )
+
+
 @bench_app.command("play")
 def bench_play(
     motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),

@@ -138,3 +138,17 @@ def test_a_busy_script_thread_does_not_hold_the_loop_up(tmp_path: Path) -> None:
     assert min(stretches) > 0.2  # each stretch held the lock that long
     assert longest < 0.5 * min(stretches), (longest, stretches)
     assert judge(trace, log, robot) > 100
+
+
+def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
+    from typer.testing import CliRunner
+
+    from motionkit.cli import app
+
+    result = CliRunner().invoke(app, ["bench", "live", "--seconds", "1"])
+    assert result.exit_code == 0, result.output
+    rows = [line for line in result.stdout.splitlines() if line.startswith(("live,", "in a thread"))]
+    assert [r[:26].strip() for r in rows] == ["live, script idle", "live, script busy", "in a thread, script busy"]
+    for row in rows:
+        cycles, missed = (int(v) for v in row[26:].split()[1:3])
+        assert cycles > 100 and missed >= 0  # each ran, and counted what it missed

@@ -1,0 +1,122 @@
+"""``motionkit bench live``: the live robot's loop while the script is busy, beside it idle.
+
+A script drives the hexapod's tripod gait at 200 Hz on the emulated chain through
+:func:`motionkit.connect`; in one run its own thread then sleeps, in the other it spins pure
+Python (holding the interpreter's lock all the while) for the same time. The loop runs in a
+process of its own, so the two should not differ beyond the machine's noise; a loop in a thread
+of the script would lose its deadlines to the spinning thread.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from motionkit.bench import cpu_jiffies, stolen_since
+from motionkit.player import PlayReport
+
+TRIPOD = Path("profiles/hexapod/tripod.toml")
+
+
+@dataclass(frozen=True)
+class LiveRow:
+    script: str
+    rate_hz: float
+    cycles: int
+    missed: int
+    p50_s: float
+    p99_s: float
+    max_s: float
+    gaps: int
+    stolen: float  # the share of CPU time the hypervisor kept (Linux steal time), or NaN
+
+
+def _spin(until: float) -> None:
+    """Pure Python work until ``until``: the interpreter's lock is hardly ever free."""
+    n = 0
+    while time.monotonic() < until:
+        n += sum(range(1000))
+
+
+def live_row(motion: Path, busy: bool, seconds: float, rate_hz: float = 200.0) -> LiveRow:
+    """The tripod for ``seconds`` on the emulated chain, the script's thread busy or idle."""
+    from motionkit.live import connect
+    from motionkit.profiles import load_motion
+
+    loaded = load_motion(motion)
+    with connect(loaded.robot, rate_hz=rate_hz) as robot:
+        robot.play(loaded, loops=None)
+        time.sleep(1.0)  # the blend in and the first stride: not measured apart
+        start = cpu_jiffies()
+        until = time.monotonic() + seconds
+        worker = threading.Thread(target=_spin if busy else time.sleep, args=(until if busy else seconds,))
+        worker.start()
+        worker.join()
+        stolen = stolen_since(start)
+    report = robot.report
+    stats = report.stats
+    return LiveRow(
+        "live, script busy" if busy else "live, script idle",
+        rate_hz,
+        stats.cycles,
+        stats.missed,
+        stats.jitter_s(50),
+        stats.jitter_s(99),
+        max(stats.lateness_s, default=0.0),
+        report.gaps,
+        stolen,
+    )
+
+
+def in_thread_row(motion: Path, seconds: float, rate_hz: float = 200.0) -> LiveRow:
+    """The reference: the same player in a thread of the script, on the same emulated chain,
+    while the script's other thread spins as above (the design the live robot does not use)."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+    from motionkit.player import StopRequest, play
+    from motionkit.profiles import load_motion
+
+    loaded = load_motion(motion)
+    stop = StopRequest()
+    reports: list[PlayReport] = []
+    with Emulator(loaded.robot.path) as emu, DynamixelBus(loaded.robot, emu.port) as bus:
+        player = threading.Thread(
+            target=lambda: reports.append(play(loaded, bus, rate_hz=rate_hz, loops=None, stop=stop))
+        )
+        player.start()
+        time.sleep(1.0)
+        start = cpu_jiffies()
+        _spin(time.monotonic() + seconds)
+        stolen = stolen_since(start)
+        stop("benchmark over")
+        player.join()
+    report = reports[0]
+    stats = report.stats
+    return LiveRow(
+        "in a thread, script busy",
+        rate_hz,
+        stats.cycles,
+        stats.missed,
+        stats.jitter_s(50),
+        stats.jitter_s(99),
+        max(stats.lateness_s, default=0.0),
+        report.gaps,
+        stolen,
+    )
+
+
+def render_live(rows: list[LiveRow]) -> str:
+    columns = ("rate", "cycles", "missed", "p50", "p99", "max", "gaps", "stolen")
+    widths = (7, 7, 7, 9, 9, 9, 5, 7)
+    lines = [f"{'loop':26} " + " ".join(f"{c:>{w}}" for c, w in zip(columns, widths, strict=True))]
+    for r in rows:
+        lines.append(
+            f"{r.script:26} {r.rate_hz:5.0f}Hz {r.cycles:7d} {r.missed:7d} {r.p50_s * 1e3:7.3f}ms "
+            f"{r.p99_s * 1e3:7.3f}ms {r.max_s * 1e3:7.3f}ms {r.gaps:5d} {r.stolen:6.1%}"
+        )
+    return "\n".join(lines)
+
+
+__all__ = ["LiveRow", "live_row", "render_live"]
