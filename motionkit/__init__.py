@@ -1,5 +1,8 @@
 """motionkit: joint-angle keyframes to smooth, limit-proven setpoint streams for servos.
 
+A live robot for scripts: ``with connect("robot.toml") as robot: robot.goto(pose_deg=...)``
+(non-blocking moves, new targets mid-motion; see :mod:`motionkit.live`).
+
 The engine, top to bottom::
 
     interpolate(times_s, poses_rad, method=...)  -> PiecewisePolynomial
@@ -16,6 +19,8 @@ from motionkit.curve import PiecewisePolynomial
 from motionkit.errors import KeyframeError, LimitError, MotionkitError
 from motionkit.families import INTERPOLATING, METHODS, interpolate, method_options
 from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
+from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
+from motionkit.moves import JointState, MoveGenerator
 from motionkit.player import PlayReport, StopRequest, play
 from motionkit.profiles import load_motion, load_robot
 from motionkit.retime import Retiming, fit_to_limits
@@ -28,10 +33,16 @@ __all__ = [
     "METHODS",
     "ContinuityReport",
     "JointLimits",
+    "JointState",
     "KeyframeError",
     "LimitError",
     "LimitReport",
+    "LiveRobot",
+    "LiveState",
     "MotionkitError",
+    "Move",
+    "MoveGenerator",
+    "MoveReport",
     "PiecewisePolynomial",
     "PlayReport",
     "Retiming",
@@ -40,6 +51,7 @@ __all__ = [
     "StopRequest",
     "Violation",
     "check_limits",
+    "connect",
     "continuity_report",
     "fit_to_limits",
     "interpolate",

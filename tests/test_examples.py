@@ -1,0 +1,44 @@
+"""The example scripts run as a user runs them, on the built-in emulated chain."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def run(name: str) -> str:
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / name)], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and "Warning" not in done.stderr, done.stderr
+    return done.stdout
+
+
+def test_the_pan_tilt_looks_around_and_changes_its_mind() -> None:
+    out = run("01_pan_tilt_look_around.py")
+    assert "the slow look: replaced" in out
+    assert "the glance: completed" in out and "the double take: completed" in out
+    assert "now at pan 0.000 rad, tilt 0.000 rad" in out.replace("-0.000", "0.000")
+
+
+def test_the_hexapod_stands_walks_and_sits() -> None:
+    out = run("02_hexapod_stand_walk_sit.py")
+    assert "sat down: completed" in out
+
+
+def test_the_head_follows_a_moving_target() -> None:
+    out = run("03_follow_a_moving_target.py")
+    lag = float(out.split("behind the target by ")[1].split(" deg")[0])
+    assert out.startswith("followed for 3 s") and lag < 40.0  # it followed (the target sweeps 80 deg)
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
+def test_every_example_is_tested_here(script: str) -> None:
+    tested = Path(__file__).read_text(encoding="utf-8")
+    assert f'run("{script}")' in tested
