@@ -152,3 +152,20 @@ def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
     for row in rows:
         cycles, missed = (int(v) for v in row[26:].split()[1:3])
         assert cycles > 100 and missed >= 0  # each ran, and counted what it missed
+
+
+def test_a_servo_fault_ends_in_the_smooth_stop_and_is_raised_from_the_next_wait(tmp_path: Path) -> None:
+    """An overload on servo 1 (pan) 1 s into the session: the loop stops the chain smoothly, and
+    the script hears of it as the ServoError it is, from wait() and from any later call."""
+    from motionkit.bus.base import ServoError
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
+    robot = mk.load_robot(PAN_TILT)
+    with connect(robot, emulator_args=["--trace", str(trace), "--hardware-error", "1:0x20@1"], log=log) as head:
+        scan = head.play(ROOT / "profiles" / "pan-tilt" / "scan.toml", loops=None)
+        with pytest.raises(ServoError, match=r"joint pan: overload error"):
+            scan.wait(30.0)
+        with pytest.raises(ServoError):
+            head.goto(pose_deg={"pan": 0.0})
+    assert head.report.outcome == "fault"
+    judge(trace, log, robot)
