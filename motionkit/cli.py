@@ -21,7 +21,6 @@ import typer
 if TYPE_CHECKING:
     from motionkit.player import PlayReport
     from motionkit.profiles import AnyMotion
-    from motionkit.scheduler import LoopStats
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -360,85 +359,77 @@ def play(
     """Play a motion on servos: from where the robot is, smoothly, within limits; Ctrl-C stops it
     smoothly (exit 130). Without --port it plays on the built-in emulated chain, in real time,
     through the real SDK."""
+    import dataclasses
     import signal
 
-    from motionkit.bench import read_every_for
-    from motionkit.bus.dynamixel import DynamixelBus
-    from motionkit.emulator import Emulator
-    from motionkit.player import PlayError, StopRequest
-    from motionkit.player import play as run
+    from motionkit.errors import MotionkitError
+    from motionkit.limits import check_limits
+    from motionkit.live import connect
 
     if not (math.isfinite(rate) and rate > 0):
         _bad_input(f"--rate must be a positive number of Hz, got {rate}")
+    if not (math.isfinite(speed) and speed > 0):
+        _bad_input(f"--speed must be > 0, got {speed}")
     loaded = _load(motion)
-    stop = StopRequest()
+    curve = loaded.curve().time_scaled(1.0 / speed) if speed != 1.0 else loaded.curve()
+    broken = check_limits(curve, loaded.limits)
+    if not broken.ok:
+        _bad_input(f"at speed {speed:g} the motion breaks its limits: {broken.violations[0]}; nothing was sent")
+    if forever and not curve.periodic:
+        _bad_input("--forever needs a looping motion")
+    if loops > 1 and not curve.periodic:
+        _bad_input(f"--loops {loops} needs a looping motion")
     signalled: list[int] = []
-
-    def on_signal(number: int, _frame: object) -> None:
-        signalled.append(number)
-        stop(f"{signal.Signals(number).name} received")
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    last = [0.0]
-
-    def progress(t: float, stats: LoopStats, worst_deg: float) -> None:
-        if t - last[0] >= 0.5:
-            last[0] = t
-            period = loaded.curve().duration_s
+    signal.signal(signal.SIGINT, lambda number, _frame: signalled.append(number))
+    signal.signal(signal.SIGTERM, lambda number, _frame: signalled.append(number))
+    extra = (
+        []
+        if port is not None
+        else [*(["--trace", str(trace)] if trace else []), *([f"--start-deg={start_deg}"] if start_deg else [])]
+    )
+    with _bad_input_exits():
+        robot = connect(
+            loaded.robot,
+            port,
+            rate_hz=rate,
+            torque_off_at_exit=torque_off,
+            log=log,
+            read_every=read_every,
+            emulator_args=extra,
+            log_header=_player_header(loaded, rate),
+        )
+    with robot:
+        typer.echo(f"playing on {robot.port}", err=True)
+        for note in robot.notes:
+            typer.echo(note, err=True)
+        if robot.read_every > 1:
             typer.echo(
-                f"\rt {t:7.2f} s  loop {min(t / period, math.inf if forever else loops) + 1:5.1f}  "
-                f"rate {stats.achieved_rate_hz:6.1f} Hz  "
-                f"jitter p99 {stats.jitter_s(99) * 1e3:6.3f} ms  worst tracking {worst_deg:5.1f} deg",
+                f"reading the servos every {robot.read_every} cycles: at {rate:g} Hz the bus has no time for more",
                 err=True,
-                nl=False,
             )
-
-    out = log.open("w", encoding="utf-8") if log is not None else None
-    try:
-        with _bad_input_exits():
-            if port is None:
-                extra = [f"--start-deg={start_deg}"] if start_deg else []
-                emulator = Emulator(loaded.robot.path, trace=trace, extra=extra)
-                emulator.__enter__()
-                where = emulator.port
-                typer.echo(f"playing on an emulated {loaded.robot.name} at {where}", err=True)
-            else:
-                emulator, where = None, port
+        move = robot.play(curve, loops=None if forever else loops)
+        done = None
+        while done is None and not signalled:
             try:
-                with DynamixelBus(loaded.robot, where) as bus:
-                    for note in bus.notes:
-                        typer.echo(note, err=True)
-                    every = read_every or read_every_for(len(loaded.joints), bus.baud, rate, loaded.robot.protocol)
-                    if every > 1:
-                        typer.echo(
-                            f"reading the servos every {every} cycles: at {rate:g} Hz the bus has no time for more",
-                            err=True,
-                        )
-                    try:
-                        report = run(
-                            loaded.curve(),
-                            bus,
-                            loaded.limits,
-                            rate,
-                            None if forever else loops,
-                            speed,
-                            stop=stop,
-                            log=out,
-                            log_header=_player_header(loaded, rate),
-                            torque_off_at_end=torque_off,
-                            progress=progress,
-                            read_every=every,
-                        )
-                    except PlayError as err:
-                        _bad_input(str(err))
-                        return
-            finally:
-                if emulator is not None:
-                    emulator.stop()
-    finally:
-        if out is not None:
-            out.close()
+                done = move.wait(0.5)
+            except TimeoutError:
+                t, worst, cycles, _ = robot.progress()
+                typer.echo(
+                    f"\rt {t:7.2f} s  loop {min(t / curve.duration_s, math.inf if forever else loops) + 1:5.1f}  "
+                    f"cycles {cycles:7d}  worst tracking {math.degrees(worst):5.1f} deg",
+                    err=True,
+                    nl=False,
+                )
+            except MotionkitError:
+                break  # a fault: the loop has stopped smoothly; its report says what
+    report = robot.report
+    if report.outcome != "fault":
+        if signalled:
+            report = dataclasses.replace(
+                report, outcome="stopped", message=f"{signal.Signals(signalled[0]).name} received"
+            )
+        elif done is not None and done.outcome == "completed":
+            report = dataclasses.replace(report, outcome="completed", message="the motion ran to its end")
     _report_play(report)
     if signalled and signalled[0] == signal.SIGINT:
         raise typer.Exit(130)

@@ -47,6 +47,8 @@ from motionkit.limits import JointLimits, check_limits
 from motionkit.profiles.motion import Playable
 from motionkit.profiles.robot import Robot
 
+_SHARED_HEAD = 3  # the sequence count, the loop time, and (at the end of the state) the reading's time
+_PROGRESS = 4
 _READY_TIMEOUT_S = 60.0  # to open the bus (an emulator to start, every servo pinged)
 _CLOSE_TIMEOUT_S = 30.0  # to stop smoothly and let go
 
@@ -118,6 +120,7 @@ class LiveRobot:
         log: str | Path | None,
         read_every: int | None,
         emulator_args: list[str] | None,
+        log_header: list[str] | None = None,
     ) -> None:
         self.robot, self.rate_hz = robot, rate_hz
         self.limits: JointLimits = robot.limits()
@@ -128,13 +131,16 @@ class LiveRobot:
         self._closed: Any = None  # the player's report, once the loop has ended
         self._next_id = 0
         joints = self.limits.joints
-        # shared state: seq, t, p, v, a, measured, measured t (float64 each)
-        self._memory = shared_memory.SharedMemory(create=True, size=8 * (3 + 4 * joints))
-        self._shared = np.ndarray((3 + 4 * joints,), dtype=np.float64, buffer=self._memory.buf)
+        # shared state: seq, t, p, v, a, measured, measured t, then the progress: time into the
+        # motion, worst tracking error, cycles, deadlines missed (float64 each)
+        size = _SHARED_HEAD + 4 * joints + _PROGRESS
+        self._memory = shared_memory.SharedMemory(create=True, size=8 * size)
+        self._shared = np.ndarray((size,), dtype=np.float64, buffer=self._memory.buf)
         self._shared[:] = 0.0
         mine, theirs = socket.socketpair()
         options: dict[str, Any] = {"rate_hz": rate_hz, "log": None if log is None else str(log)}
         options.update(read_every=read_every, emulator_args=emulator_args or [], port=port, robot=str(robot.path))
+        options.update(log_header=log_header)
         # a process of its own, started as a program (not by multiprocessing, which would run the
         # script's own file again in it where the script has no __main__ guard)
         command = [sys.executable, "-m", "motionkit.live_server", str(theirs.fileno()), self._memory.name]
@@ -150,7 +156,9 @@ class LiveRobot:
             if ready is None:
                 raise MotionkitError("the live robot's loop did not start (it ended, or took over a minute)")
             raise ready[1]
-        _, self.port, present = ready
+        _, self.port, present, notes, every = ready
+        self.notes: tuple[str, ...] = tuple(notes)  # what opening the bus had to say (a slow adapter)
+        self.read_every: int = every  # the servos are read every so many cycles
         self._target = np.array(present, dtype=np.float64)  # what each joint was last asked for
 
     # --------------------------------------------------------------------- the script's side
@@ -225,6 +233,12 @@ class LiveRobot:
         t, rest = values[0], values[1:]
         p, v, a, m = (rest[k * joints : (k + 1) * joints] for k in range(4))
         return LiveState(float(t), p, v, a, m)
+
+    def progress(self) -> tuple[float, float, int, int]:
+        """Time into the motion being played (s), the worst tracking error so far (rad), the
+        loop's cycles and the deadlines it missed: for a progress line."""
+        motion_s, worst, cycles, missed = (float(v) for v in self._shared[-_PROGRESS:])
+        return motion_s, worst, int(cycles), int(missed)
 
     @property
     def report(self) -> Any:
@@ -372,6 +386,7 @@ def connect(
     log: str | Path | None = None,
     read_every: int | None = None,
     emulator_args: list[str] | None = None,
+    log_header: list[str] | None = None,
 ) -> LiveRobot:
     """A live robot: its real-time loop started, holding where the robot stands.
 
@@ -379,15 +394,16 @@ def connect(
     ``port``: None for the built-in emulated chain; ``"sim"`` for the servo model in real time;
     else a serial port (``/dev/ttyUSB0``). ``log``: the player's telemetry CSV.
     ``emulator_args``: for the emulated chain, extra ``motionkit emulate`` arguments (faults,
-    ``--trace FILE``). Raises what opening the bus raises (:class:`CommError` for a port that
-    does not answer, :class:`BusError` for a wrong servo, PlayError for a joint outside its limits).
+    ``--trace FILE``). ``log_header``: lines for the top of the log. Raises what opening the
+    bus raises (:class:`CommError` for a port that does not answer, :class:`BusError` for a wrong
+    servo, PlayError for a joint outside its limits).
     """
     from motionkit.profiles import load_robot
 
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise LimitError(f"rate_hz must be a positive number, got {rate_hz!r}")
     loaded = robot if isinstance(robot, Robot) else load_robot(robot)
-    return LiveRobot(loaded, port, rate_hz, torque_off_at_exit, log, read_every, emulator_args)
+    return LiveRobot(loaded, port, rate_hz, torque_off_at_exit, log, read_every, emulator_args, log_header)
 
 
 __all__ = ["LiveRobot", "LiveState", "Move", "MoveReport", "connect"]

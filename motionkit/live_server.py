@@ -50,14 +50,14 @@ _TARGET = -1  # the owner of set_target's moves: nobody waits for them
 
 
 @contextlib.contextmanager
-def _opened(robot: Robot, port: str | None, options: dict[str, Any]) -> Iterator[tuple[ServoBus, str, int]]:
+def _opened(robot: Robot, port: str | None, options: dict[str, Any]) -> Iterator[tuple[ServoBus, str, int, list[str]]]:
     """The bus a live robot plays on, open: the built-in emulated chain, the servo model in real
-    time, or a serial port; with its name and how often to read it."""
+    time, or a serial port; with its name, how often to read it, and what opening it noted."""
     if port == "sim":
         from motionkit.bus.sim import SimBus
 
         with SimBus(robot, clock=time.monotonic) as sim:
-            yield sim, "the servo model (real time)", options["read_every"] or 1
+            yield sim, "the servo model (real time)", options["read_every"] or 1, []
         return
     from motionkit.bench import read_every_for
     from motionkit.bus.dynamixel import DynamixelBus
@@ -70,7 +70,7 @@ def _opened(robot: Robot, port: str | None, options: dict[str, Any]) -> Iterator
         assert where is not None
         bus = stack.enter_context(DynamixelBus(robot, where))
         every = options["read_every"] or read_every_for(len(robot.joints), bus.baud, options["rate_hz"], robot.protocol)
-        yield bus, (f"an emulated {robot.name} at {where}" if port is None else where), every
+        yield bus, (f"an emulated {robot.name} at {where}" if port is None else where), every, list(bus.notes)
 
 
 def main(argv: list[str]) -> None:
@@ -99,9 +99,9 @@ def serve(conn: Connection, shared: Any, options: dict[str, Any]) -> None:
         with contextlib.ExitStack() as stack:
             path = options["log"]
             log = None if path is None else stack.enter_context(Path(path).open("w", encoding="utf-8"))
-            bus, where, every = stack.enter_context(_opened(robot, port, options))
-            server = _Server(conn, shared, bus, robot, options["rate_hz"], every, log)
-            conn.send(("ready", where, server.present.tolist()))
+            bus, where, every, notes = stack.enter_context(_opened(robot, port, options))
+            server = _Server(conn, shared, bus, robot, options["rate_hz"], every, log, options["log_header"])
+            conn.send(("ready", where, server.present.tolist(), notes, every))
             server.run()
     except MotionkitError as err:
         with contextlib.suppress(BrokenPipeError, OSError):
@@ -124,6 +124,7 @@ class _Server:
         rate_hz: float,
         every: int,
         log: IO[str] | None,
+        header: list[str] | None = None,
     ) -> None:
         self.conn, self.shared, self.bus = conn, shared, bus
         self.limits = robot.limits()
@@ -137,7 +138,7 @@ class _Server:
         self.session = _Session(self.timeline, self.limits, self.stop_request, math.radians(25.0), 0.25)
         self.session.endless = True
         _warm(self.generator, start)
-        header = [f"motionkit live robot {robot.name!r} ({robot.path})", f"rate {rate_hz:g} Hz"]
+        header = header or [f"motionkit live robot {robot.name!r} ({robot.path})", f"rate {rate_hz:g} Hz"]
         telemetry = _Telemetry(log, self.limits.names or (), header)
         self.loop = Loop(bus, self.session, rate_hz, MonotonicClock(), telemetry, every, on_tick=self.tick)
         self.torque_off = False
@@ -297,6 +298,13 @@ class _Server:
         values = np.concatenate([[session.last_t], session.state.ravel(), measured, [session.measured_t]])
         shared[0] += 1  # odd: being written
         shared[1 : 1 + values.size] = values
+        stats = self.loop.schedule.stats if self.loop.schedule is not None else None
+        shared[-4:] = (
+            self.timeline.motion_time(session.last_t),
+            float(session.worst.max()),
+            0 if stats is None else stats.cycles,
+            0 if stats is None else stats.missed,
+        )
         shared[0] += 1
 
     def _send(self, message: tuple[Any, ...]) -> None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -262,14 +263,28 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))
 
 
+def loop_process_of(pid: int) -> int:
+    """The pid of the real-time loop's process that ``motionkit play`` (pid ``pid``) started
+    (Linux: read from /proc)."""
+    for entry in Path("/proc").iterdir():
+        try:
+            command = (entry / "cmdline").read_bytes()
+            parent = next(line for line in (entry / "status").read_text().splitlines() if line.startswith("PPid:"))
+        except (OSError, StopIteration):
+            continue
+        if b"motionkit.live_server" in command and int(parent.split()[1]) == pid:
+            return int(entry.name)
+    raise AssertionError(f"no loop process under {pid}")
+
+
 def logged_rows(log: Path) -> int:
     return log.read_text(encoding="utf-8").count("\n") if log.exists() else 0
 
 
 @pytest.mark.parametrize("stall_s", [0.3, 1.0])
 def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_path: Path, stall_s: float) -> None:
-    """The player's process stopped (SIGSTOP) mid-gait, as a loaded machine or a swapping laptop
-    stops it, then let go. Judged by the emulator's own clock (when each goal arrived): no pair
+    """The player's loop process (``motionkit play`` runs it in a process of its own) stopped
+    (SIGSTOP) mid-gait, as a loaded machine or a swapping laptop stops it, then let go. Judged by the emulator's own clock (when each goal arrived): no pair
     of consecutive goals beyond the limits. Under the bus watchdog (0.5 s) the gait goes on, from
     where the servos stood; past it the servos have stopped themselves, and playback ends."""
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
@@ -280,9 +295,10 @@ def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_pat
         text=True,
     )
     wait_for_lines(log, 300)  # well into the gait
-    process.send_signal(signal.SIGSTOP)
+    loop = loop_process_of(process.pid)
+    os.kill(loop, signal.SIGSTOP)
     time.sleep(stall_s)
-    process.send_signal(signal.SIGCONT)
+    os.kill(loop, signal.SIGCONT)
     if stall_s < 0.5:
         wait_for_lines(log, logged_rows(log) + 200)  # the gait goes on
         process.send_signal(signal.SIGINT)

@@ -35,8 +35,15 @@ class Emulator:
         self._output = b""  # what the emulator printed and was not yet read as a line
 
     def __enter__(self) -> Emulator:
+        # a session of its own: the terminal's Ctrl-C is for the program that plays on the chain
+        # (it stops the servos smoothly, then the chain); the emulator ends with its parent anyway
         self.process = subprocess.Popen(
-            self.command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            self.command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
         )
         line = self._line(30.0)
         if not line.startswith("/dev/"):
