@@ -55,19 +55,7 @@ def live_row(motion: Path, busy: bool, seconds: float, rate_hz: float = 200.0) -
         worker.start()
         worker.join()
         stolen = stolen_since(start)
-    report = robot.report
-    stats = report.stats
-    return LiveRow(
-        "live, script busy" if busy else "live, script idle",
-        rate_hz,
-        stats.cycles,
-        stats.missed,
-        stats.jitter_s(50),
-        stats.jitter_s(99),
-        max(stats.lateness_s, default=0.0),
-        report.gaps,
-        stolen,
-    )
+    return _row("live, script busy" if busy else "live, script idle", robot.report, stolen)
 
 
 def in_thread_row(motion: Path, seconds: float, rate_hz: float = 200.0) -> LiveRow:
@@ -92,19 +80,13 @@ def in_thread_row(motion: Path, seconds: float, rate_hz: float = 200.0) -> LiveR
         stolen = stolen_since(start)
         stop("benchmark over")
         player.join()
-    report = reports[0]
+    return _row("in a thread, script busy", reports[0], stolen)
+
+
+def _row(name: str, report: PlayReport, stolen: float) -> LiveRow:
     stats = report.stats
-    return LiveRow(
-        "in a thread, script busy",
-        rate_hz,
-        stats.cycles,
-        stats.missed,
-        stats.jitter_s(50),
-        stats.jitter_s(99),
-        max(stats.lateness_s, default=0.0),
-        report.gaps,
-        stolen,
-    )
+    lateness = (stats.jitter_s(50), stats.jitter_s(99), max(stats.lateness_s, default=0.0))
+    return LiveRow(name, stats.rate_hz, stats.cycles, stats.missed, *lateness, report.gaps, stolen)
 
 
 def render_live(rows: list[LiveRow]) -> str:

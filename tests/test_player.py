@@ -349,37 +349,7 @@ def test_a_host_stall_during_the_stop_ends_it_where_the_servos_stand(tmp_path: P
 def test_the_emulator_stopped_during_the_stop_is_waited_out(tmp_path: Path) -> None:
     """The chain stalled past the SDK's timeout during the stop: the retries hold the loop while
     the servos hold their last goal, and the stop goes on from there, never jumping ahead."""
-    import os
-    import threading
-
-    from dynamixel_sdk import port_handler
-
-    from motionkit.bus.dynamixel import DynamixelBus
-    from motionkit.emulator import Emulator
-
-    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
-    motion = mk.load_motion(TRIPOD)
-    stop = StopRequest()
-    stall_s = 1.5 * (2 * port_handler.LATENCY_TIMER + 2) / 1e3
-    stalled: list[float] = []
-    with (
-        Emulator(motion.robot.path, trace=trace) as emu,
-        DynamixelBus(motion.robot, emu.port) as bus,
-        log.open("w", encoding="utf-8") as out,
-    ):
-        assert emu.process is not None
-        pid = emu.process.pid
-
-        def progress(t: float, stats: object, worst: float) -> None:
-            if t > 1.5 and not stop.requested:
-                stop("mid-gait")
-            elif stop.requested and not stalled:
-                stalled.append(t)
-                os.kill(pid, signal.SIGSTOP)
-                threading.Timer(stall_s, os.kill, (pid, signal.SIGCONT)).start()
-
-        report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
-    assert stalled
+    report, trace, log = play_with_a_stalled_emulator(tmp_path, during_the_stop=True)
     assert report.outcome == "stopped" and report.gaps >= 1, report.message
     assert quantised_limits_hold(trace, log) > 100
 
@@ -510,11 +480,10 @@ def test_an_overload_mid_gait_torques_that_servo_off_and_stops_the_others_smooth
     assert all(abs(before[i] - last[i]) <= 1 for i in last)
 
 
-def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gait_goes_on(tmp_path: Path) -> None:
-    """The emulator stopped (SIGSTOP) for longer than the SDK waits for an answer, as a machine
-    that stalls a process stops it: its answers come late, all at once. The bus throws the late
-    ones away instead of taking one for the answer to a later read, and the player carries on."""
-    import os
+def play_with_a_stalled_emulator(tmp_path: Path, during_the_stop: bool) -> tuple[mk.PlayReport, Path, Path]:
+    """The tripod on an emulated chain that is stopped (SIGSTOP) for half as long again as the
+    SDK waits for an answer: 1.5 s into the gait (which stops at 4 s), or just after a stop was
+    asked for 1.5 s in. Returns the report, the trace and the log."""
     import threading
 
     from dynamixel_sdk import port_handler
@@ -525,7 +494,7 @@ def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gai
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     motion = mk.load_motion(TRIPOD)
     stop = StopRequest()
-    stall_s = 1.5 * (2 * port_handler.LATENCY_TIMER + 2) / 1e3  # half as long again as the timeout
+    stall_s = 1.5 * (2 * port_handler.LATENCY_TIMER + 2) / 1e3
     stalled: list[float] = []
     with (
         Emulator(motion.robot.path, trace=trace) as emu,
@@ -536,7 +505,9 @@ def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gai
         pid = emu.process.pid
 
         def progress(t: float, stats: object, worst: float) -> None:
-            if t > 1.5 and not stalled:
+            if t > 1.5 and not stop.requested and during_the_stop:
+                stop("mid-gait")
+            elif (stop.requested or not during_the_stop) and t > 1.5 and not stalled:
                 stalled.append(t)
                 os.kill(pid, signal.SIGSTOP)
                 threading.Timer(stall_s, os.kill, (pid, signal.SIGCONT)).start()
@@ -545,6 +516,14 @@ def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gai
 
         report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
     assert stalled
+    return report, trace, log
+
+
+def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gait_goes_on(tmp_path: Path) -> None:
+    """The emulator stopped (SIGSTOP) for longer than the SDK waits for an answer, as a machine
+    that stalls a process stops it: its answers come late, all at once. The bus throws the late
+    ones away instead of taking one for the answer to a later read, and the player carries on."""
+    report, trace, log = play_with_a_stalled_emulator(tmp_path, during_the_stop=False)
     assert report.outcome == "stopped" and report.message == "the stall is over", report.message
     assert report.stats.missed >= 10  # the stall was real: a dozen deadlines and more went by
     assert quantised_limits_hold(trace, log) > 300  # and every goal on the wire kept the limits
