@@ -239,14 +239,15 @@ def wait_for_lines(log: Path, lines: int, timeout_s: float = 60.0) -> None:
         time.sleep(0.1)
 
 
+def start_playing_forever(log: Path, trace: Path) -> subprocess.Popen[str]:
+    """``motionkit play --forever`` on the tripod, logging and tracing, its output piped."""
+    command = play_command("--forever", "--log", str(log), "--trace", str(trace))
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
 def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
-    process = subprocess.Popen(
-        play_command("--forever", "--log", str(log), "--trace", str(trace)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    process = start_playing_forever(log, trace)
     wait_for_lines(log, 300)  # well into the gait, judged by what it logged
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
@@ -284,16 +285,12 @@ def logged_rows(log: Path) -> int:
 @pytest.mark.parametrize("stall_s", [0.3, 1.0])
 def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_path: Path, stall_s: float) -> None:
     """The player's loop process (``motionkit play`` runs it in a process of its own) stopped
-    (SIGSTOP) mid-gait, as a loaded machine or a swapping laptop stops it, then let go. Judged by the emulator's own clock (when each goal arrived): no pair
-    of consecutive goals beyond the limits. Under the bus watchdog (0.5 s) the gait goes on, from
-    where the servos stood; past it the servos have stopped themselves, and playback ends."""
+    (SIGSTOP) mid-gait, as a loaded machine or a swapping laptop stops it, then let go. Judged
+    by the goals on the wire: no pair of consecutive goals beyond the limits. Under the bus
+    watchdog (0.5 s) the gait goes on, from where the servos stood; past it the servos have
+    stopped themselves, and playback ends."""
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
-    process = subprocess.Popen(
-        play_command("--forever", "--log", str(log), "--trace", str(trace)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    process = start_playing_forever(log, trace)
     wait_for_lines(log, 300)  # well into the gait
     loop = loop_process_of(process.pid)
     os.kill(loop, signal.SIGSTOP)
@@ -505,9 +502,9 @@ def play_with_a_stalled_emulator(tmp_path: Path, during_the_stop: bool) -> tuple
         pid = emu.process.pid
 
         def progress(t: float, stats: object, worst: float) -> None:
-            if t > 1.5 and not stop.requested and during_the_stop:
+            if during_the_stop and t > 1.5 and not stop.requested:
                 stop("mid-gait")
-            elif (stop.requested or not during_the_stop) and t > 1.5 and not stalled:
+            elif not stalled and (stop.requested if during_the_stop else t > 1.5):
                 stalled.append(t)
                 os.kill(pid, signal.SIGSTOP)
                 threading.Timer(stall_s, os.kill, (pid, signal.SIGCONT)).start()
