@@ -55,7 +55,8 @@ _CLOSE_TIMEOUT_S = 30.0  # to stop smoothly and let go
 
 @dataclass(frozen=True)
 class MoveReport:
-    """How a move ended. ``outcome``: completed, replaced (by a newer move), cancelled, or fault.
+    """How a move ended. ``outcome``: completed, replaced (by a newer move), cancelled, refused
+    (no move reaches the target within the limits from where it would start), or fault.
     ``duration_s``: from its start to its end (or to where it was replaced). ``note``: what the
     move generator had to change (a timed move stretched to keep the limits), or empty."""
 

@@ -15,7 +15,7 @@ import math
 import signal
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from multiprocessing import resource_tracker, shared_memory
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -44,9 +44,11 @@ from motionkit.player import (
 from motionkit.profiles import load_robot
 from motionkit.profiles.robot import Robot
 from motionkit.scheduler import MonotonicClock
-from motionkit.timeline import Piece
+from motionkit.timeline import Piece, Timeline
 
 _TARGET = -1  # the owner of set_target's moves: nobody waits for them
+# plans a command's pieces from where it starts (the state, the loop time), with a note
+_Plan = Callable[[JointState, float], tuple[list[Piece], str]]
 
 
 @contextlib.contextmanager
@@ -130,8 +132,6 @@ class _Server:
         self.limits = robot.limits()
         self.present = read_start(bus, self.limits)
         self.generator = MoveGenerator(self.limits)
-        from motionkit.timeline import Timeline
-
         start = JointState.at_rest(self.present)
         self.timeline = Timeline(self.generator, start)
         self.stop_request = StopRequest()
@@ -200,7 +200,7 @@ class _Server:
                 move_id, t, queue, lambda start, t0: (self.timeline.into_motion(start, curve, loops, t0, move_id), "")
             )
 
-    def _command(self, move_id: int, t: float, queue: bool, plan: Any) -> None:
+    def _command(self, move_id: int, t: float, queue: bool, plan: _Plan) -> None:
         """Plan a command from where it starts (now, or after the queue) and follow it."""
         try:
             start, t0 = self.timeline.start_of_next(t, queue)

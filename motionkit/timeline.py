@@ -70,6 +70,7 @@ class Timeline:
     def __init__(self, generator: MoveGenerator, start: JointState) -> None:
         self.generator = generator
         self.pieces: list[Piece] = [hold(start.positions_rad)]
+        self._motion_s = 0.0
 
     # ------------------------------------------------------------------------ reading
     @property
@@ -88,9 +89,12 @@ class Timeline:
         return self.piece(t_s).state(t_s)
 
     def motion_time(self, t_s: float) -> float:
-        """Time into the (first) motion at loop time ``t_s`` (0 before it begins)."""
+        """Time into the (first) motion at loop time ``t_s``: 0 before it begins, and where it
+        was left once it is over (replaced by a stop, say)."""
         motion = next((p for p in self.pieces if p.motion), None)
-        return 0.0 if motion is None else max(0.0, t_s - motion.t0_s)
+        if motion is not None:
+            self._motion_s = max(0.0, t_s - motion.t0_s)
+        return self._motion_s
 
     def owners(self) -> set[int]:
         return {p.owner for p in self.pieces}
