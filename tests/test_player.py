@@ -220,6 +220,25 @@ def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tm
     assert float(rows[-1][1]) >= 8.0  # one whole loop of the scan
 
 
+def test_the_cli_plays_the_same_motion_twice_in_a_row_on_one_chain() -> None:
+    """Two ``motionkit play`` runs on one emulated chain (its port given): the second starts
+    where the first left the head, the scan's own first pose or near it, and completes too."""
+    from motionkit.emulator import Emulator
+
+    scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
+    with Emulator(ROOT / "profiles" / "pan-tilt" / "robot.toml") as emu:
+        for _ in range(2):
+            done = subprocess.run(
+                [sys.executable, "-m", "motionkit", "play", str(scan), "--port", emu.port],
+                capture_output=True,
+                text=True,
+                timeout=120,
+                check=False,
+            )
+            assert done.returncode == 0, done.stderr
+            assert "completed: the motion ran to its end" in done.stderr
+
+
 def test_the_same_motion_played_twice_in_a_row_completes_both_times() -> None:
     """The second play starts where the first ended: at the motion's own first pose (a loop's
     end is its start), which once failed with 'no approach to the first pose'."""
