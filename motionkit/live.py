@@ -56,7 +56,8 @@ _CLOSE_TIMEOUT_S = 30.0  # to stop smoothly and let go
 @dataclass(frozen=True)
 class MoveReport:
     """How a move ended. ``outcome``: completed, replaced (by a newer move), cancelled, refused
-    (no move reaches the target within the limits from where it would start), or fault.
+    (no move reaches the target within the limits from where it would start: ``wait`` raises
+    LimitError for it), or fault (``wait`` raises the fault).
     ``duration_s``: from its start to its end (or to where it was replaced). ``note``: what the
     move generator had to change (a timed move stretched to keep the limits), or empty."""
 
@@ -95,8 +96,9 @@ class Move:
         return self.id in self.robot._reports
 
     def wait(self, timeout_s: float | None = None) -> MoveReport:
-        """Until the move ends; its report. Raises the robot's fault if it had one, and
-        TimeoutError after ``timeout_s`` (the move goes on)."""
+        """Until the move ends; its report. Raises the robot's fault if it had one, LimitError
+        for a move refused (no move reaches its target within the limits from where it would
+        start), and TimeoutError after ``timeout_s`` (the move goes on)."""
         return self.robot._wait(self.id, timeout_s)
 
     def cancel(self) -> None:
@@ -353,7 +355,12 @@ class LiveRobot:
             if self._process.poll() is not None and not self._conn.poll():
                 raise MotionkitError("the live robot's loop has ended")
             self._pump(min(left, 0.2))
-        return self._reports[move_id]
+        report = self._reports[move_id]
+        if report.outcome == "fault" and self._fault is not None:
+            raise self._fault
+        if report.outcome == "refused":
+            raise LimitError(report.message)
+        return report
 
     def _pump(self, wait_s: float) -> None:
         """Take in what the loop said (waiting up to ``wait_s`` for the first)."""

@@ -32,3 +32,4 @@ def patient_sdk(monkeypatch: pytest.MonkeyPatch) -> None:
     from dynamixel_sdk import port_handler
 
     monkeypatch.setattr(port_handler, "LATENCY_TIMER", 100)
+    monkeypatch.setenv("MOTIONKIT_LATENCY_TIMER_MS", "100")  # and in the processes tests start

@@ -39,6 +39,9 @@ AX_SPEED_RAD_S = 0.111 * 2 * np.pi / 60  # Present Speed unit (e-manual, AX-12A)
 X_VELOCITY_RAD_S = 0.229 * 2 * np.pi / 60  # Present Velocity unit (e-manual, X series)
 
 
+LATENCY_VARIABLE = "MOTIONKIT_LATENCY_TIMER_MS"
+
+
 def latency_timer_ms(port: str) -> int | None:
     """The USB serial adapter's latency timer, where Linux exposes it."""
     name = Path(os.path.realpath(port)).name
@@ -145,8 +148,17 @@ class DynamixelBus:
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
-        from dynamixel_sdk import PacketHandler, PortHandler
+        from dynamixel_sdk import PacketHandler, PortHandler, port_handler
 
+        # The SDK waits 2 x LATENCY_TIMER + 2 ms for an answer, LATENCY_TIMER being the USB
+        # adapter's (16 ms, FTDI's default). An adapter set otherwise, or an emulated chain on a
+        # loaded machine (the test suite sets 100), says so in the environment, which reaches
+        # the live robot's loop process too.
+        given = os.environ.get(LATENCY_VARIABLE)
+        if given is not None:
+            if not given.isdigit() or int(given) < 1:
+                raise BusError(f"{LATENCY_VARIABLE} must be a whole number of milliseconds, got {given!r}")
+            port_handler.LATENCY_TIMER = int(given)
         self.port = PortHandler(self.port_name)
         try:
             opened = self.port.openPort()
