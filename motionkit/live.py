@@ -31,6 +31,7 @@ import socket
 import subprocess
 import sys
 import time
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 from multiprocessing import shared_memory
@@ -150,12 +151,14 @@ class LiveRobot:
         self._process = subprocess.Popen([*command, json.dumps(options)], pass_fds=(theirs.fileno(),))
         theirs.close()
         self._conn = Connection(mine.detach())
+        # a script that never closes the robot still stops it smoothly when the interpreter exits
+        self._finalizer = weakref.finalize(self, _shutdown, self._process, self._conn, self._memory)
         ready, deadline = None, time.monotonic() + _READY_TIMEOUT_S
         while ready is None and time.monotonic() < deadline and self._process.poll() is None:
             ready = self._receive(0.1)
         ready = ready or self._receive(0.0)
         if ready is None or ready[0] == "error":
-            self._end_process(5.0)
+            self._finalizer()
             if ready is None:
                 raise MotionkitError("the live robot's loop did not start (it ended, or took over a minute)")
             raise ready[1]
@@ -256,18 +259,7 @@ class LiveRobot:
             deadline = time.monotonic() + _CLOSE_TIMEOUT_S
             while self._closed is None and time.monotonic() < deadline and self._process.poll() is None:
                 self._pump(0.1)
-        self._end_process(_CLOSE_TIMEOUT_S)
-
-    def _end_process(self, timeout_s: float) -> None:
-        try:
-            self._process.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self._process.kill()
-            self._process.wait()
-        self._conn.close()
-        self._memory.close()
-        with contextlib.suppress(FileNotFoundError):
-            self._memory.unlink()
+        self._finalizer()
 
     def __enter__(self) -> LiveRobot:
         return self
@@ -383,6 +375,23 @@ class LiveRobot:
         except (EOFError, OSError):
             pass
         return None
+
+
+def _shutdown(process: subprocess.Popen[bytes], conn: Connection, memory: shared_memory.SharedMemory) -> None:
+    """End the loop's process (asking it to stop smoothly first, if it still runs) and let go
+    of the pipe and the shared memory."""
+    if process.poll() is None:
+        with contextlib.suppress(BrokenPipeError, OSError):
+            conn.send(("close", False))
+    try:
+        process.wait(_CLOSE_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+    conn.close()
+    memory.close()
+    with contextlib.suppress(FileNotFoundError):
+        memory.unlink()
 
 
 def connect(

@@ -256,14 +256,17 @@ class _Session:
         """The goal for loop time ``t_s`` and whether it is the last. A stop request, a fault, or
         a loop that ends moving starts the stop to rest (see :meth:`begin_stop`)."""
         timeline = self.timeline
-        if not self.stopping and (
-            self.stop.requested or self.outcome == "fault" or (t_s >= timeline.end_s and not _at_rest(self.state))
-        ):
+        state = timeline.state(t_s)
+        # past the end, only a timeline still moving there (a loop played a number of times) needs
+        # the stop; one that ends at rest is simply there (its last goal, a cycle before, was not)
+        ends_moving = t_s >= timeline.end_s and not _at_rest(state)
+        if not self.stopping and (self.stop.requested or self.outcome == "fault" or ends_moving):
             if self.stop.requested and self.outcome != "fault":
                 self.outcome, self.message = "stopped", self.stop.reason
-            self.begin_stop()
-        self.state = timeline.state(t_s)
-        ended = t_s >= timeline.end_s and _at_rest(self.state)
+            if self.begin_stop():
+                state = timeline.state(t_s)
+        self.state = state
+        ended = t_s >= timeline.end_s and _at_rest(state)
         return self.state[0], ended and (not self.endless or self.stop.requested or self.outcome == "fault")
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:

@@ -114,6 +114,24 @@ def test_playback_starts_where_the_robot_is_and_keeps_every_limit() -> None:
     assert np.abs(v[-1]).max() < AT_REST  # a loop that ends moving is brought to rest
 
 
+def test_a_motion_that_ends_at_rest_ends_on_its_last_pose_not_a_stop_short_of_it() -> None:
+    """The first tick past the end of a rest-to-rest motion follows a goal a cycle before the
+    end, still moving a little: that is no reason for a stop (which would stop short of the last
+    pose); the motion rests on its last pose."""
+    from motionkit.eases import eased
+
+    robot = mk.load_robot(ROOT / "profiles" / "pan-tilt" / "robot.toml")
+    target = np.radians([30.0, -10.0])
+    curve, _ = eased(np.zeros((3, 2)), target, robot.limits(), 0.6, "cartoon")  # to rest, briskly
+    clock = FakeClock()
+    log = io.StringIO()
+    with SimBus(robot, clock=clock.now) as bus:
+        report = play(curve, bus, robot.limits(), rate_hz=30.0, clock=clock, log=log)  # ticks that miss the end
+    assert report.outcome == "completed", report.message
+    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    np.testing.assert_allclose(np.radians(np.array(rows[-1][3:5], dtype=np.float64)), target, atol=LOG_ROUNDING)
+
+
 def test_a_stop_request_decelerates_to_rest_within_limits() -> None:
     _, report, t, goals, motion = run_on_model(loops=None, stop_at=1.3)
     assert report.outcome == "stopped" and report.ok
