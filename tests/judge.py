@@ -10,11 +10,8 @@ import numpy as np
 
 import motionkit as mk
 
-# The host's own scheduling may hold a goal up by this much between planning it and its bytes
-# leaving: a process preempted on a busy machine (two busy cores beside the suite on this 2-core
-# machine held goals up by up to 4.2 ms). A stall is longer, and the player treats it as a gap
-# (over 10 ms): the servos are taken at rest, and this judge does not excuse it.
-SCHEDULING_S = 0.005
+# The emulator's stamp of a packet may be this late against the host's write (its own scheduling).
+STAMP_S = 0.002
 
 
 def goal_writes(trace: Path) -> list[dict[str, object]]:
@@ -28,15 +25,21 @@ def goal_writes(trace: Path) -> list[dict[str, object]]:
 
 
 def judge(trace: Path, log: Path, robot: mk.profiles.robot.Robot) -> int:
-    """Every goal on the wire (the emulator's trace) within the limits; consecutive goals within
-    the velocity limit by the time between their sends; three in a row within the acceleration
-    limit by the times the goals were planned for, except across a gap (where the servos stood
-    at the last goal, stopped by the stall, not by a goal); a tick of quantisation allowed.
+    """Every goal on the wire (the emulator's trace) within the limits, and no jump:
 
-    The time between two sends is taken as the longer of what the player saw (its log: when
-    each write returned) and what the emulator saw (when it took each packet off the line: a
-    stopped or busy emulator takes what came in all at once), plus ``SCHEDULING_S``. A goal
-    planned before the host stalled and sent after it counts as sent late on both clocks.
+    - A goal goes out within a gap's length of its planning unless the host stalled in between
+      (a gap, as the player tells one: two periods, at least 10 ms). Two consecutive goals that
+      both went out so are within the velocity limit over the time between their plannings (they
+      are the curve at those times; the host's scheduling moves them by less than a gap).
+    - Two goals of which one was held up longer (planned before a stall, sent after it) are
+      within the velocity limit over the time between their sends: the longer of what the player
+      saw (when each write returned) and what the emulator saw (when it took each packet off the
+      line, ``STAMP_S`` late at most; a stopped emulator takes what came in all at once).
+    - Across a gap the servos stood at the last goal: the next goal is at most a period's full
+      speed away (a move back from rest, not the schedule's catching up).
+    - Three in a row are within the acceleration limit by their planned times, except across a
+      gap. A tick of quantisation is allowed throughout.
+
     Returns the number of goals judged."""
     writes = goal_writes(trace)
     joints = robot.joints
@@ -47,23 +50,24 @@ def judge(trace: Path, log: Path, robot: mk.profiles.robot.Robot) -> int:
     assert len(whole) == len(writes), (len(whole), len(writes))  # one logged cycle per goal on the wire
     scheduled, written, planned = (np.array([float(r[k]) for r in whole]) for k in (1, 2, -1))
     arrived = np.array([w["t_s"] for w in writes], dtype=np.float64)
-    interval = np.maximum(np.diff(written), np.diff(arrived))
     limits = robot.limits()
     rpt = joints[0].model.rad_per_tick
     assert np.all(q >= limits.min_rad - rpt) and np.all(q <= limits.max_rad + rpt)
+    period = float(np.diff(scheduled).min())  # deadlines are k / rate: the least step is a period
+    gap_s = max(2 * period, 0.010) * 0.999  # (the log rounds to microseconds)
+    held_up = written - planned > gap_s
+    after_gap = (planned[1:] - written[:-1] > gap_s) | held_up[:-1]  # before each goal but the first
+    sent = np.maximum(np.diff(written), np.diff(arrived)) + STAMP_S
+    between = np.where(held_up[:-1] | held_up[1:], sent, np.diff(planned))
+    between = np.where(after_gap, period, between)
     step = np.abs(np.diff(q, axis=0))
-    room = limits.max_velocity_rad_s * (interval + SCHEDULING_S)[:, None] + rpt + 1e-9
+    room = limits.max_velocity_rad_s * between[:, None] + rpt + 1e-9
     assert np.all(step <= room), _worst("step", step, room, planned)
     dt = np.diff(planned)[:, None]
     v = np.diff(q, axis=0) / dt
     a = 2 * np.diff(v, axis=0) / (planned[2:] - planned[:-2])[:, None]
     # each goal is off its curve by at most half a tick: that much on a second divided difference
     allowance = limits.max_acceleration_rad_s2 + 2 * (rpt / dt[:-1] + rpt / dt[1:]) / (dt[:-1] + dt[1:]) + 1e-9
-    # a gap before a goal, as the player tells one: the line went without a goal for longer than
-    # two periods (at least 10 ms), since the last write or inside it
-    period = float(np.diff(scheduled).min())  # deadlines are k / rate: the least step is a period
-    gap_s = max(2 * period, 0.010) * 0.999  # (the log rounds to microseconds)
-    after_gap = (planned[1:] - written[:-1] > gap_s) | (written[:-1] - planned[:-1] > gap_s)
     steady = ~(after_gap[:-1] | after_gap[1:])[:, None]
     assert not np.any((np.abs(a) > allowance) & steady), _worst(
         "acceleration", np.where(steady, a, 0.0), allowance, planned[1:]
