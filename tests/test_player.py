@@ -186,13 +186,13 @@ def quantised_limits_hold(trace: Path, log: Path) -> int:
     return judge(trace, log, mk.load_motion(TRIPOD).robot)
 
 
-def play_command(*args: str) -> list[str]:
-    return [sys.executable, "-m", "motionkit", "play", str(TRIPOD), *args]
+def play_command(*args: str, motion: Path = TRIPOD) -> list[str]:
+    return [sys.executable, "-m", "motionkit", "play", str(motion), *args]
 
 
-def run_play(*args: str) -> subprocess.CompletedProcess[str]:
-    """``motionkit play`` on the tripod gait, to its end (bounded)."""
-    return subprocess.run(play_command(*args), capture_output=True, text=True, timeout=120, check=False)
+def run_play(*args: str, motion: Path = TRIPOD) -> subprocess.CompletedProcess[str]:
+    """``motionkit play`` on the tripod gait (or ``motion``), to its end (bounded)."""
+    return subprocess.run(play_command(*args, motion=motion), capture_output=True, text=True, timeout=120, check=False)
 
 
 def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Path) -> None:
@@ -224,13 +224,7 @@ def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tm
     approach, and the motion starts at once."""
     scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
     log = tmp_path / "play.csv"
-    done = subprocess.run(
-        [sys.executable, "-m", "motionkit", "play", str(scan), "--log", str(log)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    done = run_play("--log", str(log), motion=scan)
     assert done.returncode == 0, done.stderr
     assert "completed: the motion ran to its end" in done.stderr
     assert "Traceback" not in done.stderr and "Warning" not in done.stderr
@@ -246,13 +240,7 @@ def test_the_cli_plays_the_same_motion_twice_in_a_row_on_one_chain() -> None:
     scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
     with Emulator(ROOT / "profiles" / "pan-tilt" / "robot.toml") as emu:
         for _ in range(2):
-            done = subprocess.run(
-                [sys.executable, "-m", "motionkit", "play", str(scan), "--port", emu.port],
-                capture_output=True,
-                text=True,
-                timeout=120,
-                check=False,
-            )
+            done = run_play("--port", emu.port, motion=scan)
             assert done.returncode == 0, done.stderr
             assert "completed: the motion ran to its end" in done.stderr
 
