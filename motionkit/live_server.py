@@ -32,14 +32,14 @@ from motionkit.moves import JointState, MoveGenerator
 from motionkit.player import (
     Loop,
     PlayError,
+    Session,
     StopRequest,
-    _Session,
-    _Telemetry,
-    _warm,
+    Telemetry,
     begin,
     end,
     loop_report,
     read_start,
+    warm,
 )
 from motionkit.profiles import load_robot
 from motionkit.profiles.robot import Robot
@@ -135,11 +135,11 @@ class _Server:
         start = JointState.at_rest(self.present)
         self.timeline = Timeline(self.generator, start)
         self.stop_request = StopRequest()
-        self.session = _Session(self.timeline, self.limits, self.stop_request, math.radians(25.0), 0.25)
+        self.session = Session(self.timeline, self.limits, self.stop_request, math.radians(25.0), 0.25)
         self.session.endless = True
-        _warm(self.generator, start)
+        warm(self.generator, start)
         header = header or [f"motionkit live robot {robot.name!r} ({robot.path})", f"rate {rate_hz:g} Hz"]
-        telemetry = _Telemetry(log, self.limits.names or (), header)
+        telemetry = Telemetry(log, self.limits.names or (), header)
         self.loop = Loop(bus, self.session, rate_hz, MonotonicClock(), telemetry, every, on_tick=self.tick)
         self.torque_off = False
         self.started: dict[int, float] = {}  # move id -> loop time it began

@@ -86,7 +86,7 @@ class JointState:
     @property
     def is_at_rest(self) -> bool:
         """No velocity and no acceleration left (to rounding)."""
-        return bool(max(np.abs(self.velocities_rad_s).max(), np.abs(self.accelerations_rad_s2).max()) <= 1e-9)
+        return at_rest(self.as_array())
 
     def as_array(self) -> FloatArray:
         """(3, joints): rows p, v, a."""
@@ -97,6 +97,11 @@ class JointState:
 
 
 _FIELDS = ("positions_rad", "velocities_rad_s", "accelerations_rad_s2")
+
+
+def at_rest(state: FloatArray) -> bool:
+    """A (3, joints) state (rows p, v, a) with no velocity and no acceleration left (to rounding)."""
+    return bool(np.abs(state[1:]).max() <= 1e-9)
 
 
 def _phases(profiles: list[Any]) -> tuple[list[int], list[list[float]]]:
@@ -373,4 +378,13 @@ def stop(start: JointState, limits: JointLimits) -> PiecewisePolynomial | None:
     return MoveGenerator(limits).stop(start)
 
 
-__all__ = ["DEFAULT_JERK_TIME_S", "JointState", "MoveGenerator", "cubic_position_range", "move", "stop", "to_curve"]
+__all__ = [
+    "DEFAULT_JERK_TIME_S",
+    "JointState",
+    "MoveGenerator",
+    "at_rest",
+    "cubic_position_range",
+    "move",
+    "stop",
+    "to_curve",
+]

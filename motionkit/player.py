@@ -32,7 +32,7 @@ from motionkit.bus.base import (
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError, MotionkitError
 from motionkit.limits import JointLimits, check_limits
-from motionkit.moves import JointState, MoveGenerator
+from motionkit.moves import JointState, MoveGenerator, at_rest
 from motionkit.profiles.motion import Playable
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule, quiet_collector
 from motionkit.timeline import Piece, Timeline, hold
@@ -119,7 +119,7 @@ class _Guard:
         self.history = self.history[-1:]
 
 
-class _Telemetry:
+class Telemetry:
     """Per cycle: the tick's deadline, when its goal was sent (the write returned), commanded and
     measured positions (deg), and last the loop time the goal was planned for (taken just before
     the write; they differ by the write's own time, or by a stall of the host inside it)."""
@@ -163,12 +163,7 @@ class _Telemetry:
             self.last_flush = time.monotonic()
 
 
-def _at_rest(state: FloatArray) -> bool:
-    """No velocity and no acceleration left (to rounding)."""
-    return bool(np.abs(state[1:]).max() <= 1e-9)
-
-
-class _Session:
+class Session:
     """One playback's changing state: where the goals are, how tracking goes, how it ends."""
 
     def __init__(
@@ -259,14 +254,14 @@ class _Session:
         state = timeline.state(t_s)
         # past the end, only a timeline still moving there (a loop played a number of times) needs
         # the stop; one that ends at rest is simply there (its last goal, a cycle before, was not)
-        ends_moving = t_s >= timeline.end_s and not _at_rest(state)
+        ends_moving = t_s >= timeline.end_s and not at_rest(state)
         if not self.stopping and (self.stop.requested or self.outcome == "fault" or ends_moving):
             if self.stop.requested and self.outcome != "fault":
                 self.outcome, self.message = "stopped", self.stop.reason
             if self.begin_stop():
                 state = timeline.state(t_s)
         self.state = state
-        ended = t_s >= timeline.end_s and _at_rest(state)
+        ended = t_s >= timeline.end_s and at_rest(state)
         return self.state[0], ended and (not self.endless or self.stop.requested or self.outcome == "fault")
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
@@ -296,7 +291,7 @@ class _Session:
             )
 
 
-def _warm(generator: MoveGenerator, state: JointState) -> None:
+def warm(generator: MoveGenerator, state: JointState) -> None:
     """A stop and a move planned once before the loop: numpy's first calls cost milliseconds."""
     moving = JointState(state.positions_rad, np.full(state.joints, 1e-3), np.zeros(state.joints))
     with contextlib.suppress(LimitError):
@@ -313,10 +308,10 @@ class Loop:
     (``on_tick``, called at the start of every cycle with the loop time)."""
 
     bus: ServoBus
-    session: _Session
+    session: Session
     rate_hz: float
     clock: Clock
-    telemetry: _Telemetry
+    telemetry: Telemetry
     read_every: int = 1
     progress: Callable[[float, LoopStats, float], None] | None = None
     on_tick: Callable[[float], None] | None = None
@@ -454,10 +449,10 @@ def play(
         timeline.command(0.0, timeline.into_motion(start, motion, loops, 0.0, owner=1))
     except LimitError as err:
         raise PlayError(f"no approach to the first pose meets the limits: {err}") from None
-    session = _Session(timeline, limits, stop or StopRequest(), tracking_tolerance_rad, tracking_window_s)
-    _warm(generator, JointState.of(motion, motion.start_s))
+    session = Session(timeline, limits, stop or StopRequest(), tracking_tolerance_rad, tracking_window_s)
+    warm(generator, JointState.of(motion, motion.start_s))
     loop = Loop(
-        bus, session, rate_hz, clock, _Telemetry(log, limits.names or (), log_header or []), read_every, progress
+        bus, session, rate_hz, clock, Telemetry(log, limits.names or (), log_header or []), read_every, progress
     )
     begin(bus, loop)
     loop.run()
@@ -518,4 +513,4 @@ def loop_report(loop: Loop, message: str) -> PlayReport:
     )
 
 
-__all__ = ["LimitError", "Loop", "PlayError", "PlayReport", "StopRequest", "play"]
+__all__ = ["LimitError", "Loop", "PlayError", "PlayReport", "Session", "StopRequest", "Telemetry", "play", "warm"]
