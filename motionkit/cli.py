@@ -629,7 +629,10 @@ def emulate(
     ] = None,
     start_deg: Annotated[str | None, typer.Option(help="Comma-separated start pose, degrees, robot order.")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the fault injection.")] = 0,
-    firmware: Annotated[int, typer.Option(min=1, max=255, help="Firmware version the servos report.")] = 52,
+    firmware: Annotated[
+        int | None,
+        typer.Option(min=1, max=255, help="Firmware version the servos report (default: 52 for X, 24 for AX)."),
+    ] = None,
     wire_time: Annotated[bool, typer.Option(help="Let packets take their time on the line.")] = True,
 ) -> None:
     """Serve a chain of emulated servos on a pseudo-terminal; prints its device path first.
@@ -637,6 +640,7 @@ def emulate(
     from dataclasses import replace
 
     from motionkit.emulator.chain import Faults
+    from motionkit.emulator.registers import register_for_baud
     from motionkit.emulator.server import serve
     from motionkit.profiles import load_robot
 
@@ -646,6 +650,10 @@ def emulate(
         if baud <= 0:
             _bad_input(f"--baud must be > 0, got {baud}")
         loaded = replace(loaded, baud=baud)
+    try:
+        register_for_baud(loaded.protocol, loaded.baud)
+    except ValueError as error:
+        _bad_input(str(error))
     start = None
     if start_deg is not None:
         try:

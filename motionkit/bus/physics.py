@@ -23,6 +23,8 @@ from motionkit.curve import FloatArray
 
 RPM = 2 * math.pi / 60
 PWM_FULL = 885.0  # PWM Limit at 100 % (e-manual, X series: 0.113 % per unit)
+VELOCITY_UNIT = 0.229 * RPM  # rad/s per unit of Goal and Present Velocity (e-manual, X series)
+VELOCITY_MODE, POSITION_MODE, EXTENDED_MODE, PWM_MODE = 1, 3, 4, 16  # Operating Mode values (X series)
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,8 @@ class ServoPhysics:
     """State and integration of a chain of servos; angles in radians from each servo's centre."""
 
     STEP_S = 1e-3
+    SETTLED_RAD_S = 1e-3
+    SETTLED_PULSES = 0.05
 
     def __init__(self, models: list[str], rad_per_tick: FloatArray, positions_rad: FloatArray) -> None:
         specs = [motor_for(m) for m in models]
@@ -110,6 +114,14 @@ class ServoPhysics:
         self.last_position = self.position.copy()
         self.load = np.zeros(len(specs))
         self.steps = 0  # time is counted in whole controller periods, so it never drifts
+        # Operating Mode (e-manual, X series): 3 position, 4 extended position, 1 velocity, 16 PWM;
+        # the velocity loop is the X series' PI (KVP = P/128, KVI = I/65536, error in 0.229 rev/min)
+        self.mode = np.full(len(specs), POSITION_MODE)
+        self.goal_velocity = np.zeros(len(specs))  # rad/s, velocity mode
+        self.goal_pwm = np.zeros(len(specs))  # PWM units (885 is 100 %), PWM mode
+        self.kvp = np.full(len(specs), 100 / 128)
+        self.kvi = np.full(len(specs), 1000 / 65536)
+        self.velocity_integral = np.zeros(len(specs))
 
     @property
     def t_s(self) -> float:
@@ -124,6 +136,11 @@ class ServoPhysics:
         rate = -(self.position - self.last_position) / self.rad_per_tick / (dt * 1e3)  # pulses per ms
         self.last_position = self.position.copy()
         pwm = self.kpp * error + self.kpi * self.integral + self.kpd * rate
+        speed_error = (self.goal_velocity - self.velocity) / VELOCITY_UNIT
+        by_speed = self.torque_on & (self.mode == VELOCITY_MODE)
+        self.velocity_integral = np.where(by_speed, self.velocity_integral + speed_error, 0.0)
+        pwm = np.where(by_speed, self.kvp * speed_error + self.kvi * self.velocity_integral, pwm)
+        pwm = np.where(self.mode == PWM_MODE, self.goal_pwm, pwm)
         duty = np.where(self.torque_on, np.clip(pwm, -self.pwm_limit, self.pwm_limit) / PWM_FULL, 0.0)
         drive = self.stall * (duty - self.velocity / self.no_load)
         # an unpowered motor is shorted through its driver: it brakes, as a real servo does
@@ -135,6 +152,27 @@ class ServoPhysics:
         self.steps += 1
 
     def advance_to(self, t_s: float) -> None:
+        """Simulate whole controller periods up to ``t_s``. A chain that has settled (see
+        :meth:`settled`) stays as it is, so catching up after a quiet spell costs nothing."""
         target = math.floor(t_s / self.STEP_S + 1e-9)
         while self.steps < target:
+            if (target - self.steps) > 1 and self.steps % 8 == 0 and self.settled():
+                self.velocity[:] = 0.0
+                self.last_position = self.position.copy()
+                self.steps = target
+                return
             self.step()
+
+    def settled(self) -> bool:
+        """Whether nothing will visibly move until a goal changes: every servo slower than
+        ``SETTLED_RAD_S`` and, with torque on in a position mode, within ``SETTLED_PULSES`` of its
+        goal (what is left to go is then far below one encoder pulse)."""
+        if np.any(np.abs(self.velocity) > self.SETTLED_RAD_S):
+            return False
+        holding = self.torque_on & ((self.mode == POSITION_MODE) | (self.mode == EXTENDED_MODE))
+        off_goal = np.abs(self.goal - self.position) / self.rad_per_tick > self.SETTLED_PULSES
+        driving = self.torque_on & (
+            ((self.mode == VELOCITY_MODE) & (self.goal_velocity != 0.0))
+            | ((self.mode == PWM_MODE) & (self.goal_pwm != 0.0))
+        )
+        return not np.any(holding & off_goal) and not np.any(driving)

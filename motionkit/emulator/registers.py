@@ -1,8 +1,10 @@
 """One emulated servo's control table: addresses and sizes from the model, initial values from
-the ROBOTIS e-manual, and the access rules a real servo enforces."""
+the ROBOTIS e-manual, and the rules a real servo enforces on writes: access (read-only fields,
+the EEPROM lock while torque is on), each field's range, the goal limits, and indirect addresses."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from motionkit.bus.physics import motor_for
@@ -29,6 +31,7 @@ X_DEFAULTS = {
     "Status Return Level": 2,
     "Velocity I Gain": 1000,
     "Velocity P Gain": 100,
+    "Goal PWM": 885,
     "Present Input Voltage": 120,
     "Present Temperature": 30,
 }
@@ -88,17 +91,102 @@ AX_READ_ONLY = (
     "Moving",
 )
 FIRMWARE = 52  # a current X series firmware; `motionkit emulate --firmware` sets another
+# The AX-12A's e-manual gives no firmware version; the emulator reports this one, which no
+# X series firmware has, so a client can tell the series apart by it as by the model number.
+AX_FIRMWARE = 24
 MEMORY = 1024
 
 ACCESS_ERROR = 7  # Protocol 2.0 error numbers (e-manual, "Status Packet")
+DATA_LIMIT_ERROR = 6
 DATA_RANGE_ERROR = 4
 DATA_LENGTH_ERROR = 5
+RESULT_FAIL = 1
 ALERT = 0x80
+# Protocol 1.0 error bits (e-manual, AX-12A "Alarm LED / Shutdown")
+P1_ANGLE_LIMIT_BIT, P1_RANGE_BIT = 0x02, 0x08
+
+# Baud Rate register -> bits per second. X series (e-manual, XL430-W250 "Baud Rate(8)");
+# the AX series' register is a divisor: 2,000,000 / (value + 1) (e-manual, AX-12A "Baud Rate").
+X_BAUD_RATES = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000, 7: 4_500_000}
+UART_TOLERANCE = 0.03  # a rate within 3 % of the servo's is heard (e-manual: "less than 3 % ... will not affect")
+
+
+def register_for_baud(protocol: int, baud: int) -> int:
+    """The Baud Rate register value that makes a servo of this protocol run at ``baud``;
+    ValueError naming the rates it can run at if none is within the UART's tolerance."""
+    if protocol == 2:
+        for value, rate in X_BAUD_RATES.items():
+            if abs(rate - baud) <= UART_TOLERANCE * baud:
+                return value
+        rates = ", ".join(str(r) for r in X_BAUD_RATES.values())
+        raise ValueError(f"an X series servo cannot run at {baud} baud; its rates are {rates}")
+    value = round(2_000_000 / baud) - 1 if baud > 0 else -1
+    if not 0 <= value <= 254 or abs(2_000_000 / (value + 1) - baud) > UART_TOLERANCE * baud:
+        raise ValueError(f"an AX series servo cannot run at {baud} baud (2,000,000 / n for n in 1..255)")
+    return value
+
+
+def baud_of_register(protocol: int, value: int) -> int:
+    """Bits per second that a Baud Rate register value stands for (0 for an unknown X value)."""
+    if protocol == 2:
+        return X_BAUD_RATES.get(value, 0)
+    return round(2_000_000 / (value + 1))
+
+
+# Each field's own range (Data Range Error when a write leaves it): (low, high), signed where
+# low < 0. From the e-manual control tables (XL430-W250, AX-12A); Operating Mode takes the modes
+# the servo model has (position, extended position, velocity, PWM).
+X_RANGES = {
+    "ID": (0, 252),
+    "Baud Rate": (0, 7),
+    "Return Delay Time": (0, 254),
+    "Secondary(Shadow) ID": (0, 255),
+    "Protocol Type": (1, 2),
+    "Homing Offset": (-1_044_479, 1_044_479),
+    "Moving Threshold": (0, 1023),
+    "Temperature Limit": (0, 100),
+    "Max Voltage Limit": (60, 140),
+    "Min Voltage Limit": (60, 140),
+    "PWM Limit": (0, 885),
+    "Velocity Limit": (0, 1023),
+    "Max Position Limit": (0, 4095),
+    "Min Position Limit": (0, 4095),
+    "Torque Enable": (0, 1),
+    "LED": (0, 1),
+    "Status Return Level": (0, 2),
+    "Velocity I Gain": (0, 16383),
+    "Velocity P Gain": (0, 16383),
+    "Position D Gain": (0, 16383),
+    "Position I Gain": (0, 16383),
+    "Position P Gain": (0, 16383),
+    "Bus Watchdog": (0, 127),
+    "Profile Acceleration": (0, 32767),
+    "Profile Velocity": (0, 32767),
+}
+X_OPERATING_MODES = (1, 3, 4, 16)
+INDIRECT_RANGE = (64, 661)  # what an Indirect Address may name (e-manual, XL430-W250)
+EXTENDED_GOAL = 1_048_575  # Goal Position's range in Extended Position Control Mode (256 turns each way)
+AX_RANGES = {
+    "ID": (0, 253),
+    "Baud Rate": (0, 254),
+    "Return Delay Time": (0, 254),
+    "CW Angle Limit": (0, 1023),
+    "CCW Angle Limit": (0, 1023),
+    "Max Torque": (0, 1023),
+    "Status Return Level": (0, 2),
+    "Torque Enable": (0, 1),
+    "LED": (0, 1),
+    "Goal Position": (0, 1023),
+    "Moving Speed": (0, 2047),
+    "Torque Limit": (0, 1023),
+    "Lock": (0, 1),
+    "Punch": (32, 1023),
+}
 
 
 @dataclass
 class Registers:
-    """Memory, field map and access rules of one servo."""
+    """Memory, field map and write rules of one servo."""
 
     model: ServoModel
     servo_id: int
@@ -110,20 +198,60 @@ class Registers:
         if not table:
             raise ValueError(f"no control table for {self.model.name}")
         x = self.model.protocol == 2
+        self.protocol = self.model.protocol
         self.eeprom_end = X_EEPROM_END if x else AX_EEPROM_END
         read_only = X_READ_ONLY if x else AX_READ_ONLY
         self.read_only = [table[n] for n in read_only if n in table]
+        ranges = X_RANGES if x else AX_RANGES
+        self.ranges = {table[n][0]: (n, low, high) for n, (low, high) in ranges.items() if n in table}
+        self.fields = sorted((address, size, name) for name, (address, size) in table.items())
+        self.indirect = self._indirect_blocks()
+        self.reset(keep_id=False, keep_baud=False)
+        self.set("ID", self.servo_id)
+
+    def reset(self, keep_id: bool, keep_baud: bool) -> None:
+        """Every field to its factory default (Factory Reset), but the ID and the baud rate
+        where asked to keep them; the ID's default is 1 (e-manual, "Factory Reset")."""
+        servo_id = self.get("ID") if keep_id else 1
+        baud = self.get("Baud Rate") if keep_baud else None
+        self.memory[:] = bytes(MEMORY)
+        x = self.protocol == 2
         defaults = dict(X_DEFAULTS if x else AX_DEFAULTS)
-        defaults.update(
-            {"Model Number": self.model.model_number or 0, "Firmware Version": self.firmware, "ID": self.servo_id}
-        )
+        defaults.update({"Model Number": self.model.model_number or 0, "Firmware Version": self.firmware})
         if x:
             p, i, d = motor_for(self.model.name).gains
             defaults.update({"Position P Gain": p, "Position I Gain": i, "Position D Gain": d})
             defaults["Max Position Limit"], defaults["Min Position Limit"] = self.model.max_tick, self.model.min_tick
         for name, value in defaults.items():
-            if name in table:
+            if name in self.model.control_table:
                 self.set(name, value)
+        for addresses, data in self.indirect:
+            for n in range(len(data)):
+                self.memory[addresses + 2 * n : addresses + 2 * n + 2] = (data[n]).to_bytes(2, "little")
+        self.set("ID", servo_id)
+        if baud is not None:
+            self.set("Baud Rate", baud)
+
+    def _indirect_blocks(self) -> list[tuple[int, list[int]]]:
+        """Indirect Address blocks: (first address field, the data bytes it maps). An X series
+        servo has two blocks of 28 (e-manual, XL430-W250: Indirect Address 1..28 at 168 for Data
+        224..251, 29..56 at 578 for 634..661); the SDK's model files name each block's start."""
+        blocks = []
+        for address_name, data_name in (
+            ("Indirect Address 1", "Indirect Data 1"),
+            ("Indirect Address Read", "Indirect Data Read"),
+        ):
+            table = self.model.control_table
+            if address_name in table and data_name in table:
+                first, data = table[address_name][0], table[data_name][0]
+                count = (data - first) // 2
+                blocks.append((first, list(range(data, data + count))))
+        return blocks
+
+    @property
+    def baud(self) -> int:
+        """Bits per second this servo listens and answers at."""
+        return baud_of_register(self.protocol, self.get("Baud Rate"))
 
     def field(self, name: str) -> tuple[int, int]:
         return self.model.control_table[name]
@@ -139,21 +267,60 @@ class Registers:
         address, size = self.field(name)
         self.memory[address : address + size] = (value % (1 << (8 * size))).to_bytes(size, "little")
 
+    def _resolve(self, address: int, length: int) -> list[int]:
+        """The memory byte behind each of ``length`` addresses from ``address``: an Indirect Data
+        byte stands for the byte its Indirect Address names."""
+        out = list(range(address, address + length))
+        for first, data in self.indirect:
+            if data and address < data[-1] + 1 and data[0] < address + length:
+                for k, byte in enumerate(out):
+                    if data[0] <= byte <= data[-1]:
+                        n = byte - data[0]
+                        out[k] = int.from_bytes(self.memory[first + 2 * n : first + 2 * n + 2], "little")
+        return out
+
     def read(self, address: int, length: int) -> bytes | None:
         if address < 0 or length < 0 or address + length > MEMORY:
             return None
-        return bytes(self.memory[address : address + length])
+        if not self.indirect:
+            return bytes(self.memory[address : address + length])
+        return bytes(self.memory[a] if 0 <= a < MEMORY else 0 for a in self._resolve(address, length))
 
-    def writable(self, address: int, length: int, torque_on: bool) -> int:
-        """0 if a write may go ahead, else the error number a real servo answers with."""
+    def try_write(self, address: int, data: bytes, torque_on: bool, check: Callable[[str, bytes], int]) -> int:
+        """Write ``data`` from ``address`` if a real servo would take it: 0 when written, else the
+        Protocol 2.0 error number it answers with (nothing is then written). ``check(name,
+        data)`` judges a field's new bytes beyond its own range (goal limits): 0 or an error."""
+        length = len(data)
         if address < 0 or length <= 0 or address + length > MEMORY:
             return DATA_RANGE_ERROR
-        if torque_on and address < self.eeprom_end:
-            return ACCESS_ERROR  # EEPROM is locked while torque is on
-        for start, size in self.read_only:
-            if address < start + size and start < address + length:
+        targets = self._resolve(address, length) if self.indirect else list(range(address, address + length))
+        for byte in targets:
+            if not 0 <= byte < MEMORY:
                 return ACCESS_ERROR
+            if torque_on and byte < self.eeprom_end:
+                return ACCESS_ERROR  # EEPROM is locked while torque is on
+            if any(start <= byte < start + size for start, size in self.read_only):
+                return ACCESS_ERROR
+        after = bytearray(self.memory)
+        for byte, value in zip(targets, data, strict=True):
+            after[byte] = value
+        touched = set(targets) | set(range(address, address + length))
+        for first, mapped in self.indirect:
+            for n in range(len(mapped)):
+                slot = first + 2 * n
+                named = int.from_bytes(after[slot : slot + 2], "little")
+                if (slot in touched or slot + 1 in touched) and not INDIRECT_RANGE[0] <= named <= INDIRECT_RANGE[1]:
+                    return DATA_RANGE_ERROR
+        for start, size, name in self.fields:
+            if not any(start <= b < start + size for b in touched) or name.startswith("Indirect"):
+                continue
+            if start in self.ranges:
+                _, low, high = self.ranges[start]
+                value = int.from_bytes(after[start : start + size], "little", signed=low < 0)
+                if not low <= value <= high:
+                    return DATA_RANGE_ERROR
+            error = check(name, bytes(after[start : start + size]))
+            if error:
+                return error
+        self.memory[:] = after
         return 0
-
-    def write(self, address: int, data: bytes) -> None:
-        self.memory[address : address + len(data)] = data

@@ -4,15 +4,32 @@ It prints the device path on its first line of output, then serves until SIGINT 
 Lines on its ``commands`` input (standard input for ``motionkit emulate``) pose limp servos by
 hand: ``hand ID DEG`` puts the joint of servo ``ID`` at ``DEG`` degrees, as a person would; each
 is answered on the output, ``moved ID`` or ``refused: why`` (a servo with torque on resists).
-``faults`` makes the timed faults begin now, answered ``faults from SECONDS``.
-Packets take their wire time (10 bits a byte at the robot's baud rate) in both directions, and
-each servo waits its Return Delay Time before answering, so timing measured against the
-emulator means what it would mean on a real bus. Keep it in its own process: in a thread of the
-client, the SDK's busy polling and the interpreter's switching would distort that timing.
+``faults`` makes the timed faults begin now, answered ``faults from SECONDS``; ``stats`` is
+answered with how late the replies went out (``replies N late p50 P p99 Q max R us``).
+
+Time is kept as a servo keeps it, whatever the host does on the line:
+- the servos' controllers run every 1 ms period: the model is brought up to each instruction's
+  arrival (a few periods since the last, as the loop never sleeps past 5 ms), and a chain that
+  has settled stays as it is without stepping, so a host that comes back after seconds of quiet
+  is answered as promptly as one that polls back to back;
+- everything the host writes is taken off the pseudo-terminal as soon as it lands, and each
+  instruction is carried out when its last byte would have crossed the wire at the host's baud
+  rate (10 bits a byte); a client that flushes its output loses nothing already written. Only
+  while more than an adapter's buffer (``ADAPTER_BUFFER``) is still to cross is the line left
+  unread, so a host that writes faster than the wire carries is held up, as by a real adapter;
+- the host's baud rate is read from the pseudo-terminal's own settings: servos at another rate
+  hear noise and do not answer, as on a real bus;
+- each servo answers after its Return Delay Time, and an answer goes out when its last byte
+  would have crossed the wire. The loop sleeps until the next thing is due (no spinning: a
+  spinning emulator would take the core that the kernel needs to move the host's bytes).
+Keep it in its own process: in a thread of the client, the SDK's busy polling and the
+interpreter's switching would distort that timing.
 """
 
 from __future__ import annotations
 
+import ctypes
+import fcntl
 import heapq
 import json
 import math
@@ -20,41 +37,53 @@ import os
 import pty
 import select
 import signal
+import struct
+import termios
 import time
 import tty
+from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
 from motionkit.bus import wire
 from motionkit.emulator.chain import Faults, ServoChain, decode, wire_time_s
+from motionkit.emulator.registers import UART_TOLERANCE
 from motionkit.profiles.robot import Robot
 
-_SPIN_S = 0.002  # the last stretch before a reply is due is spun, not slept
-_SYNC_S = 0.005  # the longest the loop sleeps
-# After an answer the line is polled this long, not slept on: a host in a tight loop sends its
-# next packet within a fraction of a millisecond, and waking up to it would be charged as wire time.
-_LINGER_S = 0.0005
-_LAG_S = 0.001  # physics is let lag the clock by this much before it catches up
-# The line is read no further ahead than this: a host that writes faster than the line carries
-# its bytes fills the pty's buffer and is held up, as a real adapter's buffer would hold it.
-_READ_AHEAD_S = 0.001
-_CHUNK = 256
+_WAKE_EARLY_S = 150e-6  # a sleep for a reply ends this early; the rest is spun
+# For this long after bytes cross either way, the line is polled rather than slept on. The kernel
+# moves what the host writes into the pseudo-terminal a little later, on a worker thread, and a
+# host that flushes its output first (pyserial's reset_output_buffer) discards what was not yet
+# moved; that worker starts far sooner when the CPUs are awake (measured on Linux 6: of writes
+# flushed 100 us later, 12 % lost beside a sleeping reader, 1 % beside a polling one).
+_LINGER_S = 0.002
+_SYNC_S = 0.005  # the longest the loop sleeps: the servos' physics never lags further behind
+_QUIET_S = 0.002  # a line quiet this long after a partial packet will not complete it
+# Bytes written but not yet across the wire that the emulator takes in before it leaves the line
+# unread (the host then waits, as for a USB adapter's buffer): the 4 KB write buffer of Linux's
+# usb-serial drivers. The pseudo-terminal buffers more in front of it (about 17 KB on Linux 6).
+ADAPTER_BUFFER = 4096
 _PARENT_CHECK_S = 0.5
+_PR_SET_TIMERSLACK = 29
 
 
 class _Stop(Exception):
     pass
 
 
-def _command(chain: ServoChain, line: str, answer: IO[str] | None, now: float) -> None:
+def _command(chain: ServoChain, replies: _Replies, line: str, answer: IO[str] | None, now: float) -> None:
     """One line of input, answered by one line: ``hand ID DEG`` by ``moved ID`` or ``refused: why``;
-    ``faults`` (the timed faults begin now) by ``faults from SECONDS``."""
+    ``faults`` (the timed faults begin now) by ``faults from SECONDS``; ``stats`` by the replies'
+    lateness."""
     words = line.split()
     if not words:
         return
     if words == ["faults"]:
         chain.arm_faults(now)
         reply = f"faults from {now:.3f} s"
+    elif words == ["stats"]:
+        reply = replies.stats()
     else:
         reply = _hand(chain, line, words)
     if answer is not None:
@@ -69,9 +98,42 @@ def _hand(chain: ServoChain, line: str, words: list[str]) -> str:
             raise ValueError
         servo_id, degrees = int(words[1]), float(words[2])
     except ValueError:
-        return f"refused: cannot read {line.strip()!r}; expected 'hand ID DEG' or 'faults'"
+        return f"refused: cannot read {line.strip()!r}; expected 'hand ID DEG', 'faults' or 'stats'"
     refused = chain.move_by_hand(servo_id, math.radians(degrees))
     return f"refused: {refused}" if refused else f"moved {servo_id}"
+
+
+class _Replies:
+    """Status packets waiting for their time, and how late each went out."""
+
+    def __init__(self) -> None:
+        self.due: list[tuple[float, int, bytes]] = []
+        self.order = 0
+        self.late_s: deque[float] = deque(maxlen=100_000)
+
+    def add(self, at: float, data: bytes) -> None:
+        self.order += 1
+        heapq.heappush(self.due, (at, self.order, data))
+
+    def send_due(self, master: int, now: float, clock: Callable[[], float]) -> int:
+        """Write the replies due by ``now`` plus the wake-up margin, each at its time: the last
+        stretch is spun, since a sleeping process wakes tens of microseconds late."""
+        sent = 0
+        while self.due and self.due[0][0] <= now + _WAKE_EARLY_S:
+            at, _, data = heapq.heappop(self.due)
+            while clock() < at:
+                pass
+            os.write(master, data)
+            self.late_s.append(max(0.0, clock() - at))
+            sent += 1
+        return sent
+
+    def stats(self) -> str:
+        if not self.late_s:
+            return "replies 0"
+        late = sorted(self.late_s)
+        p50, p99 = late[len(late) // 2], late[min(len(late) - 1, int(0.99 * len(late)))]
+        return f"replies {len(late)} late p50 {p50 * 1e6:.0f} p99 {p99 * 1e6:.0f} max {late[-1] * 1e6:.0f} us"
 
 
 def serve(
@@ -81,18 +143,19 @@ def serve(
     wire_time: bool = True,
     start_rad: list[float] | None = None,
     announce: IO[str] | None = None,
-    firmware: int = 52,
+    firmware: int | None = None,
     commands: int | None = None,
 ) -> None:
-    """Open a pty, announce its device path, and answer on it until stopped; read ``hand``
+    """Open a pty, announce its device path, and answer on it until stopped; read command
     lines from the file descriptor ``commands`` (see the module docstring)."""
+    chain = ServoChain(robot, start_rad, faults, firmware)
     master, slave = pty.openpty()
     tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
+    os.set_blocking(master, False)
     path = os.ttyname(slave)
-    chain = ServoChain(robot, start_rad, faults, firmware)
     parser = wire.Parser2() if robot.protocol == 2 else wire.Parser1()
-    baud = robot.baud if wire_time else 0
     log = trace.open("w", encoding="utf-8", buffering=1) if trace else None
+    _fine_timers()
 
     def stop(*_: object) -> None:
         raise _Stop
@@ -104,71 +167,83 @@ def serve(
         announce.flush()
     parent = os.getppid()  # an emulator outlives no one: when its parent dies, it ends too
     epoch = time.monotonic()
-    checked = epoch
-    line_free = 0.0
-    due: list[tuple[float, int, bytes]] = []
-    order = 0
+
+    def clock() -> float:
+        return time.monotonic() - epoch
+
+    checked = 0.0
+    line_free = 0.0  # when everything the host has written so far has crossed the wire
+    last_byte = 0.0  # when the host's last bytes were read
+    last_traffic = 0.0  # when bytes last went either way
+    arriving: deque[tuple[float, wire.Packet | wire.Corrupt, int]] = deque()  # (when across, packet, baud)
+    replies = _Replies()
     typed = b""
-    linger_until = 0.0
+
+    def carry_out(at: float, packet: wire.Packet | wire.Corrupt, baud: int) -> None:
+        nonlocal line_free
+        answers = chain.handle(packet, at, baud)
+        for reply in answers:
+            done = at + reply.delay_s + wire_time_s(len(reply.data), baud if wire_time else 0)
+            line_free = max(line_free, done)
+            replies.add(done, reply.data)
+        if log is not None:
+            record = {"t_s": round(at, 6), "protocol": robot.protocol, **decode(packet, robot.protocol)}
+            # when each answer starts after the instruction ends (its return delay)
+            record["replies"] = [{"id": r.servo_id, "after_us": round(r.delay_s * 1e6, 1)} for r in answers]
+            log.write(json.dumps(record) + "\n")
+
     try:
         while True:
             now = time.monotonic() - epoch
-            wait = _SYNC_S if not due else max(0.0, min(_SYNC_S, due[0][0] - now - _SPIN_S))
-            if now < linger_until:
-                wait = 0.0  # just answered: the host's next packet comes soon, catch it as it lands
-            listen = line_free <= now + _READ_AHEAD_S
+            if replies.send_due(master, now, clock):
+                last_traffic = clock()
+            while arriving and arriving[0][0] <= now:
+                carry_out(*arriving.popleft())
+                replies.send_due(master, clock(), clock)
+            if parser.buffer and now - last_byte > _QUIET_S:
+                baud = host_baud(slave)
+                for packet in parser.idle():  # a quiet line ends any partial packet
+                    carry_out(now, packet, baud)
+            chain.sync(now)  # the controllers run whatever the line does
+            if now - checked > _PARENT_CHECK_S:
+                checked = now
+                if os.getppid() != parent:
+                    raise _Stop
+            baud = host_baud(slave)
+            backlog_s = line_free - now
+            listen = backlog_s < wire_time_s(ADAPTER_BUFFER, baud if wire_time else 0) or not wire_time
+            wake = now + _SYNC_S
+            if replies.due:
+                wake = min(wake, replies.due[0][0] - _WAKE_EARLY_S)
+            if arriving:
+                wake = min(wake, arriving[0][0])
             if not listen:
-                wait = max(0.0, min(wait, line_free - now - _READ_AHEAD_S))
+                wake = min(wake, line_free - wire_time_s(ADAPTER_BUFFER, baud))
             inputs = ([master] if listen else []) + ([commands] if commands is not None else [])
-            ready, _, _ = select.select(inputs, [], [], wait)
-            now = time.monotonic() - epoch
+            timeout = max(0.0, wake - clock())
+            if listen and clock() - last_traffic < _LINGER_S:
+                timeout = 0.0  # the host is busy on the line: poll it (see _LINGER_S)
+            ready, _, _ = select.select(inputs, [], [], timeout)
+            now = clock()
             if commands is not None and commands in ready:
-                ready.remove(commands)
                 chunk = os.read(commands, 4096)
                 if not chunk:
-                    commands = None  # the input closed: no more hands
+                    commands = None  # the input closed: no more commands
                 typed += chunk
                 *lines, typed = typed.split(b"\n")
                 for line in lines:
-                    _command(chain, line.decode("utf-8", "replace"), announce, now)
-            if ready:
-                data = os.read(master, _CHUNK)
-                for packet in parser.feed(data):
-                    arrived = max(now, line_free) + wire_time_s(len(packet.raw), baud)
-                    line_free = arrived
-                    replies = chain.handle(packet, arrived)
-                    for reply in replies:
-                        at = arrived + reply.delay_s + wire_time_s(len(reply.data), baud)
-                        line_free = max(line_free, at)
-                        order += 1
-                        heapq.heappush(due, (at, order, reply.data))
-                    if log is not None:
-                        record = {"t_s": round(now, 6), "protocol": robot.protocol, **decode(packet, robot.protocol)}
-                        # when each answer starts after the instruction ends (its return delay)
-                        record["replies"] = [{"id": r.servo_id, "after_us": round(r.delay_s * 1e6, 1)} for r in replies]
-                        log.write(json.dumps(record) + "\n")
-            elif listen:
-                for packet in parser.idle():  # a quiet line ends any partial packet
-                    for reply in chain.handle(packet, now):
-                        order += 1
-                        heapq.heappush(
-                            due, (now + reply.delay_s + wire_time_s(len(reply.data), baud), order, reply.data)
-                        )
-            while due and due[0][0] - (time.monotonic() - epoch) <= _SPIN_S:
-                at, _, data = heapq.heappop(due)
-                while time.monotonic() - epoch < at:
-                    pass
-                os.write(master, data)
-                linger_until = time.monotonic() - epoch + _LINGER_S
-            now = time.monotonic() - epoch
-            if now - (checked - epoch) > _PARENT_CHECK_S:
-                checked = time.monotonic()
-                if os.getppid() != parent:
-                    raise _Stop
-            # physics catches up off the reply path: when it lags, no reply is due soon, and the
-            # host's next packet is not expected now (reading it late would charge it wire time)
-            if now >= linger_until and now - chain.physics.t_s > _LAG_S and (not due or due[0][0] - now > _LAG_S):
-                chain.sync(now)
+                    _command(chain, replies, line.decode("utf-8", "replace"), announce, now)
+            if master in ready:
+                rate = host_baud(slave)
+                heard = any(abs(r.baud - rate) <= UART_TOLERANCE * rate for r in chain.registers)
+                for chunk in _read_all(master):
+                    last_byte = last_traffic = now
+                    if not heard:  # at another rate the servos hear noise: nothing to carry out
+                        line_free = max(now, line_free) + wire_time_s(len(chunk), rate if wire_time else 0)
+                        continue
+                    for packet in parser.feed(chunk):
+                        line_free = max(now, line_free) + wire_time_s(len(packet.raw), rate if wire_time else 0)
+                        arriving.append((line_free, packet, rate))
     except _Stop:
         pass
     finally:
@@ -176,3 +251,66 @@ def serve(
             log.close()
         os.close(master)
         os.close(slave)
+
+
+def _read_all(master: int) -> list[bytes]:
+    """Everything the host has written so far, in chunks."""
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except (BlockingIOError, OSError):
+            break  # nothing more now (or the host's side is closed for the moment)
+        if not chunk:
+            break
+        chunks.append(chunk)
+    return chunks
+
+
+# TCGETS2 (asm-generic ioctls: x86, arm64, riscv): the termios2 the kernel keeps for a tty, with
+# the rate as a number (c_ospeed), whichever way the host set it (a B constant or BOTHER)
+_TCGETS2 = 0x802C542A
+_TERMIOS2 = struct.Struct("4I B 19s 2I")
+_B_RATES = {
+    getattr(termios, f"B{r}"): r
+    for r in (
+        9600,
+        19200,
+        38400,
+        57600,
+        115200,
+        230400,
+        460800,
+        500000,
+        576000,
+        921600,
+        1000000,
+        1152000,
+        1500000,
+        2000000,
+        2500000,
+        3000000,
+        3500000,
+        4000000,
+    )
+    if hasattr(termios, f"B{r}")
+}
+
+
+def host_baud(slave: int) -> int:
+    """The baud rate the host has set on its side of the pseudo-terminal."""
+    try:
+        raw = fcntl.ioctl(slave, _TCGETS2, bytes(_TERMIOS2.size))
+        return int(_TERMIOS2.unpack(raw)[-1])
+    except OSError:
+        return _B_RATES.get(termios.tcgetattr(slave)[5], 0)
+
+
+def _fine_timers() -> None:
+    """Ask Linux for 1 us timer slack (the default is 50 us), so that sleeping until a reply is
+    due wakes within microseconds of it; elsewhere a no-op."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_TIMERSLACK, 1000, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
