@@ -65,6 +65,18 @@ class Emulator:
         if not self._ask(["faults"], timeout_s)[0].startswith("faults from "):
             raise EmulatorError("the emulator did not start its faults")
 
+    def stats(self, timeout_s: float = 10.0) -> dict[str, float]:
+        """How late the emulator's replies went out: ``replies`` (how many), and ``p50_us``,
+        ``p99_us``, ``max_us`` past the time each was due (absent before the first reply)."""
+        words = self._ask(["stats"], timeout_s)[0].split()
+        if not words or words[0] != "replies":
+            raise EmulatorError(f"the emulator's stats make no sense: {' '.join(words)!r}")
+        stats = {"replies": float(words[1])}
+        for name in ("p50", "p99", "max"):
+            if name in words:
+                stats[f"{name}_us"] = float(words[words.index(name) + 1])
+        return stats
+
     def _ask(self, lines: list[str], timeout_s: float) -> list[str]:
         """Send command lines on the emulator's input; its answer to each, one line apiece."""
         if self.process is None or self.process.stdin is None or self.process.stdout is None:

@@ -100,6 +100,7 @@ class ServoChain:
             regs.set("Baud Rate", served)
         self.host_baud: int | None = None  # the rate of the instruction being handled (None: heard by all)
         self._by_id: dict[int, int] | None = None
+        self._heard: dict[int, int] = {}
         start = start_rad or [0.0 if j.min_rad <= 0.0 <= j.max_rad else 0.5 * (j.min_rad + j.max_rad) for j in joints]
         servo = np.array([float(j.servo_rad(q)) for j, q in zip(joints, start, strict=True)])
         self.rad_per_tick = np.array([j.model.rad_per_tick for j in joints])
@@ -129,12 +130,17 @@ class ServoChain:
 
     @property
     def index(self) -> dict[int, int]:
-        """Servo index by ID of the servos that hear the instruction being handled: those whose
-        rate is within the UART's tolerance of the host's."""
-        if self.host_baud is None:
-            return self.by_id
-        host = self.host_baud
-        return {i: k for i, k in self.by_id.items() if abs(self.registers[k].baud - host) <= UART_TOLERANCE * host}
+        """Servo index by ID of the servos that hear the instruction being handled (as they were
+        when it arrived: a new ID or rate counts from the next instruction on)."""
+        return self._heard
+
+    def _hearing(self, host_baud: int | None) -> dict[int, int]:
+        """The servos whose rate is within the UART's tolerance of ``host_baud`` (None: all)."""
+        if host_baud is None:
+            return dict(self.by_id)
+        return {
+            i: k for i, k in self.by_id.items() if abs(self.registers[k].baud - host_baud) <= UART_TOLERANCE * host_baud
+        }
 
     # -------------------------------------------------------------------- physics
     def move_by_hand(self, servo_id: int, joint_rad: float) -> str | None:
@@ -280,6 +286,7 @@ class ServoChain:
         """
         self.sync(t_s)
         self.host_baud = host_baud
+        self._heard = self._hearing(host_baud)
         self.faulty = t_s >= self.faults.from_s
         self.now_s = t_s
         if isinstance(packet, wire.Corrupt):
