@@ -2,20 +2,45 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import math
+import os
+import pty
 import time
+import tty
 
 import numpy as np
 
 import motionkit as mk
 from motionkit.bench import ceiling_s
 from motionkit.bus.dynamixel import DynamixelBus
+from motionkit.emulator.server import ADAPTER_BUFFER
 from motionkit.profiles import Robot
 
 AMPLITUDE = math.radians(10.0)
 FREQUENCY_HZ = 0.5
 TOLERANCE = math.radians(5.0)  # tracking error allowed while following the slow sine
+
+
+USB_CHIP_BUFFER = 1024  # what a USB serial chip holds in front of the wire (an FT232H: 1 KB)
+
+
+def pty_capacity() -> int:
+    """Bytes a pseudo-terminal takes from a writer while nothing reads it, measured here (about
+    17 KB on Linux 6): how far a host may run ahead of the emulator's wire."""
+    master, slave = pty.openpty()
+    try:
+        tty.setraw(slave)
+        os.set_blocking(slave, False)
+        taken = 0
+        with contextlib.suppress(BlockingIOError):
+            while True:
+                taken += os.write(slave, bytes(256))
+        return taken
+    finally:
+        os.close(master)
+        os.close(slave)
 
 
 def sine_gait(bus: DynamixelBus, robot: Robot) -> mk.PiecewisePolynomial:
@@ -56,9 +81,11 @@ def test_the_sync_write_rate_stays_within_the_wire(bus: DynamixelBus, robot: Rob
     elapsed = time.perf_counter() - start
     ceiling = 1 / ceiling_s(len(robot.joints), bus.baud, None)
     print(f"sync write: {count / elapsed:.0f} per second; the wire allows {ceiling:.0f}")
-    # never faster than the line carries them, but for what the adapter's buffer (here the
-    # pseudo-terminal's 4 KB, 39 packets) takes in at once
-    assert 0 < count <= ceiling * elapsed + 4096 / (14 + 5 * len(robot.joints))
+    # never faster than the line carries them, but for what the buffers in front of the wire
+    # take in at once: the driver's and the adapter's (the emulator's stand-in for them, and
+    # the pseudo-terminal's own buffer before it)
+    buffered = ADAPTER_BUFFER + (pty_capacity() if bus.port_name.startswith("/dev/pts/") else USB_CHIP_BUFFER)
+    assert 0 < count <= ceiling * elapsed + buffered / (14 + 5 * len(robot.joints))
     time.sleep(0.2)  # let the line drain before the next test
 
 

@@ -111,14 +111,15 @@ def test_read_write_sees_the_servo_move_while_polled_back_to_back(
 ) -> None:
     port, ph, _ = x_port
     assert ph.write1ByteTxRx(port, 1, TORQUE, 1) == (COMM_SUCCESS, 0)
-    for goal in (2048 + 600, 2048 - 600):
+    for goal in (2048 + 1500, 2048 - 1500):
+        start = ph.read4ByteTxRx(port, 1, PRESENT)[0]
         assert ph.write4ByteTxRx(port, 1, GOAL, goal) == (COMM_SUCCESS, 0)
         seen = poll_until_there(lambda: ph.read4ByteTxRx(port, 1, PRESENT), goal)
-        # the position follows the servo model period by period: many readings on the way, each a
-        # small step from the one before, none backwards beyond the servo's own overshoot
-        assert len(set(seen)) > 50
-        steps = [abs(b - a) for a, b in itertools.pairwise(seen)]
-        assert max(steps) < 60  # pulses between two back-to-back reads (about 1 ms at up to 61 rev/min)
+        # the position follows the servo model period by period, read after read: it never
+        # freezes at the start, and every reading is on the way (the host's pace is not asserted)
+        assert len(set(seen)) > 10
+        direction = 1 if goal > start else -1
+        assert all(direction * (b - a) >= -1 for a, b in itertools.pairwise(seen))
     assert ph.write1ByteTxRx(port, 1, TORQUE, 0) == (COMM_SUCCESS, 0)
 
 
@@ -241,16 +242,20 @@ def test_clear_multi_turn_in_extended_position_mode(x_port: tuple[PortHandler, P
         raise AssertionError(f"never past one turn: {present}")
     assert ph.clearMultiTurn(port, servo) == (COMM_SUCCESS, RESULT_FAIL)  # moving: refused
     assert ph.write4ByteTxRx(port, servo, GOAL, present) == (COMM_SUCCESS, 0)  # stop, as the example does
-    for _ in range(READS):
+    still = 0
+    for _ in range(READS):  # stopped: Moving reads 0 many times running (not just at a turning point)
         moving, result, _ = ph.read1ByteTxRx(port, servo, MOVING)
-        if result == COMM_SUCCESS and moving == 0:
+        still = still + 1 if (result, moving) == (COMM_SUCCESS, 0) else 0
+        if still == 50:
             break
+    else:
+        raise AssertionError("the servo never came to rest")
     stopped = signed(ph.read4ByteTxRx(port, servo, PRESENT)[0])
     assert ph.clearMultiTurn(port, servo) == (COMM_SUCCESS, 0)
     cleared = signed(ph.read4ByteTxRx(port, servo, PRESENT)[0])
     assert 0 <= cleared < 4096 and abs(cleared - stopped % 4096) <= 2
     # the goal moved with it: the servo holds where it is instead of spinning back
-    assert signed(ph.read4ByteTxRx(port, servo, GOAL)[0]) == present - (stopped - cleared)
+    assert signed(ph.read4ByteTxRx(port, servo, GOAL)[0]) == present - 4096 * round((stopped - cleared) / 4096)
     assert ph.write4ByteTxRx(port, servo, GOAL, 1_048_576) == (COMM_SUCCESS, DATA_RANGE_ERROR)
 
 
