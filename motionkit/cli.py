@@ -777,6 +777,19 @@ def bench_live(
     )
 
 
+@bench_app.command("emulator")
+def bench_emulator(
+    reads: Annotated[int, typer.Option(min=10, help="Back-to-back reads of the moving servo.")] = 2000,
+    quiet_s: Annotated[float, typer.Option(min=0.0, help="Seconds of silence before each read after quiet.")] = 0.5,
+) -> None:
+    """How promptly the emulator answers the real SDK: polled back to back, after quiet spells,
+    and a fast sync read of 18 servos, beside the wire time of the same exchanges."""
+    from motionkit.bench_emulator import latency_rows, render_latency
+
+    typer.echo("three workloads, each on a fresh emulated hexapod...", err=True)
+    typer.echo(render_latency(latency_rows(reads=reads, quiet_s=quiet_s)))
+
+
 @bench_app.command("play")
 def bench_play(
     motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),

@@ -93,3 +93,17 @@ def test_stolen_time_is_read_from_the_cpu_line_of_proc_stat() -> None:
     assert cpu_jiffies(line) == (53660, 1172474 + 44773 + 2099832 + 8752 + 57855 + 53660)
     assert cpu_jiffies("intr 12 0 3") is None and cpu_jiffies("cpu 1 2 3") is None
     assert percent(0.0123) == "1.2%" and percent(math.nan) == "-"
+
+
+def test_bench_emulator_reports_each_workload_and_a_moving_reading() -> None:
+    result = runner.invoke(app, ["bench", "emulator", "--reads", "200", "--quiet-s", "0.05"])
+    assert result.exit_code == 0, result.output
+    rows = [line for line in result.output.splitlines() if line.startswith("| ") and "µs" in line]
+    assert [r.split(" | ")[0].strip("| ") for r in rows] == [
+        "read, back to back",
+        "read after 0.05 s quiet",
+        "fast sync read x18, back to back",
+    ]
+    changed = rows[0].split(" | ")[-1].strip(" |")
+    seen, _, total = changed.partition(" of ")
+    assert int(total) >= 190 and int(seen) > 20  # the servo moved while it was polled

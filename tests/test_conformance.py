@@ -401,3 +401,78 @@ def test_ax12_read_write_sync_write_and_factory_reset(ax_port: tuple[PortHandler
         answer += bytes(port.readPort(64))
     (status,) = wire.Parser1(status=True).feed(answer)
     assert isinstance(status, wire.Packet) and status.error == 0x40
+
+
+# The e-manual's example packets (Protocol 2.0, "Instruction Details"): two XM430-W210 with model
+# number 1030 and firmware 38, each instruction's bytes in, the status packets' bytes out.
+MANUAL_CHAIN = """
+[robot]
+name = "manual"
+[bus]
+protocol = 2
+baud = 1000000
+[[joint]]
+name = "a"
+id = 1
+model = "XM430-W210"
+min_deg = -90.0
+max_deg = 90.0
+max_velocity_deg_s = 100.0
+max_acceleration_deg_s2 = 500.0
+[[joint]]
+name = "b"
+id = 2
+model = "XM430-W210"
+min_deg = -90.0
+max_deg = 90.0
+max_velocity_deg_s = 100.0
+max_acceleration_deg_s2 = 500.0
+"""
+STATUS_OK_1 = "FF FF FD 00 01 04 00 55 00 A1 0C"
+MANUAL_EXAMPLES = [
+    ("ping", "FF FF FD 00 01 03 00 01 19 4E", ["FF FF FD 00 01 07 00 55 00 06 04 26 65 5D"]),
+    (
+        "broadcast ping",
+        "FF FF FD 00 FE 03 00 01 31 42",
+        ["FF FF FD 00 01 07 00 55 00 06 04 26 65 5D", "FF FF FD 00 02 07 00 55 00 06 04 26 6F 6D"],
+    ),
+    ("read", "FF FF FD 00 01 07 00 02 84 00 04 00 1D 15", ["FF FF FD 00 01 08 00 55 00 A6 00 00 00 8C C0"]),
+    ("write", "FF FF FD 00 01 09 00 03 74 00 00 02 00 00 CA 89", [STATUS_OK_1]),
+    ("reg write", "FF FF FD 00 01 09 00 04 68 00 C8 00 00 00 AE 8E", [STATUS_OK_1]),
+    ("action", "FF FF FD 00 01 03 00 05 02 CE", [STATUS_OK_1]),
+    ("clear", "FF FF FD 00 01 08 00 10 01 44 58 4C 22 B1 DC", [STATUS_OK_1]),
+    ("reboot", "FF FF FD 00 01 03 00 08 2F 4E", [STATUS_OK_1]),
+    (
+        "sync read",
+        "FF FF FD 00 FE 09 00 82 84 00 04 00 01 02 CE FA",
+        ["FF FF FD 00 01 08 00 55 00 A6 00 00 00 8C C0", "FF FF FD 00 02 08 00 55 00 1F 08 00 00 BA BE"],
+    ),
+    ("sync write", "FF FF FD 00 FE 11 00 83 74 00 04 00 01 96 00 00 00 02 AA 00 00 00 82 87", []),
+    (
+        "bulk read",
+        "FF FF FD 00 FE 0D 00 92 01 90 00 02 00 02 92 00 01 00 1A 05",
+        ["FF FF FD 00 01 06 00 55 00 77 00 C3 69", "FF FF FD 00 02 05 00 55 00 24 8B A9"],
+    ),
+    ("factory reset", "FF FF FD 00 01 04 00 06 01 A1 E6", [STATUS_OK_1]),
+]
+
+
+@pytest.mark.parametrize(("what", "instruction", "statuses"), MANUAL_EXAMPLES, ids=[e[0] for e in MANUAL_EXAMPLES])
+def test_each_instruction_answers_the_e_manuals_example(
+    tmp_path: Path, what: str, instruction: str, statuses: list[str]
+) -> None:
+    from motionkit.emulator.chain import ServoChain
+    from motionkit.profiles import load_robot
+
+    (tmp_path / "robot.toml").write_text(MANUAL_CHAIN)
+    # firmware 38 as the examples say, but for Clear, which needs v42 (the e-manual, "Clear")
+    chain = ServoChain(load_robot(tmp_path / "robot.toml"), firmware=42 if what == "clear" else 38)
+    chain.physics.position[:] = [(166 - 2048) * chain.rad_per_tick[0], (2079 - 2048) * chain.rad_per_tick[1]]
+    for regs, volts, celsius in zip(chain.registers, (119, 120), (30, 36), strict=True):
+        regs.memory[144:147] = volts.to_bytes(2, "little") + bytes([celsius])  # the example's conditions
+    chain.published = False
+    if what == "action":
+        chain.handle(wire.Parser2().feed(bytes.fromhex(MANUAL_EXAMPLES[4][1]))[0], 0.0)
+    (packet,) = wire.Parser2().feed(bytes.fromhex(instruction))
+    replies = chain.handle(packet, 0.001)
+    assert [r.data.hex(" ").upper() for r in replies] == statuses

@@ -205,7 +205,12 @@ class Registers:
         ranges = X_RANGES if x else AX_RANGES
         self.ranges = {table[n][0]: (n, low, high) for n, (low, high) in ranges.items() if n in table}
         self.fields = sorted((address, size, name) for name, (address, size) in table.items())
+        self.field_at = {
+            b: (a, n, name) for a, n, name in self.fields if not name.startswith("Indirect") for b in range(a, a + n)
+        }
+        self.read_only_bytes = frozenset(b for start, size in self.read_only for b in range(start, start + size))
         self.indirect = self._indirect_blocks()
+        self.indirect_slots = frozenset(first + 2 * n for first, data in self.indirect for n in range(len(data)))
         self.reset(keep_id=False, keep_baud=False)
         self.set("ID", self.servo_id)
 
@@ -293,34 +298,36 @@ class Registers:
         length = len(data)
         if address < 0 or length <= 0 or address + length > MEMORY:
             return DATA_RANGE_ERROR
-        targets = self._resolve(address, length) if self.indirect else list(range(address, address + length))
+        span = range(address, address + length)
+        targets = self._resolve(address, length) if self.indirect else list(span)
         for byte in targets:
             if not 0 <= byte < MEMORY:
                 return ACCESS_ERROR
-            if torque_on and byte < self.eeprom_end:
-                return ACCESS_ERROR  # EEPROM is locked while torque is on
-            if any(start <= byte < start + size for start, size in self.read_only):
-                return ACCESS_ERROR
-        after = bytearray(self.memory)
+            if (torque_on and byte < self.eeprom_end) or byte in self.read_only_bytes:
+                return ACCESS_ERROR  # read-only, or EEPROM while torque is on (locked)
+        before = [self.memory[b] for b in targets]
         for byte, value in zip(targets, data, strict=True):
-            after[byte] = value
-        touched = set(targets) | set(range(address, address + length))
-        for first, mapped in self.indirect:
-            for n in range(len(mapped)):
-                slot = first + 2 * n
-                named = int.from_bytes(after[slot : slot + 2], "little")
-                if (slot in touched or slot + 1 in touched) and not INDIRECT_RANGE[0] <= named <= INDIRECT_RANGE[1]:
+            self.memory[byte] = value
+        error = self._judge(frozenset(targets).union(span), check)
+        if error:
+            for byte, value in zip(reversed(targets), reversed(before), strict=True):
+                self.memory[byte] = value  # a refused write leaves nothing behind
+        return error
+
+    def _judge(self, touched: frozenset[int], check: Callable[[str, bytes], int]) -> int:
+        """0 if every field that ``touched`` bytes belong to holds a value the servo takes."""
+        if self.indirect_slots & touched:
+            for slot in sorted({b - (b - first) % 2 for first, _ in self.indirect for b in touched}):
+                named = int.from_bytes(self.memory[slot : slot + 2], "little")
+                if slot in self.indirect_slots and not INDIRECT_RANGE[0] <= named <= INDIRECT_RANGE[1]:
                     return DATA_RANGE_ERROR
-        for start, size, name in self.fields:
-            if not any(start <= b < start + size for b in touched) or name.startswith("Indirect"):
-                continue
+        for start, size, name in sorted({self.field_at[b] for b in touched if b in self.field_at}):
+            raw = bytes(self.memory[start : start + size])
             if start in self.ranges:
                 _, low, high = self.ranges[start]
-                value = int.from_bytes(after[start : start + size], "little", signed=low < 0)
-                if not low <= value <= high:
+                if not low <= int.from_bytes(raw, "little", signed=low < 0) <= high:
                     return DATA_RANGE_ERROR
-            error = check(name, bytes(after[start : start + size]))
+            error = check(name, raw)
             if error:
                 return error
-        self.memory[:] = after
         return 0

@@ -56,8 +56,9 @@ _WAKE_EARLY_S = 150e-6  # a sleep for a reply ends this early; the rest is spun
 # moves what the host writes into the pseudo-terminal a little later, on a worker thread, and a
 # host that flushes its output first (pyserial's reset_output_buffer) discards what was not yet
 # moved; that worker starts far sooner when the CPUs are awake (measured on Linux 6: of writes
-# flushed 100 us later, 12 % lost beside a sleeping reader, 1 % beside a polling one).
-_LINGER_S = 0.002
+# flushed 100 us later, 12 % lost beside a sleeping reader, 1 % beside a polling one). Polling
+# costs CPU, so it lasts no longer than the gap between a reply and the host's next instruction.
+_LINGER_S = 0.0005
 _SYNC_S = 0.005  # the longest the loop sleeps: the servos' physics never lags further behind
 _QUIET_S = 0.002  # a line quiet this long after a partial packet will not complete it
 # Bytes written but not yet across the wire that the emulator takes in before it leaves the line
