@@ -167,3 +167,36 @@ def test_the_bus_watchdog_stops_a_servo_that_hears_nothing(x_chain: tuple[PortHa
     assert ph.write1ByteTxRx(port, servo, watchdog, 0) == (COMM_SUCCESS, 0)  # clears it
     assert ph.write4ByteTxRx(port, servo, GOAL, 2200) == (COMM_SUCCESS, 0)
     assert ph.write1ByteTxRx(port, servo, TORQUE, 0) == (COMM_SUCCESS, 0)
+
+
+def _chain_packet(chain: object, instruction: int, servo_id: int, params: bytes) -> list[object]:
+    from motionkit.bus import wire
+
+    (packet,) = wire.Parser2().feed(wire.packet2(servo_id, instruction, params))
+    return chain.handle(packet, chain.physics.t_s + 0.001)  # type: ignore[attr-defined, no-any-return]
+
+
+def test_pwm_mode_drives_the_motor_by_goal_pwm_and_torque_on_in_position_mode_comes_back_within_a_turn() -> None:
+    from motionkit.bus import wire
+    from motionkit.emulator.chain import ServoChain
+    from motionkit.profiles import load_robot
+
+    chain = ServoChain(load_robot(HEXAPOD))
+    write = wire.WRITE
+    _chain_packet(chain, write, 5, (11).to_bytes(2, "little") + bytes([16]))  # Operating Mode: PWM
+    _chain_packet(chain, write, 5, (TORQUE).to_bytes(2, "little") + b"\x01")
+    _chain_packet(chain, write, 5, (100).to_bytes(2, "little") + (400).to_bytes(2, "little", signed=True))
+    chain.sync(chain.physics.t_s + 3.0)  # 45 % duty: about 45 % of the no-load speed, for 3 s
+    k = chain.by_id[5]
+    assert 0.35 < chain.physics.velocity[k] / chain.physics.no_load[k] < 0.5
+    chain.publish()
+    turned = chain.registers[k].get("Present Position", signed=True)
+    assert turned > 4096  # more than a turn from the centre: no position limit in PWM mode
+    _chain_packet(chain, write, 5, (TORQUE).to_bytes(2, "little") + b"\x00")
+    chain.sync(chain.physics.t_s + 2.0)  # coasts to a stop
+    _chain_packet(chain, write, 5, (11).to_bytes(2, "little") + bytes([3]))  # back to position mode
+    chain.publish()
+    present = chain.registers[k].get("Present Position", signed=True)
+    assert 0 <= present < 4096  # entering Position Control Mode: within one turn (e-manual)
+    (status,) = _chain_packet(chain, write, 5, (GOAL).to_bytes(2, "little") + (4096).to_bytes(4, "little"))
+    assert status.data[8] == 6  # type: ignore[attr-defined]  # Data Limit Error: beyond Max Position Limit

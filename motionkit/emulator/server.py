@@ -201,7 +201,7 @@ def serve(
             while arriving and arriving[0][0] <= now:
                 carry_out(*arriving.popleft())
                 replies.send_due(master, clock(), clock)
-            if parser.buffer and now - last_byte > _QUIET_S:
+            if len(parser.buffer) > 1 and now - last_byte > _QUIET_S:
                 baud = host_baud(slave)
                 for packet in parser.idle():  # a quiet line ends any partial packet
                     carry_out(now, packet, baud)
