@@ -13,8 +13,8 @@ import tty
 import numpy as np
 
 import motionkit as mk
-from motionkit.bench import ceiling_s
 from motionkit.bus.dynamixel import DynamixelBus
+from motionkit.bus.dynamixel.protocol import ceiling_s
 from motionkit.emulator.server import ADAPTER_BUFFER
 from motionkit.profiles import Robot
 

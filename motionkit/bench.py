@@ -10,15 +10,16 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from motionkit.bus.base import ServoBus
+from motionkit.bus.dynamixel.protocol import ceiling_s, read_every_for
 from motionkit.curve import FloatArray, PiecewisePolynomial
-from motionkit.errors import MotionkitError
+from motionkit.errors import BenchError
 from motionkit.families import interpolate
 from motionkit.limits import JointLimits, check_limits
 from motionkit.scheduler import LoopStats, MonotonicClock, Schedule, quiet_collector
@@ -31,10 +32,6 @@ JOINTS = 18
 KEYFRAMES = 61  # the 61st closes the loop
 DURATION_S = 60.0
 RATE_HZ = 1000.0
-
-
-class BenchError(MotionkitError):
-    """A benchmark run that did not go as it must for its figures to mean anything."""
 
 
 @dataclass(frozen=True)
@@ -202,38 +199,6 @@ def render(rows: list[Row]) -> str:
 
 
 # ------------------------------------------------------------------------------- the bus
-def sync_write_bytes(servos: int, size: int = 4) -> int:
-    """Protocol 2.0 Sync Write of ``size``-byte goals: 14 + (1 + size) per servo."""
-    return 14 + (1 + size) * servos
-
-
-def fast_read_bytes(servos: int, size: int) -> tuple[int, int]:
-    """Fast Sync Read of ``size`` bytes: (instruction out, status back)."""
-    return 14 + servos, 8 + (size + 4) * servos
-
-
-def ceiling_s(servos: int, baud: int, read_size: int | None) -> float:
-    """Wire time of one cycle at 10 bits a byte, return delay 0."""
-    size = sync_write_bytes(servos)
-    if read_size is not None:
-        out, back = fast_read_bytes(servos, read_size)
-        size += out + back
-    return size * 10 / baud
-
-
-def read_every_for(servos: int, baud: int, rate_hz: float, protocol: int) -> int:
-    """Read every k-th cycle, k as small as keeps the bus busy at most 70 % of the time (a write
-    every cycle, a read every k-th): the rest is margin, so an answer that comes late (a busy
-    host, a slow servo) is caught up within a cycle or two instead of delaying every one after."""
-    write = ceiling_s(servos, baud, None)
-    read = ceiling_s(servos, baud, 4) - write if protocol == 2 else servos * 16 * 10 / baud
-    budget = 0.7 / rate_hz
-    for k in range(1, 65):
-        if write + read / k <= budget:
-            return k
-    return 64
-
-
 @dataclass(frozen=True)
 class BusRow:
     baud: int
@@ -294,7 +259,7 @@ class LoopbackPort:
     emulator's chain: what is left of a cycle's time is the host's own work (SDK and motionkit)."""
 
     def __init__(self, robot_path: str) -> None:
-        from motionkit.bus import wire
+        from motionkit.bus.dynamixel import wire
         from motionkit.emulator.chain import ServoChain
         from motionkit.profiles import load_robot
 
@@ -303,13 +268,36 @@ class LoopbackPort:
         self.replies: dict[bytes, bytes] = {}  # instruction -> recorded answer
         self.queue = bytearray()
         self.is_using = False
-        self.is_open = True
+        self.is_open = False
+        self.packet_timeout = 0.0
         self.tx_time_per_byte = 0.0  # ms: no line, so no wire time
+
+    def openPort(self) -> bool:
+        self.is_open = True
+        return True
+
+    def setBaudRate(self, baudrate: int) -> bool:
+        return True
+
+    def lock(self) -> None:
+        pass
 
     def clearPort(self) -> None:
         self.queue.clear()
 
-    def writePort(self, packet: list[int]) -> int:
+    def bytes_waiting(self) -> int:
+        return len(self.queue)
+
+    def wait_for_bytes(self, timeout_s: float) -> bool:
+        return bool(self.queue)  # an answer is in at once, or never
+
+    def discard_input(self) -> None:
+        self.queue.clear()
+
+    def getTimeSinceStart(self) -> float:
+        return 0.0
+
+    def writePort(self, packet: Sequence[int]) -> int:
         raw = bytes(packet)
         if raw not in self.replies:
             answers = [r.data for p in self.parser.feed(raw) for r in self.chain.handle(p, 0.0)]
@@ -322,7 +310,7 @@ class LoopbackPort:
         del self.queue[:length]
         return chunk
 
-    def setPacketTimeout(self, length: int) -> None:
+    def setPacketTimeout(self, packet_length: int) -> None:
         pass
 
     def setPacketTimeoutMillis(self, msec: float) -> None:
@@ -337,22 +325,19 @@ class LoopbackPort:
 
 def host_cycle_us(robot_path: str, cycles: int = 2000) -> float:
     """The host's own time for one write_goals + read_state, the port answering instantly."""
-    from dynamixel_sdk import PacketHandler
-
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.profiles import load_robot
 
     robot = load_robot(robot_path)
-    bus = DynamixelBus(robot, "loopback")
-    bus.port, bus.handler = LoopbackPort(robot_path), PacketHandler(2.0)
     goals = np.zeros(len(robot.joints))
+    with DynamixelBus(robot, "loopback", port_factory=lambda _name: LoopbackPort(robot_path)) as bus:
 
-    def cycle() -> None:
-        for _ in range(cycles):
-            bus.write_goals(goals)
-            bus.read_state()
+        def cycle() -> None:
+            for _ in range(cycles):
+                bus.write_goals(goals)
+                bus.read_state()
 
-    return best_of(cycle, 3) / cycles * 1e6
+        return best_of(cycle, 3) / cycles * 1e6
 
 
 # ------------------------------------------------------------------------------ the player

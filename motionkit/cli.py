@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Annotated
 import numpy as np
 import typer
 
+from motionkit.bus.dynamixel.protocol import AX_FIRMWARE, X_FIRMWARE
+
 if TYPE_CHECKING:
     from motionkit.player import PlayReport
     from motionkit.profiles import AnyMotion
@@ -35,16 +37,19 @@ app.add_typer(import_app, name="import")
 MotionArg = Annotated[Path, typer.Argument(help="A motion file (profiles/<robot>/<motion>.toml).", show_default=False)]
 
 
+EXIT_LIMIT, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 1, 2, 70, 130  # 70: EX_SOFTWARE (sysexits.h)
+
+
 @contextmanager
 def _bad_input_exits() -> Iterator[None]:
     """Errors in files and arguments: one line on stderr, exit code 2, no traceback."""
-    from motionkit.errors import MotionkitError
+    from motionkit.errors import InputError, PlotUnavailable
 
     try:
         yield
-    except (MotionkitError, ValueError, OSError) as err:
+    except (InputError, PlotUnavailable, OSError) as err:
         typer.echo(f"motionkit: {err}", err=True)
-        raise typer.Exit(2) from None
+        raise typer.Exit(EXIT_INPUT) from None
 
 
 def _load(path: Path) -> AnyMotion:
@@ -62,13 +67,24 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
+_DEBUG = False  # --debug: an internal error shows its traceback
+
+
 @app.callback()
 def _main(
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
     ] = False,
+    debug: Annotated[bool, typer.Option("--debug", help="Show the traceback of an internal error.")] = False,
 ) -> None:
-    """motionkit: joint-angle keyframes to smooth, timed, limit-proven setpoints."""
+    """motionkit: joint-angle keyframes to smooth, timed, limit-proven setpoints.
+
+    Exit codes: 0 done; 1 a limit is broken, or the servos failed (a fault, no answer); 2 a bad
+    file or option (one line says which); 70 an internal error (a bug: please report it, with the
+    traceback from --debug); 130 interrupted.
+    """
+    global _DEBUG
+    _DEBUG = debug
 
 
 @app.command()
@@ -221,7 +237,8 @@ def plot(
 ) -> None:
     """Position, velocity and acceleration per joint against time, limits shaded, keyframes marked,
     violations in red."""
-    from motionkit.plot import PlotUnavailable, plot_motion
+    from motionkit.errors import PlotUnavailable
+    from motionkit.plot import plot_motion
 
     try:
         width, height = (int(v) for v in size.lower().split("x"))
@@ -450,7 +467,7 @@ def simulate(
     import io
 
     from motionkit.bus.sim import SimBus
-    from motionkit.player import PlayError
+    from motionkit.errors import PlayError
     from motionkit.player import play as run
     from motionkit.scheduler import FakeClock
 
@@ -478,7 +495,8 @@ def simulate(
     typer.echo(f"{motion}: simulated {report.duration_s:.2f} s ({loops} loop(s)) on the servo model", err=True)
     _report_play(report)
     if plot is not None:
-        from motionkit.plot import PlotUnavailable, plot_telemetry
+        from motionkit.errors import PlotUnavailable
+        from motionkit.plot import plot_telemetry
 
         try:
             plot_telemetry(log.getvalue(), loaded.joints, plot)
@@ -497,7 +515,7 @@ def scan(
 ) -> None:
     """List serial ports; or ping every id on one and show model, firmware, return delay, errors,
     the latency timer and the highest loop rate the chain allows."""
-    from motionkit.bus import scan as scanner
+    from motionkit.bus.dynamixel import scan as scanner
 
     if port is None:
         ports = scanner.serial_ports()
@@ -532,8 +550,8 @@ def record(
     """Teach mode: torque off so the robot can be posed by hand; Enter captures a keyframe, u
     undoes, q finishes. The file is written atomically, then checked against the limits
     (exit 1, with why, when the motion breaks one; the file is kept)."""
-    from motionkit.bus.base import BusError
     from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.errors import BusError
     from motionkit.families import METHODS
     from motionkit.profiles import load_motion, load_robot
     from motionkit.profiles.report import check_document, render_violation
@@ -631,7 +649,11 @@ def emulate(
     seed: Annotated[int, typer.Option(help="Seed of the fault injection.")] = 0,
     firmware: Annotated[
         int | None,
-        typer.Option(min=1, max=255, help="Firmware version the servos report (default: 52 for X, 24 for AX)."),
+        typer.Option(
+            min=1,
+            max=255,
+            help=f"Firmware version the servos report (default: {X_FIRMWARE} for X, {AX_FIRMWARE} for AX).",
+        ),
     ] = None,
     wire_time: Annotated[bool, typer.Option(help="Let packets take their time on the line.")] = True,
 ) -> None:
@@ -639,8 +661,8 @@ def emulate(
     Type `hand ID DEG` (one per line) to pose a limp servo's joint by hand."""
     from dataclasses import replace
 
+    from motionkit.bus.dynamixel.protocol import register_for_baud
     from motionkit.emulator.chain import Faults
-    from motionkit.emulator.registers import register_for_baud
     from motionkit.emulator.server import serve
     from motionkit.profiles import load_robot
 
@@ -805,7 +827,7 @@ def bench_play(
     """The player's tick lateness (jitter) and missed deadlines: at each rate on the emulated
     chain and on SimBus, beside the clock alone (the machine's floor, measured in the same run);
     the 200 Hz targets over a minute; and the highest rate kept, beside the bus's ceiling."""
-    from motionkit.bench import BenchError
+    from motionkit.errors import BenchError
 
     rates = tuple(rate or (100.0, 200.0, 500.0))
     loaded = _load(motion)
@@ -824,7 +846,6 @@ def _bench_play(
 ) -> bool:
     """The benchmark's output; whether every target it ran was met."""
     from motionkit.bench import (
-        ceiling_s,
         clock_alone,
         emulated_row,
         flat_out_cycle_s,
@@ -837,6 +858,7 @@ def _bench_play(
         sustained_rate,
         target_met,
     )
+    from motionkit.bus.dynamixel.protocol import ceiling_s
 
     met = True
 
@@ -873,10 +895,22 @@ def _bad_input(message: str) -> None:
 
 def main() -> None:
     """Console entry point."""
-    from motionkit.errors import MotionkitError
+    from motionkit.errors import InputError, MotionkitError, PlotUnavailable
 
     try:
         app()
-    except MotionkitError as err:  # anything the commands did not phrase themselves
+    except (InputError, PlotUnavailable) as err:  # anything the commands did not phrase themselves
         typer.echo(f"motionkit: {err}", err=True)
-        sys.exit(2)
+        sys.exit(EXIT_INPUT)
+    except MotionkitError as err:
+        typer.echo(f"motionkit: {err}", err=True)
+        sys.exit(EXIT_LIMIT)
+    except KeyboardInterrupt:
+        sys.exit(EXIT_INTERRUPTED)
+    except Exception as err:  # a bug: say so in one line, not as the user's mistake
+        if _DEBUG:
+            raise
+        typer.echo(
+            f"motionkit: internal error: {type(err).__name__}: {err} (run with --debug for the traceback)", err=True
+        )
+        sys.exit(EXIT_INTERNAL)

@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from motionkit.errors import InputError
+
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
@@ -64,14 +66,14 @@ class PiecewisePolynomial:
         breaks = np.array(self.breakpoints_s, dtype=np.float64)
         coeffs = np.array(self.coeffs, dtype=np.float64)
         if breaks.ndim != 1 or breaks.size < 2:
-            raise ValueError(f"breakpoints_s must be 1-D with at least 2 entries, got shape {breaks.shape}")
+            raise InputError(f"breakpoints_s must be 1-D with at least 2 entries, got shape {breaks.shape}")
         if coeffs.ndim != 3 or coeffs.shape[1] != breaks.size - 1 or coeffs.shape[0] < 1:
-            raise ValueError(f"coeffs must have shape (order+1, {breaks.size - 1}, joints), got {coeffs.shape}")
+            raise InputError(f"coeffs must have shape (order+1, {breaks.size - 1}, joints), got {coeffs.shape}")
         if not (np.all(np.isfinite(breaks)) and np.all(np.isfinite(coeffs))):
-            raise ValueError("breakpoints_s and coeffs must be finite")
+            raise InputError("breakpoints_s and coeffs must be finite")
         if np.any(np.diff(breaks) <= 0):
             bad = int(np.flatnonzero(np.diff(breaks) <= 0)[0])
-            raise ValueError(
+            raise InputError(
                 f"breakpoints_s must be strictly increasing: breakpoint {bad + 1} "
                 f"({float(breaks[bad + 1]):g}) is not after breakpoint {bad} ({float(breaks[bad]):g})"
             )
@@ -149,7 +151,7 @@ class PiecewisePolynomial:
         """
         orders = [int(d) for d in derivatives]
         if any(d < 0 for d in orders):
-            raise ValueError(f"derivative orders must be >= 0, got {orders}")
+            raise InputError(f"derivative orders must be >= 0, got {orders}")
         segment, u = self._locate(np.atleast_1d(np.asarray(t_s, dtype=np.float64)).ravel())
         size = self.order + 1
         powers = np.empty((size, u.size))  # U: row k holds u**k
@@ -178,7 +180,7 @@ class PiecewisePolynomial:
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         """Segment index and local time for each time; wraps periodic curves."""
         if not np.all(np.isfinite(t)):
-            raise ValueError("t_s must be finite")
+            raise InputError("t_s must be finite")
         breaks = self.breakpoints_s
         if self.periodic:
             t = breaks[0] + np.mod(t - breaks[0], self.duration_s)
@@ -187,7 +189,7 @@ class PiecewisePolynomial:
             outside = (t < breaks[0] - slack) | (t > breaks[-1] + slack)
             if np.any(outside):
                 bad = float(t[np.flatnonzero(outside)[0]])
-                raise ValueError(f"t_s={bad:g} is outside the curve's span [{self.start_s:g}, {self.end_s:g}] s")
+                raise InputError(f"t_s={bad:g} is outside the curve's span [{self.start_s:g}, {self.end_s:g}] s")
         segment = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, self.segments - 1)
         return segment, t - breaks[segment]
 
@@ -195,7 +197,7 @@ class PiecewisePolynomial:
     def derivative(self, order: int = 1) -> PiecewisePolynomial:
         """The ``order``-th derivative as a new curve (same breakpoints)."""
         if order < 0:
-            raise ValueError(f"order must be >= 0, got {order}")
+            raise InputError(f"order must be >= 0, got {order}")
         coeffs = self.coeffs
         for _ in range(order):
             if coeffs.shape[0] == 1:
@@ -213,28 +215,16 @@ class PiecewisePolynomial:
         """
         factor = float(factor)
         if not (math.isfinite(factor) and factor > 0):
-            raise ValueError(f"time scale factor must be finite and > 0, got {factor!r}")
+            raise InputError(f"time scale factor must be finite and > 0, got {factor!r}")
         scale = factor ** -np.arange(self.order + 1, dtype=np.float64)
         return PiecewisePolynomial(self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic)
-
-    def by_arc_length(
-        self, speed_rad_s: float, knots_per_segment: int = 16, tolerance: float = 1e-3
-    ) -> PiecewisePolynomial:
-        """The same joint-space path at constant joint-space speed ``speed_rad_s``.
-
-        See :func:`motionkit.retime.reparameterise_by_arc_length`.
-        """
-        # imported here: retiming is built on curves, not the other way round
-        from motionkit.retime import reparameterise_by_arc_length
-
-        return reparameterise_by_arc_length(self, speed_rad_s, knots_per_segment, tolerance)
 
     def unrolled(self, loops: int) -> PiecewisePolynomial:
         """``loops`` periods of a periodic curve as one open curve."""
         if not self.periodic:
-            raise ValueError("only a periodic curve can be unrolled")
+            raise InputError("only a periodic curve can be unrolled")
         if loops < 1:
-            raise ValueError(f"loops must be >= 1, got {loops}")
+            raise InputError(f"loops must be >= 1, got {loops}")
         inner = self.breakpoints_s[:-1] - self.start_s
         laps = np.arange(loops)[:, None] * self.duration_s
         breaks = np.concatenate([(inner + laps).ravel(), [loops * self.duration_s]]) + self.start_s
@@ -247,9 +237,9 @@ def join(curves: Sequence[PiecewisePolynomial]) -> PiecewisePolynomial:
     The first keeps its start time; orders are padded to the highest. The joints must match.
     """
     if not curves:
-        raise ValueError("nothing to join")
+        raise InputError("nothing to join")
     if len({c.joints for c in curves}) != 1:
-        raise ValueError(f"curves to join have different joint counts: {[c.joints for c in curves]}")
+        raise InputError(f"curves to join have different joint counts: {[c.joints for c in curves]}")
     size = max(c.order for c in curves) + 1
     breaks, blocks = [np.array([curves[0].start_s])], []
     for curve in curves:

@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 
 from motionkit.continuity import continuity_report
 from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.errors import InputError
 
 QUANTITIES = ("position", "velocity", "acceleration", "jerk")
 # Rounding allowance when comparing an extreme with its limit.
@@ -28,7 +29,7 @@ _LIMIT_SLACK = 1e-12
 def _as_joint_array(values: ArrayLike, name: str, joints: int | None) -> FloatArray:
     array = np.atleast_1d(np.asarray(values, dtype=np.float64))
     if array.ndim != 1 or (joints is not None and array.size != joints):
-        raise ValueError(f"{name} must have one value per joint ({joints}), got shape {array.shape}")
+        raise InputError(f"{name} must have one value per joint ({joints}), got shape {array.shape}")
     return array
 
 
@@ -59,18 +60,18 @@ class JointLimits:
             arrays["max_jerk_rad_s3"] = _as_joint_array(self.max_jerk_rad_s3, "max_jerk_rad_s3", joints)
         names = tuple(self.names) if self.names is not None else tuple(f"joint {j}" for j in range(joints))
         if len(names) != joints:
-            raise ValueError(f"names has {len(names)} entries for {joints} joints")
+            raise InputError(f"names has {len(names)} entries for {joints} joints")
         for key, array in arrays.items():
             for j, value in enumerate(array):
                 if not math.isfinite(value):
-                    raise ValueError(f"{key} of {names[j]} is {float(value)!r}; limits must be finite")
+                    raise InputError(f"{key} of {names[j]} is {float(value)!r}; limits must be finite")
                 if key.startswith("max_") and key != "max_rad" and value <= 0:
-                    raise ValueError(f"{key} of {names[j]} is {value:g}; it must be > 0")
+                    raise InputError(f"{key} of {names[j]} is {value:g}; it must be > 0")
             array.setflags(write=False)
             object.__setattr__(self, key, array)
         for j in range(joints):
             if not arrays["min_rad"][j] < arrays["max_rad"][j]:
-                raise ValueError(
+                raise InputError(
                     f"min_rad of {names[j]} ({arrays['min_rad'][j]:g}) is not below max_rad ({arrays['max_rad'][j]:g})"
                 )
         object.__setattr__(self, "names", names)
@@ -234,7 +235,7 @@ def position_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray, 
 def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport:
     """Exact extremes of ``curve`` against ``limits``; see :class:`LimitReport`."""
     if limits.joints != curve.joints:
-        raise ValueError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
+        raise InputError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
     names = limits.names or ()
     min_pos, min_t, max_pos, max_t = position_range(curve)
 

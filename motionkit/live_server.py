@@ -26,12 +26,11 @@ import numpy as np
 from motionkit.bus.base import ServoBus
 from motionkit.curve import FloatArray
 from motionkit.eases import eased
-from motionkit.errors import LimitError, MotionkitError
+from motionkit.errors import LimitError, MotionkitError, PlayError
 from motionkit.live import MoveReport
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.player import (
     Loop,
-    PlayError,
     Session,
     StopRequest,
     Telemetry,
@@ -61,8 +60,8 @@ def _opened(robot: Robot, port: str | None, options: dict[str, Any]) -> Iterator
         with SimBus(robot, clock=time.monotonic) as sim:
             yield sim, "the servo model (real time)", options["read_every"] or 1, []
         return
-    from motionkit.bench import read_every_for
     from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.bus.dynamixel.protocol import read_every_for
     from motionkit.emulator import Emulator
 
     with contextlib.ExitStack() as stack:

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchronization, Trajectory
 
 from motionkit.curve import FloatArray, PiecewisePolynomial, join
-from motionkit.errors import LimitError
+from motionkit.errors import InputError, LimitError
 from motionkit.limits import JointLimits
 
 # A robot.toml without jerk limits still gets jerk-limited moves (so acceleration is continuous,
@@ -54,10 +54,10 @@ class JointState:
     def __post_init__(self) -> None:
         rows = [np.array(np.atleast_1d(getattr(self, f)), dtype=np.float64) for f in _FIELDS]
         if len({r.shape for r in rows}) != 1 or rows[0].ndim != 1:
-            raise ValueError(f"a JointState needs three arrays of one shape (joints,), got {[r.shape for r in rows]}")
+            raise InputError(f"a JointState needs three arrays of one shape (joints,), got {[r.shape for r in rows]}")
         for name, row in zip(_FIELDS, rows, strict=True):
             if not np.all(np.isfinite(row)):
-                raise ValueError(f"{name} must be finite, got {row.tolist()}")
+                raise InputError(f"{name} must be finite, got {row.tolist()}")
             row.setflags(write=False)
             object.__setattr__(self, name, row)
 
@@ -202,7 +202,7 @@ class MoveGenerator:
 
     def __init__(self, limits: JointLimits, jerk_time_s: float = DEFAULT_JERK_TIME_S) -> None:
         if not (math.isfinite(jerk_time_s) and jerk_time_s > 0):
-            raise ValueError(f"jerk_time_s must be finite and > 0, got {jerk_time_s!r}")
+            raise InputError(f"jerk_time_s must be finite and > 0, got {jerk_time_s!r}")
         self.limits = limits
         joints = limits.joints
         jerk = limits.max_jerk_rad_s3
@@ -295,7 +295,7 @@ class MoveGenerator:
     # --------------------------------------------------------------------------- private
     def _load(self, start: JointState) -> None:
         if start.joints != self.limits.joints:
-            raise ValueError(f"the state has {start.joints} joints, the limits {self.limits.joints}")
+            raise InputError(f"the state has {start.joints} joints, the limits {self.limits.joints}")
         self.ruckig_input.current_position = start.positions_rad.tolist()
         self.ruckig_input.current_velocity = start.velocities_rad_s.tolist()
         self.ruckig_input.current_acceleration = start.accelerations_rad_s2.tolist()
@@ -337,7 +337,7 @@ class MoveGenerator:
     def _check_target(self, target: JointState) -> None:
         limits = self.limits
         if target.joints != limits.joints:
-            raise ValueError(f"the target has {target.joints} joints, the limits {limits.joints}")
+            raise InputError(f"the target has {target.joints} joints, the limits {limits.joints}")
         p = target.positions_rad
         bad = np.flatnonzero((p < limits.min_rad) | (p > limits.max_rad))
         if bad.size:

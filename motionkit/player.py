@@ -20,17 +20,9 @@ from typing import IO
 
 import numpy as np
 
-from motionkit.bus.base import (
-    TORQUE_OFF_ERRORS,
-    BusError,
-    BusState,
-    PipelinedBus,
-    ServoBus,
-    ServoError,
-    describe_hardware_error,
-)
+from motionkit.bus.base import TORQUE_OFF_ERRORS, BusState, PipelinedBus, ServoBus, describe_hardware_error
 from motionkit.curve import FloatArray, PiecewisePolynomial
-from motionkit.errors import LimitError, MotionkitError
+from motionkit.errors import BusError, LimitError, MotionkitError, PlayError, ServoError
 from motionkit.limits import JointLimits, check_limits
 from motionkit.moves import JointState, MoveGenerator, at_rest
 from motionkit.profiles.motion import Playable
@@ -48,10 +40,6 @@ _GUARD_SLACK = 1e-6  # relative: finite differences of a proven curve stay insid
 # there. Shorter pauses are the staircase every player at 100 Hz sends anyway, and a loop that
 # cannot keep its rate (asked more than the bus carries) is slow, not stalled.
 _GAP_MIN_S = 0.010
-
-
-class PlayError(MotionkitError):
-    """Playback could not start (nothing moved)."""
 
 
 @dataclass

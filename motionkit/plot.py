@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from motionkit.curve import FloatArray
+from motionkit.errors import PlotUnavailable
 from motionkit.limits import check_limits
 from motionkit.profiles import AnyMotion, Motion
 
@@ -22,10 +23,6 @@ _ROWS = (
     ("velocity", "deg/s", 1),
     ("acceleration", "deg/s²", 2),
 )
-
-
-class PlotUnavailable(RuntimeError):
-    """matplotlib is not installed."""
 
 
 def _pyplot() -> Any:

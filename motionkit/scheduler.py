@@ -17,6 +17,8 @@ from typing import Protocol
 
 import numpy as np
 
+from motionkit.errors import InputError
+
 _SPIN_S = 0.001  # the last stretch before a deadline is spun, not slept
 
 
@@ -116,7 +118,7 @@ class Schedule:
 
     def __init__(self, clock: Clock, rate_hz: float) -> None:
         if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
+            raise InputError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
         self.clock, self.rate_hz = clock, rate_hz
         self.t0 = clock.now()
         self.k = 0

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 
+from motionkit.errors import InputError
+
 
 @dataclass(frozen=True)
 class ServoModel:
@@ -175,11 +177,11 @@ def catalogue() -> dict[str, ServoModel]:
 
 
 def lookup(name: str) -> ServoModel:
-    """The model called ``name`` (any case, ``-`` or ``_``); KeyError with the nearest names."""
+    """The model called ``name`` (any case, ``-`` or ``_``); InputError with the nearest names."""
     models = catalogue()
     key = canonical(name)
     if key in models:
         return models[key]
     close = difflib.get_close_matches(key, models, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else ""
-    raise KeyError(f"unknown servo model {name!r}{hint}")
+    raise InputError(f"unknown servo model {name!r}{hint}")

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.errors import InputError
 
 CHUNK = 512
 
@@ -45,15 +46,15 @@ class Samples:
 def _count(curve: PiecewisePolynomial, rate_hz: float, loops: int | None) -> int | None:
     """Number of setpoints, end included: ``floor(duration * rate) + 1`` (None = forever)."""
     if not (math.isfinite(rate_hz) and rate_hz > 0):
-        raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
+        raise InputError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
     if loops is None:
         if not curve.periodic:
-            raise ValueError("loops=None (forever) needs a periodic curve")
+            raise InputError("loops=None (forever) needs a periodic curve")
         return None
     if loops < 1:
-        raise ValueError(f"loops must be >= 1, got {loops}")
+        raise InputError(f"loops must be >= 1, got {loops}")
     if loops > 1 and not curve.periodic:
-        raise ValueError(f"loops={loops} needs a periodic curve; this one is open")
+        raise InputError(f"loops={loops} needs a periodic curve; this one is open")
     # the small slack keeps an end that is a whole number of periods from rounding away
     return math.floor(curve.duration_s * loops * rate_hz * (1 + 1e-12)) + 1
 

@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 
 import motionkit as mk
-from motionkit.bus.base import BusError, CommError, ServoBus, describe_hardware_error
+from motionkit.bus.base import ServoBus, describe_hardware_error
 from motionkit.bus.dynamixel import DynamixelBus
 from motionkit.bus.physics import MOTORS, PWM_FULL, ServoPhysics
 from motionkit.bus.sim import SimBus
 from motionkit.emulator import Emulator
+from motionkit.errors import BusError, CommError
 
 ROOT = Path(__file__).resolve().parent.parent
 HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"

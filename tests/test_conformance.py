@@ -35,7 +35,7 @@ from dynamixel_sdk import (
     PortHandler,
 )
 
-from motionkit.bus import wire
+from motionkit.bus.dynamixel import protocol, wire
 from motionkit.emulator import Emulator
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -342,11 +342,11 @@ def test_a_client_that_flushes_before_every_instruction_loses_no_answer(tmp_path
             line.reset_input_buffer()
             line.reset_output_buffer()
             goal = (2048 + i).to_bytes(4, "little")
-            line.write(wire.packet2(1, wire.WRITE, GOAL.to_bytes(2, "little") + goal))
+            line.write(wire.packet2(1, protocol.WRITE, GOAL.to_bytes(2, "little") + goal))
             answers.append(line.read(11))
             line.reset_input_buffer()
             line.reset_output_buffer()
-            line.write(wire.packet2(1, wire.READ, GOAL.to_bytes(2, "little") + (4).to_bytes(2, "little")))
+            line.write(wire.packet2(1, protocol.READ, GOAL.to_bytes(2, "little") + (4).to_bytes(2, "little")))
             answers.append(line.read(15))
         line.close()
     parser = wire.Parser2(status=True)

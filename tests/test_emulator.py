@@ -18,7 +18,8 @@ from dynamixel_sdk import (
     PortHandler,
 )
 
-from motionkit.emulator import Emulator, EmulatorError
+from motionkit.emulator import Emulator
+from motionkit.errors import EmulatorError
 
 ROOT = Path(__file__).resolve().parent.parent
 HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
@@ -170,19 +171,19 @@ def test_the_bus_watchdog_stops_a_servo_that_hears_nothing(x_chain: tuple[PortHa
 
 
 def _chain_packet(chain: object, instruction: int, servo_id: int, params: bytes) -> list[object]:
-    from motionkit.bus import wire
+    from motionkit.bus.dynamixel import wire
 
     (packet,) = wire.Parser2().feed(wire.packet2(servo_id, instruction, params))
     return chain.handle(packet, chain.physics.t_s + 0.001)  # type: ignore[attr-defined, no-any-return]
 
 
 def test_pwm_mode_drives_the_motor_by_goal_pwm_and_torque_on_in_position_mode_comes_back_within_a_turn() -> None:
-    from motionkit.bus import wire
+    from motionkit.bus.dynamixel import protocol
     from motionkit.emulator.chain import ServoChain
     from motionkit.profiles import load_robot
 
     chain = ServoChain(load_robot(HEXAPOD))
-    write = wire.WRITE
+    write = protocol.WRITE
     _chain_packet(chain, write, 5, (11).to_bytes(2, "little") + bytes([16]))  # Operating Mode: PWM
     _chain_packet(chain, write, 5, (TORQUE).to_bytes(2, "little") + b"\x01")
     _chain_packet(chain, write, 5, (100).to_bytes(2, "little") + (400).to_bytes(2, "little", signed=True))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -87,3 +89,41 @@ def test_lagrange_refuses_loops_and_long_keyframe_lists() -> None:
     times = np.arange(13.0)
     with pytest.raises(ValueError, match="lagrange takes at most 12 keyframes \\(got 13\\)"):
         mk.interpolate(times, np.zeros((13, 1)), "lagrange")
+
+
+def test_an_internal_error_is_one_line_with_its_own_exit_code_and_debug_shows_the_traceback(tmp_path: Path) -> None:
+    """A bug (here a RuntimeError planted in the methods listing) is not the user's mistake: one
+    line that says so and exit 70, not 2; with --debug its traceback."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "planted.py"
+    script.write_text(
+        "import sys\n"
+        "import motionkit.families as families\n"
+        "def planted(name):\n"
+        "    raise RuntimeError('planted')\n"
+        "families.method_options = planted\n"
+        "sys.argv = ['motionkit', *sys.argv[1:], 'methods']\n"
+        "from motionkit.cli import main\n"
+        "main()\n"
+    )
+    plain = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert plain.returncode == 70
+    assert plain.stderr.strip().splitlines() == [
+        "motionkit: internal error: RuntimeError: planted (run with --debug for the traceback)"
+    ]
+    debug = subprocess.run([sys.executable, str(script), "--debug"], capture_output=True, text=True, timeout=60)
+    assert (debug.returncode == 1 and "Traceback" in debug.stderr) or "RuntimeError" in debug.stderr
+
+
+def test_every_error_derives_from_the_one_root_and_input_errors_are_value_errors() -> None:
+    import motionkit.errors as errors
+
+    for name in errors.__all__:
+        kind = getattr(errors, name)
+        assert issubclass(kind, errors.MotionkitError), name
+    for kind in (errors.KeyframeError, errors.ProfileError):
+        assert issubclass(kind, errors.InputError) and issubclass(kind, ValueError)
+    for kind in (errors.LimitError, errors.BusError, errors.PlayError):
+        assert not issubclass(kind, errors.InputError)

@@ -157,7 +157,7 @@ def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
 def test_a_servo_fault_ends_in_the_smooth_stop_and_is_raised_from_the_next_wait(tmp_path: Path) -> None:
     """An overload on servo 1 (pan) 1 s into the session: the loop stops the chain smoothly, and
     the script hears of it as the ServoError it is, from wait() and from any later call."""
-    from motionkit.bus.base import ServoError
+    from motionkit.errors import ServoError
 
     trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
     robot = mk.load_robot(PAN_TILT)

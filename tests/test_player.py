@@ -18,7 +18,8 @@ import pytest
 
 import motionkit as mk
 from motionkit.bus.sim import SimBus
-from motionkit.player import PlayError, StopRequest, play
+from motionkit.errors import PlayError
+from motionkit.player import StopRequest, play
 from motionkit.scheduler import FakeClock, Schedule
 from tests.judge import goal_writes, judge
 

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 
 import motionkit as mk
+from motionkit.arclength import by_arc_length
 from tests.strategies import Case, cases
 
 
@@ -91,7 +92,7 @@ def test_by_arc_length_keeps_the_path_at_constant_speed(case: Case) -> None:
     curve = mk.interpolate(case.times_s, case.poses_rad, "natural", **case.kwargs)
     speed = 0.7
     try:
-        arc = curve.by_arc_length(speed)
+        arc = by_arc_length(curve, speed)
     except mk.KeyframeError as err:
         assert "turns back" in str(err) or "turns sharply" in str(err)
         return
@@ -108,7 +109,7 @@ def test_by_arc_length_keeps_the_path_at_constant_speed(case: Case) -> None:
 def test_by_arc_length_refuses_a_path_that_turns_back() -> None:
     curve = mk.interpolate([0.0, 1.0, 2.0], [[0.0], [1.0], [0.0]], "clamped")
     with pytest.raises(mk.KeyframeError, match=r"the path stops and turns back near t=1 s"):
-        curve.by_arc_length(0.5)
+        by_arc_length(curve, 0.5)
 
 
 def test_by_arc_length_of_a_pan_tilt_scan() -> None:
@@ -116,6 +117,6 @@ def test_by_arc_length_of_a_pan_tilt_scan() -> None:
     times = np.linspace(0.0, 4.0, 9)[:-1]
     poses = np.stack([0.6 * np.sin(np.pi * times / 2), 0.3 * np.sin(np.pi * times)], axis=1)
     curve = mk.interpolate(times, poses, "natural", periodic=True, period_s=4.0)
-    arc = curve.by_arc_length(0.5, knots_per_segment=32)
+    arc = by_arc_length(curve, 0.5, knots_per_segment=32)
     speeds = np.linalg.norm(arc(np.linspace(arc.start_s, arc.end_s, 5000), 1), axis=1)
     assert np.abs(speeds - 0.5).max() < 0.5 * 1e-3

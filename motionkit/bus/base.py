@@ -15,34 +15,6 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 from motionkit.curve import FloatArray
-from motionkit.errors import MotionkitError
-
-
-class BusError(MotionkitError):
-    """Anything a bus could not do."""
-
-
-class CommError(BusError):
-    """No answer, or a garbled one, after the bus's retries."""
-
-    def __init__(self, message: str, servo_id: int | None = None, instruction: str = "", attempts: int = 0) -> None:
-        super().__init__(message)
-        self.servo_id, self.instruction, self.attempts = servo_id, instruction, attempts
-
-    def __reduce__(self) -> tuple[type, tuple[str, int | None, str, int]]:  # whole across a process's pipe
-        return type(self), (str(self), self.servo_id, self.instruction, self.attempts)
-
-
-class ServoError(BusError):
-    """A servo answered with an error: its hardware error status, or a refused instruction."""
-
-    def __init__(self, message: str, servo_id: int, bits: int = 0) -> None:
-        super().__init__(message)
-        self.servo_id, self.bits = servo_id, bits  # servo_id -1: not known where it was found
-
-    def __reduce__(self) -> tuple[type, tuple[str, int, int]]:  # whole across a process's pipe
-        return type(self), (str(self), self.servo_id, self.bits)
-
 
 # Hardware Error Status (address 70 on the X series), bit by bit: what it means and what to do.
 # ROBOTIS e-manual, X series "Hardware Error Status"; a reboot (or power cycle) clears them.

@@ -19,12 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from motionkit.bus.dynamixel.protocol import (
+    EXTENDED_MODE,
+    POSITION_MODE,
+    PWM_FULL,
+    PWM_MODE,
+    RPM,
+    VELOCITY_MODE,
+)
+from motionkit.bus.dynamixel.protocol import X_VELOCITY_UNIT_RAD_S as VELOCITY_UNIT
 from motionkit.curve import FloatArray
-
-RPM = 2 * math.pi / 60
-PWM_FULL = 885.0  # PWM Limit at 100 % (e-manual, X series: 0.113 % per unit)
-VELOCITY_UNIT = 0.229 * RPM  # rad/s per unit of Goal and Present Velocity (e-manual, X series)
-VELOCITY_MODE, POSITION_MODE, EXTENDED_MODE, PWM_MODE = 1, 3, 4, 16  # Operating Mode values (X series)
 
 
 @dataclass(frozen=True)

@@ -12,12 +12,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from motionkit.bus.base import BusError, BusState, ServoInfo
+from motionkit.bus.base import BusState, ServoInfo
+from motionkit.bus.dynamixel.protocol import X_FIRMWARE
 from motionkit.bus.physics import ServoPhysics
 from motionkit.curve import FloatArray
+from motionkit.errors import BusError
 from motionkit.profiles.robot import Robot
-
-FIRMWARE = 52  # what the simulated servos report
 
 
 class SimBus:
@@ -33,14 +33,9 @@ class SimBus:
     ) -> None:
         self.robot = robot
         joints = robot.joints
-        if start_rad is None:
-            start = np.array([0.0 if j.min_rad <= 0.0 <= j.max_rad else 0.5 * (j.min_rad + j.max_rad) for j in joints])
-        else:
-            start = np.asarray(start_rad, dtype=np.float64)
-        servo = np.array([float(j.servo_rad(q)) for j, q in zip(joints, start, strict=True)])
-        self.physics = ServoPhysics(
-            [j.model.name for j in joints], np.array([j.model.rad_per_tick for j in joints]), servo
-        )
+        start = robot.neutral_rad if start_rad is None else np.asarray(start_rad, dtype=np.float64)
+        servo = robot.codec.servo_rad(start)
+        self.physics = ServoPhysics([j.model.name for j in joints], robot.codec.rad_per_tick, servo)
         self.clock = clock
         self.epoch = clock() if clock is not None else 0.0  # simulated time starts at 0
         self.errors = np.zeros(len(joints), dtype=np.int64)
@@ -57,7 +52,7 @@ class SimBus:
 
     def ping(self) -> tuple[ServoInfo, ...]:
         self._ready()
-        return tuple(ServoInfo(j.id, j.model.name, j.model.model_number or 0, FIRMWARE) for j in self.robot.joints)
+        return tuple(ServoInfo(j.id, j.model.name, j.model.model_number or 0, X_FIRMWARE) for j in self.robot.joints)
 
     def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
         self._ready()
@@ -74,20 +69,18 @@ class SimBus:
         for joint, goal in zip(self.robot.joints, goals, strict=True):
             if not joint.min_rad - 1e-9 <= goal <= joint.max_rad + 1e-9:
                 raise BusError(f"joint {joint.name}: goal {np.degrees(goal):.2f} deg is outside its limits; not sent")
-        ticks = np.array([int(j.to_ticks(q)) for j, q in zip(self.robot.joints, goals, strict=True)])
-        zero = np.array([j.model.zero_tick for j in self.robot.joints])
         # quantised, as on the wire; a servo in shutdown (hardware error) ignores its goal
-        goal = (ticks - zero) * self.physics.rad_per_tick
+        codec = self.robot.codec
+        goal = codec.servo_rad_of_ticks(codec.ticks(goals))
         self.physics.goal = np.where(self.errors != 0, self.physics.goal, goal)
         self.goals_sent += 1
 
     def read_state(self) -> BusState:
         self._ready()
         physics = self.physics
-        ticks = np.rint(physics.position / physics.rad_per_tick)  # the encoder's resolution
-        servo = ticks * physics.rad_per_tick
-        positions = np.array([float(j.joint_rad(s)) for j, s in zip(self.robot.joints, servo, strict=True)])
-        velocities = np.array([j.direction * v for j, v in zip(self.robot.joints, physics.velocity, strict=True)])
+        codec = self.robot.codec
+        positions = codec.from_ticks(np.rint(codec.servo_ticks(physics.position)))  # the encoder's resolution
+        velocities = codec.direction * physics.velocity
         return BusState(physics.t_s, positions, velocities, tuple(int(e) for e in self.errors))
 
     # ------------------------------------------------------------------- simulation side

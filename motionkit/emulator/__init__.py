@@ -14,11 +14,7 @@ import time
 from pathlib import Path
 from types import TracebackType
 
-from motionkit.errors import MotionkitError
-
-
-class EmulatorError(MotionkitError):
-    """The emulator did not start."""
+from motionkit.errors import EmulatorError
 
 
 class Emulator:

@@ -7,7 +7,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from motionkit.bus.dynamixel.protocol import (
+    ACCESS_ERROR,
+    DATA_RANGE_ERROR,
+    X_FIRMWARE,
+    baud_of_register,
+)
 from motionkit.bus.physics import motor_for
+from motionkit.errors import InputError
 from motionkit.servo_models import ServoModel
 
 # X series initial values (e-manual, XL430-W250 control table); per-model gains come from
@@ -90,47 +97,7 @@ AX_READ_ONLY = (
     "Registered",
     "Moving",
 )
-FIRMWARE = 52  # a current X series firmware; `motionkit emulate --firmware` sets another
-# The AX-12A's e-manual gives no firmware version; the emulator reports this one, which no
-# X series firmware has, so a client can tell the series apart by it as by the model number.
-AX_FIRMWARE = 24
 MEMORY = 1024
-
-ACCESS_ERROR = 7  # Protocol 2.0 error numbers (e-manual, "Status Packet")
-DATA_LIMIT_ERROR = 6
-DATA_RANGE_ERROR = 4
-DATA_LENGTH_ERROR = 5
-RESULT_FAIL = 1
-ALERT = 0x80
-# Protocol 1.0 error bits (e-manual, AX-12A "Alarm LED / Shutdown")
-P1_ANGLE_LIMIT_BIT, P1_RANGE_BIT = 0x02, 0x08
-
-# Baud Rate register -> bits per second. X series (e-manual, XL430-W250 "Baud Rate(8)");
-# the AX series' register is a divisor: 2,000,000 / (value + 1) (e-manual, AX-12A "Baud Rate").
-X_BAUD_RATES = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000, 7: 4_500_000}
-UART_TOLERANCE = 0.03  # a rate within 3 % of the servo's is heard (e-manual: "less than 3 % ... will not affect")
-
-
-def register_for_baud(protocol: int, baud: int) -> int:
-    """The Baud Rate register value that makes a servo of this protocol run at ``baud``;
-    ValueError naming the rates it can run at if none is within the UART's tolerance."""
-    if protocol == 2:
-        for value, rate in X_BAUD_RATES.items():
-            if abs(rate - baud) <= UART_TOLERANCE * baud:
-                return value
-        rates = ", ".join(str(r) for r in X_BAUD_RATES.values())
-        raise ValueError(f"an X series servo cannot run at {baud} baud; its rates are {rates}")
-    value = round(2_000_000 / baud) - 1 if baud > 0 else -1
-    if not 0 <= value <= 254 or abs(2_000_000 / (value + 1) - baud) > UART_TOLERANCE * baud:
-        raise ValueError(f"an AX series servo cannot run at {baud} baud (2,000,000 / n for n in 1..255)")
-    return value
-
-
-def baud_of_register(protocol: int, value: int) -> int:
-    """Bits per second that a Baud Rate register value stands for (0 for an unknown X value)."""
-    if protocol == 2:
-        return X_BAUD_RATES.get(value, 0)
-    return round(2_000_000 / (value + 1))
 
 
 # Each field's own range (Data Range Error when a write leaves it): (low, high), signed where
@@ -190,13 +157,13 @@ class Registers:
 
     model: ServoModel
     servo_id: int
-    firmware: int = FIRMWARE
+    firmware: int = X_FIRMWARE
     memory: bytearray = field(default_factory=lambda: bytearray(MEMORY))
 
     def __post_init__(self) -> None:
         table = self.model.control_table
         if not table:
-            raise ValueError(f"no control table for {self.model.name}")
+            raise InputError(f"no control table for {self.model.name}")
         x = self.model.protocol == 2
         self.protocol = self.model.protocol
         self.eeprom_end = X_EEPROM_END if x else AX_EEPROM_END

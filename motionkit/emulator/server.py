@@ -46,9 +46,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-from motionkit.bus import wire
-from motionkit.emulator.chain import Faults, ServoChain, decode, wire_time_s
-from motionkit.emulator.registers import UART_TOLERANCE
+from motionkit.bus.dynamixel import wire
+from motionkit.bus.dynamixel.protocol import heard, wire_time_s
+from motionkit.emulator.chain import Faults, ServoChain, decode
 from motionkit.profiles.robot import Robot
 
 _WAKE_EARLY_S = 150e-6  # a sleep for a reply ends this early; the rest is spun
@@ -236,10 +236,10 @@ def serve(
                     _command(chain, replies, line.decode("utf-8", "replace"), announce, now)
             if master in ready:
                 rate = host_baud(slave)
-                heard = any(abs(r.baud - rate) <= UART_TOLERANCE * rate for r in chain.registers)
+                audible = any(heard(r.baud, rate) for r in chain.registers)
                 for chunk in _read_all(master):
                     last_byte = last_traffic = now
-                    if not heard:  # at another rate the servos hear noise: nothing to carry out
+                    if not audible:  # at another rate the servos hear noise: nothing to carry out
                         line_free = max(now, line_free) + wire_time_s(len(chunk), rate if wire_time else 0)
                         continue
                     for packet in parser.feed(chunk):

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motionkit.curve import FloatArray
+from motionkit.errors import InputError
 from motionkit.limits import JointLimits
 from motionkit.profiles.schema import Section, read_toml, suggest
 from motionkit.servo_models import ServoModel, lookup
@@ -47,32 +50,104 @@ class Joint:
     direction: int  # +1: joint and servo turn the same way; -1: opposite
     offset_deg: float = 0.0  # offset_rad as the file gave it, for exact degree conversions
 
+    @cached_property
+    def codec(self) -> JointCodec:
+        """This joint's angles as its servo's ticks (a :class:`JointCodec` of scalars, so any
+        shape of angles or ticks converts element by element)."""
+        return JointCodec.of([self], scalar=True)
+
     def servo_rad(self, joint_rad: ArrayLike) -> FloatArray:
         """Servo angle from its centre for a joint angle."""
-        return self.offset_rad + self.direction * np.asarray(joint_rad, dtype=np.float64)
+        return self.codec.servo_rad(joint_rad)
 
     def joint_rad(self, servo_rad: ArrayLike) -> FloatArray:
         """Joint angle for a servo angle from its centre (inverse of :meth:`servo_rad`)."""
-        return self.direction * (np.asarray(servo_rad, dtype=np.float64) - self.offset_rad)
+        return self.codec.joint_rad(servo_rad)
 
     def to_ticks(self, joint_rad: ArrayLike) -> NDArray[np.int64]:
         """Goal ticks for joint angles, rounded to the nearest tick."""
-        ticks = self.model.zero_tick + self.servo_rad(joint_rad) / self.model.rad_per_tick
-        return np.rint(ticks).astype(np.int64)
+        return self.codec.ticks(joint_rad)
 
     def from_ticks(self, ticks: ArrayLike) -> FloatArray:
         """Joint angles for ticks."""
-        servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.rad_per_tick
-        return self.joint_rad(servo)
+        return self.codec.from_ticks(ticks)
+
+    def ticks_from_degrees(self, joint_deg: ArrayLike) -> NDArray[np.int64]:
+        """Ticks for joint angles in degrees (the inverse of :meth:`degrees_from_ticks`)."""
+        return self.codec.ticks_from_degrees(joint_deg)
+
+    def degrees_from_ticks(self, ticks: ArrayLike) -> FloatArray:
+        """Joint angles in degrees for ticks, computed in degrees (exact for whole-tick offsets)."""
+        return self.codec.degrees_from_ticks(ticks)
+
+
+@dataclass(frozen=True)
+class JointCodec:
+    """Joint angles as servo ticks and back, for several joints at once (the last axis of every
+    array is the joint): ``tick = zero_tick + (offset + direction * angle) / resolution``.
+
+    The one place where a joint's mounting (offset, direction) and its servo's encoding (centre
+    tick, resolution) meet: the buses, the emulator and the file formats all convert through it.
+    Servo angles are radians from the servo's centre; joint angles radians (or degrees, for the
+    ``*_degrees`` pair, computed in degrees so that whole-tick offsets convert exactly).
+    """
+
+    zero_tick: FloatArray
+    rad_per_tick: FloatArray
+    deg_per_tick: FloatArray
+    direction: FloatArray
+    offset_rad: FloatArray
+    offset_deg: FloatArray
+
+    @classmethod
+    def of(cls, joints: Sequence[Joint], scalar: bool = False) -> JointCodec:
+        """The codec of ``joints`` in this order; ``scalar`` for one joint, as 0-d arrays."""
+
+        def column(values: list[float]) -> FloatArray:
+            array = np.array(values, dtype=np.float64)
+            return array.reshape(()) if scalar else array
+
+        return cls(
+            zero_tick=column([j.model.zero_tick for j in joints]),
+            rad_per_tick=column([j.model.rad_per_tick for j in joints]),
+            deg_per_tick=column([j.model.deg_per_tick for j in joints]),
+            direction=column([j.direction for j in joints]),
+            offset_rad=column([j.offset_rad for j in joints]),
+            offset_deg=column([j.offset_deg for j in joints]),
+        )
+
+    def servo_rad(self, joint_rad: ArrayLike) -> FloatArray:
+        """Servo angles from their centres for joint angles."""
+        return self.offset_rad + self.direction * np.asarray(joint_rad, dtype=np.float64)
+
+    def joint_rad(self, servo_rad: ArrayLike) -> FloatArray:
+        """Joint angles for servo angles from their centres (inverse of :meth:`servo_rad`)."""
+        return self.direction * (np.asarray(servo_rad, dtype=np.float64) - self.offset_rad)
+
+    def servo_ticks(self, servo_rad: ArrayLike) -> FloatArray:
+        """Ticks, not rounded, for servo angles from their centres."""
+        return self.zero_tick + np.asarray(servo_rad, dtype=np.float64) / self.rad_per_tick
+
+    def servo_rad_of_ticks(self, ticks: ArrayLike) -> FloatArray:
+        """Servo angles from their centres for ticks (inverse of :meth:`servo_ticks`)."""
+        return (np.asarray(ticks, dtype=np.float64) - self.zero_tick) * self.rad_per_tick
+
+    def ticks(self, joint_rad: ArrayLike) -> NDArray[np.int64]:
+        """Goal ticks for joint angles, rounded to the nearest tick."""
+        return np.rint(self.servo_ticks(self.servo_rad(joint_rad))).astype(np.int64)
+
+    def from_ticks(self, ticks: ArrayLike) -> FloatArray:
+        """Joint angles for ticks."""
+        return self.joint_rad(self.servo_rad_of_ticks(ticks))
 
     def ticks_from_degrees(self, joint_deg: ArrayLike) -> NDArray[np.int64]:
         """Ticks for joint angles in degrees (the inverse of :meth:`degrees_from_ticks`)."""
         servo = self.offset_deg + self.direction * np.asarray(joint_deg, dtype=np.float64)
-        return np.rint(self.model.zero_tick + servo / self.model.deg_per_tick).astype(np.int64)
+        return np.rint(self.zero_tick + servo / self.deg_per_tick).astype(np.int64)
 
     def degrees_from_ticks(self, ticks: ArrayLike) -> FloatArray:
         """Joint angles in degrees for ticks, computed in degrees (exact for whole-tick offsets)."""
-        servo = (np.asarray(ticks, dtype=np.float64) - self.model.zero_tick) * self.model.deg_per_tick
+        servo = (np.asarray(ticks, dtype=np.float64) - self.zero_tick) * self.deg_per_tick
         return self.direction * (servo - self.offset_deg)
 
 
@@ -88,11 +163,22 @@ class Robot:
     def names(self) -> tuple[str, ...]:
         return tuple(j.name for j in self.joints)
 
+    @cached_property
+    def codec(self) -> JointCodec:
+        """Every joint's angles as its servo's ticks, in robot order."""
+        return JointCodec.of(self.joints)
+
+    @property
+    def neutral_rad(self) -> FloatArray:
+        """Where simulated and emulated servos stand at power-up, joint angles in robot order:
+        each joint's zero, or the middle of its range when zero is outside it."""
+        return np.array([0.0 if j.min_rad <= 0.0 <= j.max_rad else 0.5 * (j.min_rad + j.max_rad) for j in self.joints])
+
     def joint(self, name: str) -> Joint:
         for joint in self.joints:
             if joint.name == name:
                 return joint
-        raise KeyError(f"{self.path}: no joint {name!r}{suggest(name, self.names)}")
+        raise InputError(f"{self.path}: no joint {name!r}{suggest(name, self.names)}")
 
     def limits(self, names: tuple[str, ...] | None = None) -> JointLimits:
         """Limits of the named joints (all, in robot order, by default)."""
@@ -119,7 +205,7 @@ def _joint(section: Section, protocol: int) -> Joint:
     model_name = section.string("model")
     try:
         model = lookup(model_name)
-    except KeyError as err:
+    except InputError as err:
         section.fail(str(err.args[0]))
     if model.protocol == 1 and protocol != 1:
         section.fail(f"{model.name} speaks only Protocol 1.0, but [bus] protocol is {protocol}")

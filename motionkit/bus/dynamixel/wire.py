@@ -12,35 +12,12 @@ from abc import ABC, abstractmethod
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from motionkit.bus.dynamixel.protocol import STATUS
+
 HEADER2 = b"\xff\xff\xfd\x00"
 HEADER1 = b"\xff\xff"
-BROADCAST_ID = 0xFE
 MAX_PACKET = 1024 + 16  # the SDK's RXPACKET_MAX_LEN, plus the header
 MAX_PACKET_1 = 143  # the AX series' receive buffer (e-manual, AX-12A)
-
-# Protocol 2.0 instructions (ROBOTIS e-manual, Protocol 2.0 "Instruction")
-PING, READ, WRITE, REG_WRITE, ACTION, FACTORY_RESET, REBOOT, CLEAR = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x10
-STATUS = 0x55
-SYNC_READ, SYNC_WRITE, FAST_SYNC_READ, BULK_READ, BULK_WRITE, FAST_BULK_READ = 0x82, 0x83, 0x8A, 0x92, 0x93, 0x9A
-INSTRUCTION_NAMES = {
-    PING: "ping",
-    READ: "read",
-    WRITE: "write",
-    REG_WRITE: "reg_write",
-    ACTION: "action",
-    FACTORY_RESET: "factory_reset",
-    REBOOT: "reboot",
-    CLEAR: "clear",
-    STATUS: "status",
-    SYNC_READ: "sync_read",
-    SYNC_WRITE: "sync_write",
-    FAST_SYNC_READ: "fast_sync_read",
-    BULK_READ: "bulk_read",
-    BULK_WRITE: "bulk_write",
-    FAST_BULK_READ: "fast_bulk_read",
-}
-# Protocol 1.0 sync write (ping, read, write, reg write and action share the 2.0 codes)
-SYNC_WRITE_1 = 0x83
 
 
 def _crc_table() -> list[int]:

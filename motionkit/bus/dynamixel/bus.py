@@ -10,9 +10,7 @@ can send it and take its answer a cycle later.
 
 from __future__ import annotations
 
-import fcntl
 import os
-import select
 import termios
 import time
 from collections import deque
@@ -23,20 +21,28 @@ from typing import Any, Concatenate, ParamSpec, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from motionkit.bus.base import BusError, BusState, CommError, ServoError, ServoInfo, describe_hardware_error
+from motionkit.bus.base import BusState, ServoInfo, describe_hardware_error
+from motionkit.bus.dynamixel.port import PacketHandler, Port, PortFactory, sdk_packet_handler, sdk_port
+from motionkit.bus.dynamixel.protocol import (
+    AX_SPEED_UNIT_RAD_S,
+    BROADCAST_ID,
+    COMM_RX_CORRUPT,
+    COMM_RX_TIMEOUT,
+    COMM_SUCCESS,
+    COMM_TX_FAIL,
+    FAST_READ_FIRMWARE,
+    X_VELOCITY_UNIT_RAD_S,
+)
 from motionkit.curve import FloatArray
+from motionkit.errors import BusError, CommError, PortError, ServoError
 from motionkit.profiles.robot import Joint, Robot
 from motionkit.servo_models import catalogue
 
 RETRIES = 3
-FAST_READ_FIRMWARE = 45  # Fast Sync Read needs X series firmware v45 or later (e-manual, Protocol 2.0)
-BROADCAST = 0xFE
 # An answer owed is slept on until this long before its wire time says it is in, then polled for,
 # up to this long after: waking a sleeping process when the bytes land costs a small machine a
 # fifth of a millisecond, a fifteenth of a cycle at 300 Hz.
 _POLL_S = 0.00025
-AX_SPEED_RAD_S = 0.111 * 2 * np.pi / 60  # Present Speed unit (e-manual, AX-12A)
-X_VELOCITY_RAD_S = 0.229 * 2 * np.pi / 60  # Present Velocity unit (e-manual, X series)
 
 
 LATENCY_VARIABLE = "MOTIONKIT_LATENCY_TIMER_MS"
@@ -119,25 +125,29 @@ class DynamixelBus:
         baud: int | None = None,
         retries: int = RETRIES,
         return_delay_us: int | None = 0,
+        port_factory: PortFactory = sdk_port,
     ) -> None:
         self.robot, self.port_name = robot, port
         self.baud = baud or robot.baud
         self.retries = retries
         self.return_delay_us = return_delay_us
         self.notes: list[str] = []
-        self.port: Any = None
-        self.handler: Any = None
+        self.port_factory = port_factory
+        self._open_port: Port | None = None
+        self._handler: PacketHandler | None = None
         self.protocol = robot.protocol
         self.fast_read = self.protocol == 2
         joints = robot.joints
-        # the unit conversions of every joint as arrays: the cycle converts all at once
-        self._zero = np.array([j.model.zero_tick for j in joints], dtype=np.float64)
-        self._rad_per_tick = np.array([j.model.rad_per_tick for j in joints])
-        self._direction = np.array([j.direction for j in joints], dtype=np.float64)
-        self._offset = np.array([j.offset_rad for j in joints])
+        self._codec = robot.codec  # every joint's conversion at once: the cycle converts all together
         self._low = np.array([j.min_rad for j in joints]) - 1e-9
         self._high = np.array([j.max_rad for j in joints]) + 1e-9
         self._ids = [j.id for j in joints]
+        # the state read: Present Velocity and Present Position, side by side in every X series
+        # table (Protocol 1.0: Present Position and Present Speed, read servo by servo)
+        table = joints[0].model.control_table
+        self._position_address = table["Present Position"][0]
+        if self.protocol == 2 and table["Present Velocity"][0] != self._position_address - 4:
+            raise BusError(f"{joints[0].model.name}: Present Velocity is not just before Present Position")
         self._pending = 0  # a state read's answer is owed on the line: its bytes a servo (0: none)
         self._line_free = 0.0  # (monotonic s) when, by wire time, all sent and owed has crossed the line
         # answers taken off the line (None: the request was not sent), not yet collected, in the
@@ -148,7 +158,7 @@ class DynamixelBus:
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
-        from dynamixel_sdk import PacketHandler, PortHandler, port_handler
+        from dynamixel_sdk import port_handler
 
         # The SDK waits 2 x LATENCY_TIMER + 2 ms for an answer, LATENCY_TIMER being the USB
         # adapter's (16 ms, FTDI's default). An adapter set otherwise, or an emulated chain on a
@@ -159,22 +169,22 @@ class DynamixelBus:
             if not given.isdigit() or int(given) < 1:
                 raise BusError(f"{LATENCY_VARIABLE} must be a whole number of milliseconds, got {given!r}")
             port_handler.LATENCY_TIMER = int(given)
-        self.port = PortHandler(self.port_name)
+        self._open_port = self.port_factory(self.port_name)
         try:
             opened = self.port.openPort()
         except Exception as err:  # pyserial raises SerialException, OSError or ValueError
-            raise BusError(f"cannot open {self.port_name}: {err}") from None
+            raise PortError(f"cannot open {self.port_name}: {err}") from None
         if not opened:
-            raise BusError(f"cannot open {self.port_name}")
+            raise PortError(f"cannot open {self.port_name}")
         if not self.port.setBaudRate(self.baud):  # (the SDK reopens the port here)
             self.close()
-            raise BusError(f"{self.baud} baud is not a rate the SDK can set")
+            raise PortError(f"{self.baud} baud is not a rate the SDK can set")
         try:
-            fcntl.flock(self.port.ser.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            self.port.lock()
         except BlockingIOError:
             self.port.closePort()
-            raise BusError(f"port busy: another program (another motionkit?) has {self.port_name} open") from None
-        self.handler = PacketHandler(float(self.protocol))
+            raise PortError(f"port busy: another program (another motionkit?) has {self.port_name} open") from None
+        self._handler = sdk_packet_handler(self.protocol)
         try:
             self._check_chain()
         except BaseException:
@@ -186,8 +196,22 @@ class DynamixelBus:
         self.close()
 
     def close(self) -> None:
-        if self.port is not None and self.port.is_open:
-            self.port.closePort()
+        if self._open_port is not None and self._open_port.is_open:
+            self._open_port.closePort()
+
+    @property
+    def port(self) -> Port:
+        """The open port (BusError outside the ``with`` block)."""
+        if self._open_port is None:
+            raise BusError("the bus is not open: use it in a `with` block")
+        return self._open_port
+
+    @property
+    def handler(self) -> PacketHandler:
+        """The SDK's packet handler for the robot's protocol (BusError before the bus is open)."""
+        if self._handler is None:
+            raise BusError("the bus is not open: use it in a `with` block")
+        return self._handler
 
     def _check_chain(self) -> None:
         latency = latency_timer_ms(self.port_name)
@@ -252,7 +276,7 @@ class DynamixelBus:
                 f"{where}: {instruction} failed after {attempt} attempt(s): {self.handler.getTxRxResult(result)}"
                 + (
                     f"; is id {servo_id} powered and at {self.baud} baud? try `motionkit scan`"
-                    if result == -3001
+                    if result == COMM_RX_TIMEOUT
                     else ""
                 ),
                 servo_id,
@@ -283,15 +307,13 @@ class DynamixelBus:
         times the SDK's own wait for an answer, throwing away whatever arrives, then clear the line."""
         from dynamixel_sdk.port_handler import LATENCY_TIMER
 
-        ser = getattr(self.port, "ser", None)
-        if ser is None:
-            return  # a port with no file behind it (the benchmark's in-memory port)
+        port = self.port
         end = time.monotonic() + attempt * (2 * LATENCY_TIMER + 2) / 1e3  # the SDK's timeout, less wire time
         while (left := end - time.monotonic()) > 0:
-            if select.select([ser.fileno()], [], [], left)[0]:
-                ser.reset_input_buffer()
+            if port.wait_for_bytes(left):
+                port.discard_input()
                 time.sleep(min(left, 0.001))  # let a burst land before the next look
-        ser.reset_input_buffer()
+        port.discard_input()
 
     def _read(self, joint: Joint, name: str) -> int:
         address, size = joint.model.control_table[name]
@@ -356,14 +378,11 @@ class DynamixelBus:
 
     def _ticks(self, positions_rad: FloatArray) -> NDArray[np.int64]:
         """Joint angles as each servo's position ticks."""
-        ticks: NDArray[np.int64] = np.rint(
-            self._zero + (self._offset + self._direction * positions_rad) / self._rad_per_tick
-        ).astype(np.int64)
-        return ticks
+        return self._codec.ticks(positions_rad)
 
     def _sync_write(self, name: str, values: list[int], which: list[int] | None = None) -> None:
         """One value per joint (or per joint index in ``which``) to the register ``name``."""
-        from dynamixel_sdk import COMM_TX_FAIL, GroupBulkWrite
+        from dynamixel_sdk import GroupBulkWrite
 
         joints = self.robot.joints if which is None else [self.robot.joints[i] for i in which]
         fields = {j.model.control_table[name] for j in joints}
@@ -403,7 +422,7 @@ class DynamixelBus:
         self._take_answer()
         length = 8 if velocities else 4
         if self.protocol == 2:
-            address = 136 - length  # Present Velocity (128) and Present Position (132)
+            address = self._position_address + 4 - length  # (Present Velocity and) Present Position
             ids, fast = self._ids, self.fast_read
             if self.handler.syncReadTx(self.port, address, length, ids, len(ids), fast) == 0:
                 self._pending = length
@@ -447,7 +466,7 @@ class DynamixelBus:
             length, self._pending = self._pending, 0
             self.port.setPacketTimeout((11 + length) * len(self._ids))  # a fresh timeout from now
             self._await_reply(self._answer_size(length))
-            self._answers.append((_Received(self.port.readPort(1 << 16)), length))
+            self._answers.append((_Received(bytes(self.port.readPort(1 << 16))), length))
             self.port.is_using = False  # as the SDK's own receive leaves it
 
     def _send(self, packet: bytes) -> int:
@@ -468,8 +487,8 @@ class DynamixelBus:
     # ------------------------------------------------------------------------ state reads
     def _state(self, raw: list[tuple[int, float, bool]]) -> BusState:
         ticks = np.array([r[0] for r in raw], dtype=np.float64)
-        positions = self._direction * ((ticks - self._zero) * self._rad_per_tick - self._offset)
-        velocities = self._direction * np.array([r[1] for r in raw])
+        positions = self._codec.from_ticks(ticks)
+        velocities = self._codec.direction * np.array([r[1] for r in raw])
         errors = tuple(
             self._read(joint, "Hardware Error Status") if r[2] and joint.model.protocol == 2 else 0
             for joint, r in zip(self.robot.joints, raw, strict=True)
@@ -477,12 +496,11 @@ class DynamixelBus:
         return BusState(time.monotonic(), positions, velocities, errors)
 
     def _read_x_state(self) -> list[tuple[int, float, bool]]:
-        """Present Velocity and Present Position (128..135) of every servo in one transaction."""
-        from dynamixel_sdk import COMM_SUCCESS
-
+        """Present Velocity and Present Position of every servo in one transaction."""
         for attempt in range(1, self.retries + 1):
             self._length = 8
-            result = self.handler.syncReadTx(self.port, 128, 8, self._ids, len(self._ids), self.fast_read)
+            address = self._position_address - 4
+            result = self.handler.syncReadTx(self.port, address, 8, self._ids, len(self._ids), self.fast_read)
             if result == COMM_SUCCESS:
                 fields, result = self._x_receive()
                 if fields is not None:
@@ -510,23 +528,21 @@ class DynamixelBus:
         """The answer to a state read just sent, from the line (or from ``port``, an answer already
         read off it): each servo's fields, or None and the SDK's result (``_silent`` then lists
         the ids missing from an answer that came)."""
-        from dynamixel_sdk import COMM_SUCCESS
-
         length, ids = self._length, self._ids
         self._silent = []
         port = self.port if port is None else port
         if self.fast_read:
-            data, result, _ = self.handler.fastSyncReadRx(port, BROADCAST, (length + 4) * len(ids))
+            data, result, _ = self.handler.fastSyncReadRx(port, BROADCAST_ID, (length + 4) * len(ids))
             if result == COMM_SUCCESS and len(data) < (length + 4) * len(ids):
                 # a short answer: each servo's block carries its id, so the missing ones are known
                 heard = {data[k + 1] for k in range(0, len(data) - length - 3, length + 4)}
                 self._silent = [i for i in ids if i not in heard]
-                return None, -3002  # COMM_RX_CORRUPT
+                return None, COMM_RX_CORRUPT
             if result != COMM_SUCCESS:
                 return None, result
             blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
             if [b[1] for b in blocks] != ids:
-                return None, -3002  # not the answer asked for
+                return None, COMM_RX_CORRUPT  # not the answer asked for
             return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result
         out: list[tuple[int, float, bool]] = []
         for servo_id in ids:
@@ -543,12 +559,10 @@ class DynamixelBus:
         again. The SDK's own receive polls in a busy loop all along, which on a small machine
         takes the CPU from whoever is answering (the emulator); after this it finds the answer
         complete."""
-        ser = getattr(self.port, "ser", None)
-        if ser is None:
-            return  # a port with no file behind it (the benchmark's in-memory port)
+        port = self.port
         due = self._line_free
-        while (waiting := ser.in_waiting) < size:
-            left_s = (self.port.packet_timeout - self.port.getTimeSinceStart()) / 1e3
+        while (waiting := port.bytes_waiting()) < size:
+            left_s = (port.packet_timeout - port.getTimeSinceStart()) / 1e3
             if left_s <= 0:
                 return
             early = due - _POLL_S - time.monotonic()
@@ -556,25 +570,26 @@ class DynamixelBus:
                 continue  # about due by wire time: poll, to take the answer the moment it lands
             nap = min(left_s, early) if early > 0 else left_s
             if waiting == 0:
-                select.select([ser.fileno()], [], [], nap)  # bytes that land end it
+                port.wait_for_bytes(nap)  # bytes that land end it
             else:  # part of it is in: the rest takes its wire time
-                time.sleep(min(nap, (size - waiting) * self.port.tx_time_per_byte / 1e3))
+                time.sleep(min(nap, (size - waiting) * port.tx_time_per_byte / 1e3))
 
     @staticmethod
     def _x_fields(data: bytes, error: int) -> tuple[int, float, bool]:
         """(Present Velocity and) Present Position, and the alert bit of the status error."""
         if len(data) == 4:
             return int.from_bytes(data, "little", signed=True), float("nan"), bool(error & 0x80)
-        velocity = int.from_bytes(data[0:4], "little", signed=True) * X_VELOCITY_RAD_S
+        velocity = int.from_bytes(data[0:4], "little", signed=True) * X_VELOCITY_UNIT_RAD_S
         position = int.from_bytes(data[4:8], "little", signed=True)
         return position, velocity, bool(error & 0x80)
 
     def _read_ax_state(self, joint: Joint) -> tuple[int, float, bool]:
-        """Present Position and Present Speed (36..39) of one AX servo (no sync read there)."""
-        data, error = self._retry(joint.id, "read", lambda: self.handler.readTxRx(self.port, joint.id, 36, 4))
+        """Present Position and Present Speed of one AX servo (no sync read there)."""
+        address = self._position_address
+        data, error = self._retry(joint.id, "read", lambda: self.handler.readTxRx(self.port, joint.id, address, 4))
         position = data[0] | (data[1] << 8)
         speed = data[2] | (data[3] << 8)
-        velocity = (speed & 0x3FF) * AX_SPEED_RAD_S * (-1 if speed & 0x400 else 1)
+        velocity = (speed & 0x3FF) * AX_SPEED_UNIT_RAD_S * (-1 if speed & 0x400 else 1)
         if error & 0x7F:
             raise ServoError(f"joint {joint.name} (id {joint.id}): status error bits 0x{error:02x}", joint.id, error)
         return position, velocity, False

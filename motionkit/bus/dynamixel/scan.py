@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from motionkit.bench import ceiling_s
 from motionkit.bus.base import describe_hardware_error
-from motionkit.bus.dynamixel import latency_timer_ms
+from motionkit.bus.dynamixel.bus import latency_timer_ms
+from motionkit.bus.dynamixel.protocol import loop_ceiling_hz
 from motionkit.servo_models import catalogue
 
 
@@ -63,17 +63,6 @@ def scan(
         finally:
             link.closePort()
     return found
-
-
-def loop_ceiling_hz(servos: int, baud: int, protocol: int, return_delay_us: int) -> float:
-    """The fastest write + read cycle this chain allows, from packet sizes and the baud rate."""
-    if protocol == 2:
-        wire = ceiling_s(servos, baud, 4)
-        return 1.0 / (wire + return_delay_us * 1e-6)
-    # Protocol 1.0: a sync write of 2-byte goals (8 + 3 per servo), then one read per servo
-    # (8 bytes out, 8 back), each after its return delay
-    wire = (8 + 3 * servos + 16 * servos) * 10 / baud
-    return 1.0 / (wire + servos * return_delay_us * 1e-6)
 
 
 def render(port: str, found: list[Found], protocol: int) -> str:

@@ -1,0 +1,108 @@
+"""What :class:`~motionkit.bus.dynamixel.DynamixelBus` needs of a port and a packet handler, as
+typed Protocols, and the default port: the dynamixel-sdk's ``PortHandler`` on a serial line.
+
+A bus is given a port factory (a callable from the port's name to a :class:`Port`), so another
+port, such as the benchmark's in-memory one, plugs in without the bus knowing.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import select
+from collections.abc import Callable, Sequence
+from functools import cache
+from typing import Any, Protocol
+
+
+class Port(Protocol):
+    """The SDK's ``PortHandler`` surface that the SDK's packet handler and our bus use, and
+    three things of the line beneath it: how many bytes are in, waiting for bytes without
+    spinning, and throwing away what came."""
+
+    is_open: bool
+    is_using: bool
+    packet_timeout: float  # ms, set by setPacketTimeout
+    tx_time_per_byte: float  # ms
+
+    def openPort(self) -> bool: ...
+    def closePort(self) -> None: ...
+    def setBaudRate(self, baudrate: int) -> bool: ...
+    def clearPort(self) -> None: ...
+    def writePort(self, packet: Sequence[int]) -> int: ...
+    def readPort(self, length: int) -> Sequence[int]: ...
+    def setPacketTimeout(self, packet_length: int) -> None: ...
+    def setPacketTimeoutMillis(self, msec: float) -> None: ...
+    def isPacketTimeout(self) -> bool: ...
+    def getTimeSinceStart(self) -> float: ...
+
+    def bytes_waiting(self) -> int:
+        """Bytes received and not yet read."""
+
+    def wait_for_bytes(self, timeout_s: float) -> bool:
+        """Sleep until bytes are in or ``timeout_s`` is up; whether any are in."""
+
+    def discard_input(self) -> None:
+        """Throw away what was received and not yet read."""
+
+    def lock(self) -> None:
+        """Take the port for this process; BlockingIOError if another process has it."""
+
+
+class PacketHandler(Protocol):
+    """The SDK packet handler's calls that the bus makes (Protocol 1.0 and 2.0 alike)."""
+
+    def getTxRxResult(self, result: int) -> str: ...
+    def getRxPacketError(self, error: int) -> str: ...
+    def ping(self, port: Any, dxl_id: int) -> tuple[int, int, int]: ...
+    def read1ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]: ...
+    def read2ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]: ...
+    def read4ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]: ...
+    def readTxRx(self, port: Any, dxl_id: int, address: int, length: int) -> tuple[list[int], int, int]: ...
+    def readRx(self, port: Any, dxl_id: int, length: int) -> tuple[list[int], int, int]: ...
+    def write1ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]: ...
+    def write2ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]: ...
+    def write4ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]: ...
+    def syncWriteTxOnly(self, port: Any, address: int, length: int, param: list[int], param_length: int) -> int: ...
+    def syncReadTx(
+        self, port: Any, address: int, length: int, param: list[int], param_length: int, fast_option: bool
+    ) -> int: ...
+    def fastSyncReadRx(self, port: Any, dxl_id: int, length: int) -> tuple[list[int], int, int]: ...
+
+
+PortFactory = Callable[[str], Port]
+
+
+@cache
+def _sdk_port_class() -> type:
+    from dynamixel_sdk import PortHandler
+
+    class SdkPort(PortHandler):  # type: ignore[misc]  # the SDK is untyped
+        """The SDK's port on a serial line (pyserial), with the line's own calls."""
+
+        def bytes_waiting(self) -> int:
+            return int(self.ser.in_waiting)
+
+        def wait_for_bytes(self, timeout_s: float) -> bool:
+            return bool(select.select([self.ser.fileno()], [], [], max(0.0, timeout_s))[0])
+
+        def discard_input(self) -> None:
+            self.ser.reset_input_buffer()
+
+        def lock(self) -> None:
+            fcntl.flock(self.ser.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+    return SdkPort
+
+
+def sdk_port(name: str) -> Port:
+    """The default port factory: the dynamixel-sdk's ``PortHandler`` for the device ``name``."""
+    port: Port = _sdk_port_class()(name)
+    return port
+
+
+def sdk_packet_handler(protocol: int) -> PacketHandler:
+    """The dynamixel-sdk's packet handler for Protocol ``protocol`` (1 or 2)."""
+    from dynamixel_sdk import PacketHandler as SdkPacketHandler
+
+    handler: PacketHandler = SdkPacketHandler(float(protocol))
+    return handler
