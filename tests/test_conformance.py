@@ -337,6 +337,9 @@ def test_a_client_that_flushes_before_every_instruction_loses_no_answer(tmp_path
     trace = tmp_path / "trace.jsonl"
     with Emulator(PAN_TILT, trace=trace) as emu:
         line = serial.Serial(emu.port, 1_000_000, timeout=0.2)
+        line.write(wire.packet2(1, protocol.PING))
+        assert len(line.read(14)) == 14
+        assert emu.stats()["flushes"] == 0.0  # not yet: the line is not polled for it
         answers = []
         for i in range(200):
             line.reset_input_buffer()
@@ -348,6 +351,7 @@ def test_a_client_that_flushes_before_every_instruction_loses_no_answer(tmp_path
             line.reset_output_buffer()
             line.write(wire.packet2(1, protocol.READ, GOAL.to_bytes(2, "little") + (4).to_bytes(2, "little")))
             answers.append(line.read(15))
+        assert emu.stats()["flushes"] == 1.0  # told by the pseudo-terminal: polled after traffic
         line.close()
     parser = wire.Parser2(status=True)
     statuses = [p for a in answers for p in parser.feed(a)]
@@ -355,7 +359,7 @@ def test_a_client_that_flushes_before_every_instruction_loses_no_answer(tmp_path
     goals_read = [int.from_bytes(p.params, "little") for p in statuses[1::2] if isinstance(p, wire.Packet)]
     assert goals_read == [2048 + i for i in range(200)]
     records = [json.loads(line) for line in trace.read_text().splitlines()]
-    assert [r["instruction"] for r in records] == ["write", "read"] * 200
+    assert [r["instruction"] for r in records] == ["ping", *["write", "read"] * 200]
 
 
 def test_ax12_read_write_sync_write_and_factory_reset(ax_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:

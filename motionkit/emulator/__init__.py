@@ -63,7 +63,8 @@ class Emulator:
 
     def stats(self, timeout_s: float = 10.0) -> dict[str, float]:
         """How late the emulator's replies went out: ``replies`` (how many), and ``p50_us``,
-        ``p99_us``, ``max_us`` past the time each was due (absent before the first reply)."""
+        ``p99_us``, ``max_us`` past the time each was due (absent before the first reply); and
+        ``flushes``, 1.0 once the host has flushed its output (0.0 before)."""
         words = self._ask(["stats"], timeout_s)[0].split()
         if not words or words[0] != "replies":
             raise EmulatorError(f"the emulator's stats make no sense: {' '.join(words)!r}")
@@ -71,6 +72,7 @@ class Emulator:
         for name in ("p50", "p99", "max"):
             if name in words:
                 stats[f"{name}_us"] = float(words[words.index(name) + 1])
+        stats["flushes"] = 1.0 if "flushes" in words and words[words.index("flushes") + 1] == "yes" else 0.0
         return stats
 
     def _ask(self, lines: list[str], timeout_s: float) -> list[str]:

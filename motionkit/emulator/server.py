@@ -5,7 +5,8 @@ Lines on its ``commands`` input (standard input for ``motionkit emulate``) pose 
 hand: ``hand ID DEG`` puts the joint of servo ``ID`` at ``DEG`` degrees, as a person would; each
 is answered on the output, ``moved ID`` or ``refused: why`` (a servo with torque on resists).
 ``faults`` makes the timed faults begin now, answered ``faults from SECONDS``; ``stats`` is
-answered with how late the replies went out (``replies N late p50 P p99 Q max R us``).
+answered with how late the replies went out and whether the host flushes its output
+(``replies N late p50 P p99 Q max R us flushes yes``).
 
 Time is kept as a servo keeps it, whatever the host does on the line:
 - the servos' controllers run every 1 ms period: the model is brought up to each instruction's
@@ -52,13 +53,19 @@ from motionkit.emulator.chain import Faults, ServoChain, decode
 from motionkit.profiles.robot import Robot
 
 _WAKE_EARLY_S = 150e-6  # a sleep for a reply ends this early; the rest is spun
-# For this long after bytes cross either way, the line is polled rather than slept on. The kernel
-# moves what the host writes into the pseudo-terminal a little later, on a worker thread, and a
-# host that flushes its output first (pyserial's reset_output_buffer) discards what was not yet
-# moved; that worker starts far sooner when the CPUs are awake (measured on Linux 6: of writes
-# flushed 100 us later, 12 % lost beside a sleeping reader, 1 % beside a polling one). Polling
-# costs CPU, so it lasts no longer than the gap between a reply and the host's next instruction.
+# For this long after bytes cross either way, the line is polled rather than slept on: a host in
+# a tight loop sends its next packet within a fraction of a millisecond, and catching it as it
+# lands keeps the wire time charged to it true.
 _LINGER_S = 0.0005
+# The kernel moves what the host writes into the pseudo-terminal a little later, on a worker
+# thread, and a host that flushes its output before each instruction (pyserial's
+# reset_output_buffer, as pypot does) discards what was not yet moved. That worker starts far
+# sooner while the CPUs are busy (measured on Linux 6 in a VM: of writes flushed 100 us later,
+# 12 % lost beside a reader asleep, 1 % beside one polling; sleeping even 50 us between polls
+# loses a third). The pseudo-terminal reports such flushes (packet mode), so for a host seen to
+# flush, the line is polled this long after traffic, to cover the host's time between a reply
+# and its next instructions; other hosts cost no CPU for it.
+_FLUSHER_LINGER_S = 0.005
 _SYNC_S = 0.005  # the longest the loop sleeps: the servos' physics never lags further behind
 _QUIET_S = 0.002  # a line quiet this long after a partial packet will not complete it
 # Bytes written but not yet across the wire that the emulator takes in before it leaves the line
@@ -111,6 +118,7 @@ class _Replies:
         self.due: list[tuple[float, int, bytes]] = []
         self.order = 0
         self.late_s: deque[float] = deque(maxlen=100_000)
+        self.host_flushes = False  # whether the host has flushed its output (see _FLUSHER_LINGER_S)
 
     def add(self, at: float, data: bytes) -> None:
         self.order += 1
@@ -130,11 +138,12 @@ class _Replies:
         return sent
 
     def stats(self) -> str:
+        flushes = f"flushes {'yes' if self.host_flushes else 'no'}"
         if not self.late_s:
-            return "replies 0"
+            return f"replies 0 {flushes}"
         late = sorted(self.late_s)
         p50, p99 = late[len(late) // 2], late[min(len(late) - 1, int(0.99 * len(late)))]
-        return f"replies {len(late)} late p50 {p50 * 1e6:.0f} p99 {p99 * 1e6:.0f} max {late[-1] * 1e6:.0f} us"
+        return f"replies {len(late)} late p50 {p50 * 1e6:.0f} p99 {p99 * 1e6:.0f} max {late[-1] * 1e6:.0f} us {flushes}"
 
 
 def serve(
@@ -153,6 +162,7 @@ def serve(
     master, slave = pty.openpty()
     tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
     os.set_blocking(master, False)
+    fcntl.ioctl(master, termios.TIOCPKT, struct.pack("i", 1))  # told when the host flushes (see above)
     path = os.ttyname(slave)
     parser = wire.Parser2() if robot.protocol == 2 else wire.Parser1()
     log = trace.open("w", encoding="utf-8", buffering=1) if trace else None
@@ -179,6 +189,7 @@ def serve(
     arriving: deque[tuple[float, wire.Packet | wire.Corrupt, int]] = deque()  # (when across, packet, baud)
     replies = _Replies()
     typed = b""
+    rate = host_baud(slave)  # the host's baud rate, as last read (at each read of its bytes)
 
     def carry_out(at: float, packet: wire.Packet | wire.Corrupt, baud: int) -> None:
         nonlocal line_free
@@ -210,7 +221,7 @@ def serve(
                 checked = now
                 if os.getppid() != parent:
                     raise _Stop
-            baud = host_baud(slave)
+            baud = rate
             backlog_s = line_free - now
             listen = backlog_s < wire_time_s(ADAPTER_BUFFER, baud if wire_time else 0) or not wire_time
             wake = now + _SYNC_S
@@ -222,7 +233,7 @@ def serve(
                 wake = min(wake, line_free - wire_time_s(ADAPTER_BUFFER, baud))
             inputs = ([master] if listen else []) + ([commands] if commands is not None else [])
             timeout = max(0.0, wake - clock())
-            if listen and clock() - last_traffic < _LINGER_S:
+            if listen and clock() - last_traffic < (_FLUSHER_LINGER_S if replies.host_flushes else _LINGER_S):
                 timeout = 0.0  # the host is busy on the line: poll it (see _LINGER_S)
             ready, _, _ = select.select(inputs, [], [], timeout)
             now = clock()
@@ -237,11 +248,13 @@ def serve(
             if master in ready:
                 rate = host_baud(slave)
                 audible = any(heard(r.baud, rate) for r in chain.registers)
-                for chunk in _read_all(master):
+                chunk, flushed = _read_packet_mode(master)
+                replies.host_flushes |= flushed
+                if chunk:
                     last_byte = last_traffic = now
-                    if not audible:  # at another rate the servos hear noise: nothing to carry out
-                        line_free = max(now, line_free) + wire_time_s(len(chunk), rate if wire_time else 0)
-                        continue
+                if chunk and not audible:  # at another rate the servos hear noise: nothing to carry out
+                    line_free = max(now, line_free) + wire_time_s(len(chunk), rate if wire_time else 0)
+                elif chunk:
                     for packet in parser.feed(chunk):
                         line_free = max(now, line_free) + wire_time_s(len(packet.raw), rate if wire_time else 0)
                         arriving.append((line_free, packet, rate))
@@ -254,18 +267,18 @@ def serve(
         os.close(slave)
 
 
-def _read_all(master: int) -> list[bytes]:
-    """Everything the host has written so far, in chunks."""
-    chunks = []
-    while True:
-        try:
-            chunk = os.read(master, 4096)
-        except (BlockingIOError, OSError):
-            break  # nothing more now (or the host's side is closed for the moment)
-        if not chunk:
-            break
-        chunks.append(chunk)
-    return chunks
+def _read_packet_mode(master: int) -> tuple[bytes, bool]:
+    """What the host has written so far, and whether it flushed its output meanwhile: in packet
+    mode each read of the master starts with a byte, 0 before data, else flags (TIOCPKT)."""
+    try:
+        chunk = os.read(master, 1 << 16)
+    except OSError:  # nothing after all (or the host's side is closed for the moment)
+        return b"", False
+    if not chunk:
+        return b"", False
+    if chunk[0] == termios.TIOCPKT_DATA:
+        return chunk[1:], False
+    return b"", bool(chunk[0] & termios.TIOCPKT_FLUSHWRITE)
 
 
 # TCGETS2 (asm-generic ioctls: x86, arm64, riscv): the termios2 the kernel keeps for a tty, with
