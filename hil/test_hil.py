@@ -11,12 +11,15 @@ import time
 import tty
 
 import numpy as np
+import pytest
 
 import motionkit as mk
 from motionkit.bus.dynamixel import DynamixelBus
 from motionkit.bus.dynamixel.protocol import ceiling_s
 from motionkit.emulator.server import ADAPTER_BUFFER
 from motionkit.profiles import Robot
+
+pytestmark = pytest.mark.realtime  # every test here runs servos (or the emulator) in real time
 
 AMPLITUDE = math.radians(10.0)
 FREQUENCY_HZ = 0.5

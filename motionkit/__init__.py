@@ -11,13 +11,29 @@ The engine, top to bottom::
     fit_to_limits(times_s, poses_rad, limits)     -> Retiming
     stream(curve, rate_hz) / sample(curve, rate_hz)
 
-and from files: ``load_robot("robot.toml")``, ``load_motion("tripod.toml").curve()``.
+and from files: ``load_robot("robot.toml")``, ``load_motion("tripod.toml").curve()``;
+``methods()`` names every interpolation method with its options. The buses (``SimBus``, the
+servo model; ``DynamixelBus``, real servos or the emulator) are imported on first use. Every
+error is a :class:`MotionkitError` (see :mod:`motionkit.errors`).
 """
+
+from typing import TYPE_CHECKING, Any
 
 from motionkit.continuity import ContinuityReport, continuity_report
 from motionkit.curve import PiecewisePolynomial
-from motionkit.errors import KeyframeError, LimitError, MotionkitError
-from motionkit.families import INTERPOLATING, METHODS, interpolate, method_options
+from motionkit.errors import (
+    BusError,
+    CommError,
+    InputError,
+    KeyframeError,
+    LimitError,
+    MotionkitError,
+    PlayError,
+    PortError,
+    ProfileError,
+    ServoError,
+)
+from motionkit.families import INTERPOLATING, interpolate, method_options, methods
 from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
 from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
 from motionkit.moves import JointState, MoveGenerator
@@ -26,12 +42,31 @@ from motionkit.profiles import load_motion, load_robot
 from motionkit.retime import Retiming, fit_to_limits
 from motionkit.stream import Samples, Setpoint, sample, stream
 
+if TYPE_CHECKING:
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.bus.sim import SimBus
+
 __version__ = "0.1.0"
+
+# the buses are imported on first use: a script that only fits and checks curves pays nothing for them
+_BUSES = {"DynamixelBus": "motionkit.bus.dynamixel", "SimBus": "motionkit.bus.sim"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _BUSES:
+        import importlib
+
+        return getattr(importlib.import_module(_BUSES[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "INTERPOLATING",
-    "METHODS",
+    "BusError",
+    "CommError",
     "ContinuityReport",
+    "DynamixelBus",
+    "InputError",
     "JointLimits",
     "JointState",
     "KeyframeError",
@@ -44,10 +79,15 @@ __all__ = [
     "MoveGenerator",
     "MoveReport",
     "PiecewisePolynomial",
+    "PlayError",
     "PlayReport",
+    "PortError",
+    "ProfileError",
     "Retiming",
     "Samples",
+    "ServoError",
     "Setpoint",
+    "SimBus",
     "StopRequest",
     "Violation",
     "check_limits",
@@ -58,6 +98,7 @@ __all__ = [
     "load_motion",
     "load_robot",
     "method_options",
+    "methods",
     "play",
     "sample",
     "stream",

@@ -47,6 +47,7 @@ class Row:
 
     @property
     def ratio(self) -> float | None:
+        """Ours over the reference (None where there is no reference)."""
         return None if self.reference_s is None else self.ours_s / self.reference_s
 
 
@@ -201,6 +202,8 @@ def render(rows: list[Row]) -> str:
 # ------------------------------------------------------------------------------- the bus
 @dataclass(frozen=True)
 class BusRow:
+    """Cycles per second of one workload at one baud rate, beside the wire's ceiling."""
+
     baud: int
     workload: str
     cycles_per_s: float
@@ -209,6 +212,7 @@ class BusRow:
 
     @property
     def fraction(self) -> float:
+        """The share of the ceiling reached (1.0: as fast as the wire)."""
         return self.cycles_per_s / self.ceiling_per_s
 
 
@@ -240,6 +244,7 @@ def bus_rows(robot_path: str, bauds: tuple[int, ...] = (1_000_000, 4_000_000), s
 
 
 def render_bus(rows: list[BusRow]) -> str:
+    """The bus rows as a table, with a line saying what the ceiling is."""
     lines = [f"{'baud':>9}  {'workload':28} {'cycles/s':>9} {'ceiling':>8} {'of it':>6} {'beyond wire us':>14}"]
     for r in rows:
         lines.append(
@@ -273,31 +278,40 @@ class LoopbackPort:
         self.tx_time_per_byte = 0.0  # ms: no line, so no wire time
 
     def openPort(self) -> bool:
+        """Open: always."""
         self.is_open = True
         return True
 
     def setBaudRate(self, baudrate: int) -> bool:
+        """Any rate: there is no line."""
         return True
 
     def lock(self) -> None:
+        """Nothing to lock: the port is this process's own."""
         pass
 
     def clearPort(self) -> None:
+        """Drop the answers not yet read."""
         self.queue.clear()
 
     def bytes_waiting(self) -> int:
+        """Bytes of answer not yet read."""
         return len(self.queue)
 
     def wait_for_bytes(self, timeout_s: float) -> bool:
+        """Whether an answer is in (it is at once, or never): no waiting."""
         return bool(self.queue)  # an answer is in at once, or never
 
     def discard_input(self) -> None:
+        """Drop the answers not yet read."""
         self.queue.clear()
 
     def getTimeSinceStart(self) -> float:
+        """No time passes on this port, ms."""
         return 0.0
 
     def writePort(self, packet: Sequence[int]) -> int:
+        """Take an instruction; queue the chain's answer to it (recorded the first time)."""
         raw = bytes(packet)
         if raw not in self.replies:
             answers = [r.data for p in self.parser.feed(raw) for r in self.chain.handle(p, 0.0)]
@@ -306,20 +320,25 @@ class LoopbackPort:
         return len(raw)
 
     def readPort(self, length: int) -> bytes:
+        """Up to ``length`` bytes of the queued answers."""
         chunk = bytes(self.queue[:length])
         del self.queue[:length]
         return chunk
 
     def setPacketTimeout(self, packet_length: int) -> None:
+        """No timeout: answers are in at once."""
         pass
 
     def setPacketTimeoutMillis(self, msec: float) -> None:
+        """No timeout: answers are in at once."""
         pass
 
     def isPacketTimeout(self) -> bool:
+        """Timed out exactly when nothing more will come (the queue is empty)."""
         return not self.queue
 
     def closePort(self) -> None:
+        """Close."""
         self.is_open = False
 
 
@@ -369,6 +388,8 @@ def stolen_since(start: tuple[int, int] | None) -> float:
 
 @dataclass(frozen=True)
 class PlayRow:
+    """One run of the player at one rate: its tick lateness, deadlines missed and the CPU time stolen."""
+
     bus: str
     rate_hz: float
     read_every: int
@@ -498,6 +519,7 @@ def sustained_rate(motion: AnyMotion, ceiling_hz: float, seconds: float = 5.0) -
 
 
 def render_play(rows: list[PlayRow]) -> str:
+    """The play rows as a table."""
     lines = [
         f"{'loop':20} {'rate':>6} {'read':>5} {'s':>4} {'achieved':>9} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} "
         f"{'missed':>7} {'skips':>6} {'cycles':>7} {'stolen':>7}"
@@ -512,10 +534,12 @@ def render_play(rows: list[PlayRow]) -> str:
 
 
 def percent(fraction: float) -> str:
+    """A fraction as a percentage with one decimal; '-' for NaN (not measured)."""
     return "-" if math.isnan(fraction) else f"{fraction:.1%}"
 
 
 def render_flat_out(cycle_s: float, ceiling_hz: float) -> str:
+    """One line: the player's median cycle when asked for twice the ceiling, beside the wire's cycle."""
     return (
         f"flat out (asked {2 * ceiling_hz:.0f} Hz, reading every cycle): median cycle {cycle_s * 1e3:.3f} ms, "
         f"{1 / cycle_s:.0f} cycles/s, {1 / (cycle_s * ceiling_hz):.0%} of the ceiling; the cycle on the wire alone "
@@ -543,6 +567,7 @@ def sustained_met(trials: list[PlayRow], ceiling_hz: float) -> bool:
 
 
 def render_sustained(trials: list[PlayRow], ceiling_hz: float) -> str:
+    """One line: the highest rate kept with no missed deadline, and every rate tried."""
     kept = [t.rate_hz for t in trials if t.missed == 0]
     best = f"{max(kept):.0f} Hz ({max(kept) / ceiling_hz:.0%})" if kept else "none"
     tried = ", ".join(f"{t.rate_hz:.0f} Hz: {t.missed} missed (stolen {percent(t.stolen)})" for t in trials)

@@ -23,6 +23,8 @@ TORQUE, RETURN_DELAY, GOAL, PRESENT = 64, 9, 116, 132
 
 @dataclass(frozen=True)
 class LatencyRow:
+    """One workload of ``motionkit bench emulator``: round trips, the wire's time, the replies' lateness."""
+
     workload: str
     exchanges: int
     round_trip_p50_us: float
@@ -104,6 +106,7 @@ def latency_rows(reads: int = 2000, quiet_reads: int = 10, quiet_s: float = 0.5)
 
 
 def render_latency(rows: list[LatencyRow]) -> str:
+    """The latency rows as a Markdown table, with a note on what each column is."""
     lines = [
         "| workload | exchanges | round trip p50 | p99 | wire | beyond the wire p50 | replies late p50 | p99 | max |"
         " reading changed |",

@@ -22,6 +22,8 @@ TRIPOD = Path("profiles/hexapod/tripod.toml")
 
 @dataclass(frozen=True)
 class LiveRow:
+    """One run of the live robot's loop (or the in-thread reference): cycles, misses, tick lateness, gaps."""
+
     script: str
     rate_hz: float
     cycles: int
@@ -90,6 +92,7 @@ def _row(name: str, report: PlayReport, stolen: float) -> LiveRow:
 
 
 def render_live(rows: list[LiveRow]) -> str:
+    """The live rows as a table."""
     columns = ("rate", "cycles", "missed", "p50", "p99", "max", "gaps", "stolen")
     widths = (7, 7, 7, 9, 9, 9, 5, 7)
     lines = [f"{'loop':26} " + " ".join(f"{c:>{w}}" for c, w in zip(columns, widths, strict=True))]

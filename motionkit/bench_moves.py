@@ -41,6 +41,7 @@ class MoveRow:
 
     @property
     def passed(self) -> bool:
+        """Whether planning met its target (1 ms p99) and durations theirs (1.05 x Ruckig's)."""
         return self.plan_p99_s <= PLAN_TARGET_S and (self.compared == 0 or self.ratio_max <= RATIO_TARGET)
 
 

@@ -90,18 +90,22 @@ class PiecewisePolynomial:
 
     @property
     def segments(self) -> int:
+        """Number of polynomial pieces."""
         return int(self.coeffs.shape[1])
 
     @property
     def joints(self) -> int:
+        """Number of joints (the last axis of every evaluation)."""
         return int(self.coeffs.shape[2])
 
     @property
     def start_s(self) -> float:
+        """Time of the first breakpoint, seconds."""
         return float(self.breakpoints_s[0])
 
     @property
     def end_s(self) -> float:
+        """Time of the last breakpoint, seconds."""
         return float(self.breakpoints_s[-1])
 
     @property
@@ -111,6 +115,7 @@ class PiecewisePolynomial:
 
     @property
     def period_s(self) -> float | None:
+        """The period of a periodic curve, seconds (None for an open one)."""
         return self.duration_s if self.periodic else None
 
     def __repr__(self) -> str:

@@ -43,6 +43,7 @@ def tripod_keyframes(period_s: float = 1.2) -> tuple[FloatArray, FloatArray, flo
 
 
 def tripod_limits() -> JointLimits:
+    """Joint limits of the demo's built-in hexapod (coxa, femur, tibia on six legs)."""
     lo = np.radians(np.tile([-60.0, -90.0, -30.0], len(LEGS)))
     hi = np.radians(np.tile([60.0, 90.0, 120.0], len(LEGS)))
     joints = len(JOINT_NAMES)

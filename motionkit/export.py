@@ -14,6 +14,7 @@ from motionkit.stream import Samples
 
 
 def columns(joints: Sequence[str], derivatives: bool) -> list[str]:
+    """Column names of an export: ``t_s``, then degrees (and deg/s, deg/s² with ``derivatives``) per joint."""
     names = ["t_s", *(f"{j}_deg" for j in joints)]
     if derivatives:
         names += [f"{j}_deg_s" for j in joints] + [f"{j}_deg_s2" for j in joints]
@@ -21,6 +22,7 @@ def columns(joints: Sequence[str], derivatives: bool) -> list[str]:
 
 
 def table(samples: Samples, derivatives: bool) -> np.ndarray:
+    """The samples as one array, in degrees, one column per name of :func:`columns`."""
     parts = [samples.t_s[:, None], np.degrees(samples.positions_rad)]
     if derivatives:
         parts += [np.degrees(samples.velocities_rad_s), np.degrees(samples.accelerations_rad_s2)]
@@ -28,6 +30,7 @@ def table(samples: Samples, derivatives: bool) -> np.ndarray:
 
 
 def to_csv(samples: Samples, joints: Sequence[str], derivatives: bool) -> str:
+    """The samples as CSV text, with a header row."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(columns(joints, derivatives))

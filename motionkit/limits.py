@@ -78,6 +78,7 @@ class JointLimits:
 
     @property
     def joints(self) -> int:
+        """Number of joints."""
         return int(self.min_rad.size)
 
     def bound(self, derivative: int) -> FloatArray | None:
@@ -127,6 +128,7 @@ class LimitReport:
 
     @property
     def ok(self) -> bool:
+        """Whether no limit is broken."""
         return not self.violations
 
 

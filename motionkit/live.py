@@ -69,6 +69,7 @@ class MoveReport:
 
     @property
     def ok(self) -> bool:
+        """Whether the move completed."""
         return self.outcome != "fault"
 
 
@@ -93,6 +94,7 @@ class Move:
 
     @property
     def done(self) -> bool:
+        """Whether the move has ended (completed, replaced, stopped, refused or faulted); never waits."""
         self.robot._pump(0.0)
         return self.id in self.robot._reports
 

@@ -81,6 +81,7 @@ class JointState:
 
     @property
     def joints(self) -> int:
+        """Number of joints."""
         return int(self.positions_rad.size)
 
     @property
@@ -93,6 +94,7 @@ class JointState:
         return np.stack([self.positions_rad, self.velocities_rad_s, self.accelerations_rad_s2])
 
     def same_as(self, other: JointState) -> bool:
+        """Whether ``other`` is this state to within rounding (positions, velocities and accelerations)."""
         return bool(np.abs(self.as_array() - other.as_array()).max() <= _SAME)
 
 

@@ -69,6 +69,7 @@ class PlayReport:
 
     @property
     def ok(self) -> bool:
+        """Whether playback ended without a fault (completed, or stopped on request)."""
         return self.outcome != "fault"
 
 
@@ -129,6 +130,7 @@ class Telemetry:
             out.flush()
 
     def row(self, cycle: tuple[int, float, float, FloatArray, float], measured: FloatArray | None) -> None:
+        """One cycle's row: its times, goals and (when read) measured positions, degrees."""
         if self.out is None:
             return
         k, scheduled, sent, goal, planned = cycle
@@ -146,6 +148,7 @@ class Telemetry:
             self.flush()
 
     def flush(self) -> None:
+        """Write out what is buffered (the log is readable after the process is killed)."""
         if self.out is not None:
             self.out.flush()
             self.last_flush = time.monotonic()
@@ -492,6 +495,7 @@ def end(bus: ServoBus, loop: Loop, torque_off: bool) -> str:
 
 
 def loop_report(loop: Loop, message: str) -> PlayReport:
+    """The report of a loop that has ended, with ``message`` saying how."""
     session, schedule = loop.session, loop.schedule
     assert schedule is not None
     rms = np.sqrt(session.errors_sq / max(session.reads, 1))

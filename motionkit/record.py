@@ -47,6 +47,7 @@ class Recording:
         return None
 
     def undo(self) -> bool:
+        """Drop the last captured pose; whether there was one."""
         if not self.poses_rad:
             return False
         self.poses_rad.pop()
@@ -55,11 +56,13 @@ class Recording:
 
     @property
     def times_s(self) -> list[float]:
+        """Each captured pose's time: evenly spaced with ``spacing_s``, else as captured, from 0."""
         if self.spacing_s is not None:
             return [k * self.spacing_s for k in range(len(self.poses_rad))]
         return [t - self.captured_s[0] for t in self.captured_s]
 
     def describe(self, index: int) -> str:
+        """Keyframe ``index`` in words: its time and each joint's angle in degrees."""
         angles = zip(self.robot.joints, self.poses_rad[index], strict=True)
         pose = ", ".join(f"{j.name} {math.degrees(q):.1f}" for j, q in angles)
         return f"keyframe {index + 1} at {self.times_s[index]:.2f} s: {pose}"

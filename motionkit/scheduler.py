@@ -37,18 +37,24 @@ def quiet_collector() -> Iterator[None]:
 
 
 class Clock(Protocol):
-    def now(self) -> float: ...
+    """What the loop needs of time: the time now and a sleep until a time, seconds."""
 
-    def sleep_until(self, t_s: float) -> None: ...
+    def now(self) -> float:
+        """Seconds, monotonic."""
+
+    def sleep_until(self, t_s: float) -> None:
+        """Return at ``t_s`` (or at once if it has passed)."""
 
 
 class MonotonicClock:
     """The real clock: sleep, then spin the last millisecond, to hit deadlines."""
 
     def now(self) -> float:
+        """``time.monotonic()``."""
         return time.monotonic()
 
     def sleep_until(self, t_s: float) -> None:
+        """Sleep until ``t_s``, the last stretch spun for precision."""
         rest = t_s - time.monotonic() - _SPIN_S
         if rest > 0:
             time.sleep(rest)
@@ -64,12 +70,15 @@ class FakeClock:
         self.t_s = start_s
 
     def now(self) -> float:
+        """The fake time."""
         return self.t_s
 
     def sleep_until(self, t_s: float) -> None:
+        """Jump to ``t_s`` at once (never backwards)."""
         self.t_s = max(self.t_s, t_s)
 
     def advance(self, seconds: float) -> None:
+        """Let ``seconds`` pass, as a slow cycle would."""
         self.t_s += seconds
 
 
@@ -87,6 +96,7 @@ class LoopStats:
     skips: list[tuple[float, int]] = field(default_factory=list)
 
     def record(self, deadline_s: float, started_s: float) -> None:
+        """One tick: its deadline and when it started, seconds."""
         if not self.lateness_s:
             self.first_s = started_s
         self.last_s = started_s
@@ -94,17 +104,21 @@ class LoopStats:
 
     @property
     def cycles(self) -> int:
+        """Ticks recorded."""
         return len(self.lateness_s)
 
     @property
     def achieved_rate_hz(self) -> float:
+        """Ticks a second from the first to the last."""
         span = self.last_s - self.first_s
         return (self.cycles - 1) / span if self.cycles > 1 and span > 0 else math.nan
 
     def jitter_s(self, percentile: float) -> float:
+        """Each tick's start after its deadline, seconds."""
         return float(np.percentile(self.lateness_s, percentile)) if self.lateness_s else math.nan
 
     def summary(self) -> str:
+        """Cycles, achieved rate, missed deadlines and lateness percentiles, in one line."""
         return (
             f"{self.cycles} cycles at {self.achieved_rate_hz:.1f} Hz (asked {self.rate_hz:g}); jitter "
             f"p50 {self.jitter_s(50) * 1e3:.3f} ms, p99 {self.jitter_s(99) * 1e3:.3f} ms, "
@@ -125,6 +139,7 @@ class Schedule:
         self.stats = LoopStats(rate_hz)
 
     def deadline(self, k: int) -> float:
+        """The ``k``-th deadline, computed from ``k`` (no drift): ``t0 + k / rate_hz``."""
         return self.t0 + k / self.rate_hz
 
     def next(self) -> tuple[int, float]:

@@ -39,14 +39,17 @@ class ServoModel:
 
     @property
     def rad_per_tick(self) -> float:
+        """Resolution, radians per tick."""
         return math.radians(self.deg_per_tick)
 
     @property
     def min_rad(self) -> float:
+        """The lowest position, radians from the centre."""
         return (self.min_tick - self.zero_tick) * self.rad_per_tick
 
     @property
     def max_rad(self) -> float:
+        """The highest position, radians from the centre."""
         return (self.max_tick - self.zero_tick) * self.rad_per_tick
 
 

@@ -55,6 +55,7 @@ class Piece:
         return result
 
     def end_state(self) -> JointState:
+        """The state (positions, velocities, accelerations) the piece ends in."""
         return JointState.from_array(self.state(self.end_s))
 
 
@@ -75,6 +76,7 @@ class Timeline:
     # ------------------------------------------------------------------------ reading
     @property
     def end_s(self) -> float:
+        """When the last piece ends, loop seconds."""
         return self.pieces[-1].end_s
 
     def piece(self, t_s: float) -> Piece:
@@ -97,9 +99,11 @@ class Timeline:
         return self._motion_s
 
     def owners(self) -> set[int]:
+        """Who has pieces on the timeline (the move or motion each came from)."""
         return {p.owner for p in self.pieces}
 
     def owner_at(self, t_s: float) -> int:
+        """Who is in charge at loop time ``t_s``."""
         return self.piece(t_s).owner
 
     # ---------------------------------------------------------------------- planning

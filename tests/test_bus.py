@@ -143,6 +143,7 @@ def test_simbus_runs_faster_than_real_time_and_reports_injected_errors() -> None
         bus.read_state()
 
 
+@pytest.mark.realtime
 def test_a_silent_servo_fails_the_open_with_its_id_and_the_attempts() -> None:
     with Emulator(HEXAPOD, extra=["--silence", "7"]) as emu:
         with pytest.raises(CommError, match="id 7: ping failed after 3 attempt\\(s\\).*try `motionkit scan`") as caught:
@@ -150,6 +151,7 @@ def test_a_silent_servo_fails_the_open_with_its_id_and_the_attempts() -> None:
         assert (caught.value.servo_id, caught.value.attempts, caught.value.instruction) == (7, 3, "ping")
 
 
+@pytest.mark.realtime
 def test_dropped_replies_are_retried_then_reported(tmp_path: Path) -> None:
     trace = tmp_path / "trace.jsonl"
     with Emulator(HEXAPOD, trace=trace, extra=["--drop", "1.0"]) as emu:
@@ -160,12 +162,14 @@ def test_dropped_replies_are_retried_then_reported(tmp_path: Path) -> None:
     assert [p["instruction"] for p in pings] == ["ping"] * 3  # three tries went out, no more
 
 
+@pytest.mark.realtime
 def test_corrupt_replies_are_reported_as_such() -> None:
     corrupt = pytest.raises(CommError, match="after 3 attempt\\(s\\): \\[TxRxResult\\] Incorrect status packet")
     with Emulator(HEXAPOD, extra=["--corrupt", "1.0"]) as emu, corrupt:
         DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
 
 
+@pytest.mark.realtime
 def test_a_hardware_error_shows_in_the_state_and_in_words() -> None:
     with (
         Emulator(HEXAPOD, extra=["--hardware-error", "5:0x20@0"]) as emu,
@@ -176,6 +180,7 @@ def test_a_hardware_error_shows_in_the_state_and_in_words() -> None:
         assert describe_hardware_error(state.hardware_errors[4]).startswith("overload error")
 
 
+@pytest.mark.realtime
 def test_a_wrong_model_is_refused_at_open(tmp_path: Path) -> None:
     wrong = tmp_path / "robot.toml"
     wrong.write_text(
@@ -186,6 +191,7 @@ def test_a_wrong_model_is_refused_at_open(tmp_path: Path) -> None:
         DynamixelBus(mk.load_robot(wrong), emu.port).__enter__()
 
 
+@pytest.mark.realtime
 def test_limits_beyond_the_servos_own_are_refused(tmp_path: Path) -> None:
     with Emulator(HEXAPOD) as emu:
         from dynamixel_sdk import PacketHandler, PortHandler
@@ -200,6 +206,7 @@ def test_limits_beyond_the_servos_own_are_refused(tmp_path: Path) -> None:
             DynamixelBus(mk.load_robot(HEXAPOD), emu.port).__enter__()
 
 
+@pytest.mark.realtime
 def test_a_second_bus_on_the_same_port_is_told_it_is_busy() -> None:
     robot = mk.load_robot(HEXAPOD)
     with Emulator(HEXAPOD) as emu, DynamixelBus(robot, emu.port) as first:
@@ -208,6 +215,7 @@ def test_a_second_bus_on_the_same_port_is_told_it_is_busy() -> None:
             DynamixelBus(robot, emu.port).__enter__()
 
 
+@pytest.mark.realtime
 def test_old_firmware_without_fast_sync_read_falls_back_to_sync_read(tmp_path: Path) -> None:
     trace = tmp_path / "trace.jsonl"
     with (
@@ -222,6 +230,7 @@ def test_old_firmware_without_fast_sync_read_falls_back_to_sync_read(tmp_path: P
     assert "sync_read" in kinds and "fast_sync_read" not in kinds
 
 
+@pytest.mark.realtime
 def test_return_delay_time_is_honoured_and_set_to_zero_at_open(tmp_path: Path) -> None:
     trace = tmp_path / "trace.jsonl"
     with Emulator(HEXAPOD, trace=trace) as emu, DynamixelBus(mk.load_robot(HEXAPOD), emu.port) as bus:
@@ -233,6 +242,7 @@ def test_return_delay_time_is_honoured_and_set_to_zero_at_open(tmp_path: Path) -
     assert last["replies"][0]["after_us"] == 0.0  # after open set it to 0
 
 
+@pytest.mark.realtime
 def test_a_late_answer_is_never_taken_for_the_answer_to_a_later_read() -> None:
     # Protocol 2.0 status packets carry no sequence number: a reply that comes after the host gave
     # up on it (a stalled servo, or an emulator on a stalled machine) looks like the answer to the
@@ -250,6 +260,7 @@ def test_a_late_answer_is_never_taken_for_the_answer_to_a_later_read() -> None:
     assert got == [(name, value) for _ in range(6) for _ in robot.joints for name, value in truth.items()]
 
 
+@pytest.mark.realtime
 def test_state_reads_asked_ahead_are_collected_in_the_order_asked() -> None:
     robot = mk.load_robot(HEXAPOD)
     with Emulator(HEXAPOD) as emu, DynamixelBus(robot, emu.port) as bus:

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 from typer.testing import CliRunner
 
 import motionkit as mk
@@ -17,7 +18,7 @@ runner = CliRunner()
 def test_methods_lists_every_family_with_its_options() -> None:
     result = runner.invoke(app, ["methods"])
     assert result.exit_code == 0
-    for name in mk.METHODS:
+    for name in mk.methods():
         assert name in result.output
     assert "velocities_rad_s (required)" in result.output
 
@@ -57,6 +58,7 @@ def test_bench_engine_reports_every_workload_against_a_reference() -> None:
     assert (result.exit_code == 1) == any(r["met"] is False for r in rows)
 
 
+@pytest.mark.realtime
 def test_python_dash_m_and_version() -> None:
     done = subprocess.run(
         [sys.executable, "-m", "motionkit", "--version"],

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from motionkit.bench import cpu_jiffies, percent
@@ -16,6 +17,7 @@ HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
 runner = CliRunner()
 
 
+@pytest.mark.realtime
 def test_scan_finds_every_servo_of_the_emulated_chain() -> None:
     with Emulator(HEXAPOD) as emu:
         result = runner.invoke(app, ["scan", "--port", emu.port, "--baud", "1000000"])
@@ -26,6 +28,7 @@ def test_scan_finds_every_servo_of_the_emulated_chain() -> None:
     assert "18 servo(s) at 1000000 baud" in result.stdout and "347 with return delay 0" in result.stdout
 
 
+@pytest.mark.realtime
 def test_scan_at_a_baud_where_nobody_answers_exits_1() -> None:
     silent = [arg for i in range(1, 19) for arg in ("--silence", str(i))]
     with Emulator(HEXAPOD, extra=silent) as emu:
@@ -39,6 +42,7 @@ def test_scan_without_a_port_lists_ports() -> None:
     assert result.stdout.strip()  # ports, or the advice to use the emulator
 
 
+@pytest.mark.realtime
 def test_emulate_refuses_bad_arguments() -> None:
     result = runner.invoke(app, ["emulate", "--robot", "no/such/robot.toml"])
     assert result.exit_code == 2 and "robot file not found" in result.stderr
@@ -48,6 +52,7 @@ def test_emulate_refuses_bad_arguments() -> None:
     assert result.exit_code == 2 and "--start-deg needs 18 angles" in result.stderr
 
 
+@pytest.mark.realtime
 def test_bench_bus_reports_every_row_beside_its_ceiling() -> None:
     result = runner.invoke(app, ["bench", "bus", "--seconds", "0.3", "--baud", "1000000"])
     assert result.exit_code == (1 if "MISSED" in result.stdout else 0), result.output  # 1: a target missed
@@ -60,6 +65,7 @@ def test_bench_bus_reports_every_row_beside_its_ceiling() -> None:
 TRIPOD = HEXAPOD.with_name("tripod.toml")
 
 
+@pytest.mark.realtime
 def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
     short = ["--seconds", "0.5", "--rate", "100", "--target-seconds", "0.5", "--trial-seconds", "0.5"]
     result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD), *short])
@@ -81,6 +87,7 @@ def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
     assert cycle_ms > 2.88 and "the cycle on the wire alone is 2.880 ms" in flat_out  # no cycle beats the wire
 
 
+@pytest.mark.realtime
 def test_bench_play_refuses_a_motion_that_is_not_a_loop() -> None:
     result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD.with_name("stand-up.toml"))])
     assert result.exit_code == 2 and "bench play needs a looping motion" in result.stderr
@@ -95,6 +102,7 @@ def test_stolen_time_is_read_from_the_cpu_line_of_proc_stat() -> None:
     assert percent(0.0123) == "1.2%" and percent(math.nan) == "-"
 
 
+@pytest.mark.realtime
 def test_bench_emulator_reports_each_workload_and_a_moving_reading() -> None:
     result = runner.invoke(app, ["bench", "emulator", "--reads", "200", "--quiet-s", "0.05"])
     assert result.exit_code == 0, result.output

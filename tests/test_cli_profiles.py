@@ -165,6 +165,7 @@ def test_plot_refuses_an_unknown_joint_and_a_bad_size() -> None:
     assert result.exit_code == 2 and "--size must be WIDTHxHEIGHT" in result.stderr
 
 
+@pytest.mark.realtime
 def test_plot_without_matplotlib_says_how_to_install_it(tmp_path: Path) -> None:
     script = textwrap.dedent(
         f"""
@@ -180,6 +181,7 @@ def test_plot_without_matplotlib_says_how_to_install_it(tmp_path: Path) -> None:
     assert "pip install 'motionkit[plot]'" in done.stderr and "Traceback" not in done.stderr
 
 
+@pytest.mark.realtime
 def test_check_imports_neither_matplotlib_nor_scipy_nor_the_sdk() -> None:
     script = textwrap.dedent(
         f"""

@@ -106,6 +106,7 @@ def poll_until_there(read: object, goal: int) -> list[int]:
     raise AssertionError(f"never within {THRESHOLD} of {goal} in {READS} reads; last {seen[-3:]}")
 
 
+@pytest.mark.realtime
 def test_read_write_sees_the_servo_move_while_polled_back_to_back(
     x_port: tuple[PortHandler, PacketHandler, Emulator],
 ) -> None:
@@ -123,6 +124,7 @@ def test_read_write_sees_the_servo_move_while_polled_back_to_back(
     assert ph.write1ByteTxRx(port, 1, TORQUE, 0) == (COMM_SUCCESS, 0)
 
 
+@pytest.mark.realtime
 def test_the_servo_moves_while_the_host_is_quiet(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, emu = x_port
     assert ph.write1ByteTxRx(port, 3, TORQUE, 1) == (COMM_SUCCESS, 0)
@@ -134,6 +136,7 @@ def test_the_servo_moves_while_the_host_is_quiet(x_port: tuple[PortHandler, Pack
     assert emu.stats()["replies"] >= 3
 
 
+@pytest.mark.realtime
 def test_sync_read_write(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     write, read = GroupSyncWrite(port, ph, GOAL, 4), GroupSyncRead(port, ph, PRESENT, 4)
@@ -154,6 +157,7 @@ def test_sync_read_write(x_port: tuple[PortHandler, PacketHandler, Emulator]) ->
         raise AssertionError(f"not there: {present}")
 
 
+@pytest.mark.realtime
 def test_fast_sync_read(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     read = GroupSyncRead(port, ph, PRESENT, 4)
@@ -171,6 +175,7 @@ def test_fast_sync_read(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> 
     assert abs(positions[0] - 2048) <= 2 and abs(positions[2] - 2048) <= 2
 
 
+@pytest.mark.realtime
 def test_bulk_read_write_and_fast_bulk_read(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     for servo_id in (1, 2):
@@ -191,6 +196,7 @@ def test_bulk_read_write_and_fast_bulk_read(x_port: tuple[PortHandler, PacketHan
         assert read.getData(2, LED, 1) == 1
 
 
+@pytest.mark.realtime
 def test_indirect_addresses_map_goal_led_present_and_moving(
     x_port: tuple[PortHandler, PacketHandler, Emulator],
 ) -> None:
@@ -228,6 +234,7 @@ def test_indirect_addresses_map_goal_led_present_and_moving(
     assert ph.write1ByteTxRx(port, servo, INDIRECT_DATA_READ, 0) == (COMM_SUCCESS, 7)  # maps Present Position
 
 
+@pytest.mark.realtime
 def test_clear_multi_turn_in_extended_position_mode(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     servo = 9
@@ -259,6 +266,7 @@ def test_clear_multi_turn_in_extended_position_mode(x_port: tuple[PortHandler, P
     assert ph.write4ByteTxRx(port, servo, GOAL, 1_048_576) == (COMM_SUCCESS, DATA_RANGE_ERROR)
 
 
+@pytest.mark.realtime
 def test_factory_reset_keeps_what_its_option_says(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     assert ph.read1ByteTxRx(port, 1, BAUD_RATE)[0] == 3  # the register says the rate served: 1 Mbps
@@ -277,6 +285,7 @@ def test_factory_reset_keeps_what_its_option_says(x_port: tuple[PortHandler, Pac
     assert ph.read1ByteTxRx(port, 1, BAUD_RATE) == (3, COMM_SUCCESS, 0)
 
 
+@pytest.mark.realtime
 def test_reboot_resets_the_ram_and_keeps_the_eeprom(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     assert ph.write1ByteTxRx(port, 2, 9, 20) == (COMM_SUCCESS, 0)  # EEPROM: Return Delay Time
@@ -287,6 +296,7 @@ def test_reboot_resets_the_ram_and_keeps_the_eeprom(x_port: tuple[PortHandler, P
     assert ph.read1ByteTxRx(port, 2, 9)[0] == 20
 
 
+@pytest.mark.realtime
 def test_goals_beyond_the_limits_are_refused_and_do_not_move_the_servo(
     x_port: tuple[PortHandler, PacketHandler, Emulator],
 ) -> None:
@@ -305,6 +315,7 @@ def test_goals_beyond_the_limits_are_refused_and_do_not_move_the_servo(
     assert ph.write1ByteTxRx(port, 4, OPERATING_MODE, 2) == (COMM_SUCCESS, DATA_RANGE_ERROR)
 
 
+@pytest.mark.realtime
 def test_velocity_mode_holds_the_goal_velocity(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     servo = 11
@@ -322,6 +333,7 @@ def test_velocity_mode_holds_the_goal_velocity(x_port: tuple[PortHandler, Packet
         raise AssertionError("velocity mode stopped short of a full turn")
 
 
+@pytest.mark.realtime
 def test_a_host_at_another_baud_rate_is_not_heard(x_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = x_port
     for baud in (57600, 115200, 2_000_000, 4_000_000):
@@ -331,6 +343,7 @@ def test_a_host_at_another_baud_rate_is_not_heard(x_port: tuple[PortHandler, Pac
     assert ph.ping(port, 1) == (1060, COMM_SUCCESS, 0)
 
 
+@pytest.mark.realtime
 def test_a_client_that_flushes_before_every_instruction_loses_no_answer(tmp_path: Path) -> None:
     """pypot's way: flush both directions, write, then read the answer if one is due. Every
     instruction reaches the servos and every answer the host, at the wire's pace."""
@@ -362,6 +375,7 @@ def test_a_client_that_flushes_before_every_instruction_loses_no_answer(tmp_path
     assert [r["instruction"] for r in records] == ["ping", *["write", "read"] * 200]
 
 
+@pytest.mark.realtime
 def test_ax12_read_write_sync_write_and_factory_reset(ax_port: tuple[PortHandler, PacketHandler, Emulator]) -> None:
     port, ph, _ = ax_port
     assert ph.read1ByteTxRx(port, 1, 2)[0] == 24  # its own firmware, not an X series one

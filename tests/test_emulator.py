@@ -37,6 +37,7 @@ def x_chain(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[PortHand
         port.closePort()
 
 
+@pytest.mark.realtime
 def test_ping_and_broadcast_ping(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
     assert ph.ping(port, 1) == (1060, COMM_SUCCESS, 0)
@@ -46,6 +47,7 @@ def test_ping_and_broadcast_ping(x_chain: tuple[PortHandler, PacketHandler, Path
     assert ph.ping(port, 40)[1] == COMM_RX_TIMEOUT  # nobody there
 
 
+@pytest.mark.realtime
 def test_read_write_and_the_eeprom_lock(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
     assert ph.read2ByteTxRx(port, 2, 0) == (1060, COMM_SUCCESS, 0)  # model number
@@ -58,6 +60,7 @@ def test_read_write_and_the_eeprom_lock(x_chain: tuple[PortHandler, PacketHandle
     assert ph.write1ByteTxRx(port, 2, TORQUE, 0) == (COMM_SUCCESS, 0)
 
 
+@pytest.mark.realtime
 def test_reg_write_waits_for_action(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
     assert ph.regWriteTxRx(port, 3, 65, 1, [1]) == (COMM_SUCCESS, 0)  # LED
@@ -67,6 +70,7 @@ def test_reg_write_waits_for_action(x_chain: tuple[PortHandler, PacketHandler, P
     assert ph.read1ByteTxRx(port, 3, 65)[0] == 1
 
 
+@pytest.mark.realtime
 def test_sync_write_then_sync_read_fast_sync_read_and_bulk_read(
     x_chain: tuple[PortHandler, PacketHandler, Path],
 ) -> None:
@@ -88,6 +92,7 @@ def test_sync_write_then_sync_read_fast_sync_read_and_bulk_read(
     assert bulk.getData(4, 0, 2) == 1060 and bulk.getData(5, 65, 1) == 1
 
 
+@pytest.mark.realtime
 def test_bulk_write(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
     bulk = GroupBulkWrite(port, ph)
@@ -96,6 +101,7 @@ def test_bulk_write(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     assert ph.read1ByteTxRx(port, 7, 65)[0] == 1 and ph.read2ByteTxRx(port, 8, 84)[0] == 700
 
 
+@pytest.mark.realtime
 def test_a_hardware_error_sets_the_alert_bit_and_reboot_clears_it(
     x_chain: tuple[PortHandler, PacketHandler, Path],
 ) -> None:
@@ -106,6 +112,7 @@ def test_a_hardware_error_sets_the_alert_bit_and_reboot_clears_it(
     assert ph.read1ByteTxRx(port, 18, HW_ERROR) == (0, COMM_SUCCESS, 0)
 
 
+@pytest.mark.realtime
 def test_status_return_level_zero_answers_only_ping(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
     assert ph.write1ByteTxRx(port, 9, SRL, 0) == (COMM_SUCCESS, 0)  # answered: it arrived at level 2
@@ -116,6 +123,7 @@ def test_status_return_level_zero_answers_only_ping(x_chain: tuple[PortHandler, 
     assert ph.read1ByteTxRx(port, 9, 65) == (1, COMM_SUCCESS, 0)
 
 
+@pytest.mark.realtime
 def test_the_trace_holds_every_instruction_decoded(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, trace = x_chain
     writer = GroupSyncWrite(port, ph, GOAL, 4)
@@ -132,6 +140,7 @@ def test_the_trace_holds_every_instruction_decoded(x_chain: tuple[PortHandler, P
     }
 
 
+@pytest.mark.realtime
 def test_protocol_1_ax12(tmp_path: Path) -> None:
     with Emulator(BIOLOID) as emu:
         port, ph = PortHandler(emu.port), PacketHandler(1.0)
@@ -147,6 +156,7 @@ def test_protocol_1_ax12(tmp_path: Path) -> None:
         port.closePort()
 
 
+@pytest.mark.realtime
 def test_a_bad_robot_file_stops_the_emulator_with_its_message(tmp_path: Path) -> None:
     bad = tmp_path / "robot.toml"
     bad.write_text("[robot]\nname = 1\n", encoding="utf-8")
@@ -154,6 +164,7 @@ def test_a_bad_robot_file_stops_the_emulator_with_its_message(tmp_path: Path) ->
         pass
 
 
+@pytest.mark.realtime
 def test_the_bus_watchdog_stops_a_servo_that_hears_nothing(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     import time
 

@@ -50,7 +50,7 @@ def test_bad_keyframes(times: object, poses: object, kwargs: dict[str, object], 
 def test_unknown_method_lists_the_valid_ones_and_suggests_the_nearest() -> None:
     with pytest.raises(ValueError, match=r"unknown method 'catmul-rom' \(did you mean 'catmull-rom'\?\); valid") as err:
         mk.interpolate(TIMES, POSES, "catmul-rom")
-    for name in mk.METHODS:
+    for name in mk.methods():
         assert name in str(err.value)
 
 
@@ -91,6 +91,7 @@ def test_lagrange_refuses_loops_and_long_keyframe_lists() -> None:
         mk.interpolate(times, np.zeros((13, 1)), "lagrange")
 
 
+@pytest.mark.realtime
 def test_an_internal_error_is_one_line_with_its_own_exit_code_and_debug_shows_the_traceback(tmp_path: Path) -> None:
     """A bug (here a RuntimeError planted in the methods listing) is not the user's mistake: one
     line that says so and exit 70, not 2; with --debug its traceback."""

@@ -20,6 +20,7 @@ def run(name: str) -> str:
     return done.stdout
 
 
+@pytest.mark.realtime
 def test_the_pan_tilt_looks_around_and_changes_its_mind() -> None:
     out = run("01_pan_tilt_look_around.py")
     assert "the slow look: replaced" in out
@@ -27,17 +28,20 @@ def test_the_pan_tilt_looks_around_and_changes_its_mind() -> None:
     assert "now at pan 0.000 rad, tilt 0.000 rad" in out.replace("-0.000", "0.000")
 
 
+@pytest.mark.realtime
 def test_the_hexapod_stands_walks_and_sits() -> None:
     out = run("02_hexapod_stand_walk_sit.py")
     assert "sat down: completed" in out
 
 
+@pytest.mark.realtime
 def test_the_head_follows_a_moving_target() -> None:
     out = run("03_follow_a_moving_target.py")
     lag = float(out.split("behind the target by ")[1].split(" deg")[0])
     assert out.startswith("followed for 3 s") and lag < 40.0  # it followed (the target sweeps 80 deg)
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
 def test_every_example_is_tested_here(script: str) -> None:
     tested = Path(__file__).read_text(encoding="utf-8")

@@ -29,7 +29,7 @@ GUARANTEED = {
     "four-point": 0,
     "blended-parabolas": 1,
 }
-LOOPS = sorted(set(mk.METHODS) - {"lagrange"})
+LOOPS = sorted(set(mk.methods()) - {"lagrange"})
 
 
 def options_for(method: str, case: Case, rng: np.random.Generator) -> dict[str, object]:
@@ -50,8 +50,8 @@ def fit(method: str, case: Case, seed: int = 0) -> mk.PiecewisePolynomial:
 
 
 def test_method_table_is_complete() -> None:
-    assert set(GUARANTEED) == set(mk.METHODS)
-    assert set(mk.METHODS) - {"b-spline"} == mk.INTERPOLATING
+    assert set(GUARANTEED) == set(mk.methods())
+    assert set(mk.methods()) - {"b-spline"} == mk.INTERPOLATING
 
 
 @pytest.mark.parametrize("method", sorted(mk.INTERPOLATING - {"lagrange"}))
@@ -75,7 +75,7 @@ def _assert_guaranteed_class(method: str, case: Case) -> None:
     assert np.all(report.classes >= GUARANTEED[method]), report.jumps
 
 
-@pytest.mark.parametrize("method", sorted(set(mk.METHODS) - {"lagrange"}))
+@pytest.mark.parametrize("method", sorted(set(mk.methods()) - {"lagrange"}))
 @given(case=cases())
 def test_guaranteed_class_holds_at_every_knot_and_seam(method: str, case: Case) -> None:
     _assert_guaranteed_class(method, case)

@@ -27,6 +27,7 @@ def goals_on_the_wire(trace: Path, robot: mk.profiles.robot.Robot) -> tuple[np.n
     return np.array([g["t_s"] for g in goals], dtype=np.float64), angles
 
 
+@pytest.mark.realtime
 def test_a_goto_replaced_mid_motion_blends_and_the_first_says_replaced(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
     robot = mk.load_robot(PAN_TILT)
@@ -43,6 +44,7 @@ def test_a_goto_replaced_mid_motion_blends_and_the_first_says_replaced(tmp_path:
     assert head.report.outcome == "stopped" and head.report.message == "closed by the script"
 
 
+@pytest.mark.realtime
 def test_set_target_at_50_hz_follows_a_moving_target(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
     robot = mk.load_robot(PAN_TILT)
@@ -60,6 +62,7 @@ def test_set_target_at_50_hz_follows_a_moving_target(tmp_path: Path) -> None:
     assert np.all(np.isfinite(measured))
 
 
+@pytest.mark.realtime
 def test_play_then_an_immediate_play_of_another_motion(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
     robot = mk.load_robot(HEXAPOD)
@@ -73,6 +76,7 @@ def test_play_then_an_immediate_play_of_another_motion(tmp_path: Path) -> None:
     assert judge(trace, log, robot) > 100
 
 
+@pytest.mark.realtime
 def test_cancel_mid_move_stops_smoothly_and_holds(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
     robot = mk.load_robot(PAN_TILT)
@@ -89,6 +93,7 @@ def test_cancel_mid_move_stops_smoothly_and_holds(tmp_path: Path) -> None:
     assert judge(trace, log, robot) > 10
 
 
+@pytest.mark.realtime
 def test_a_target_outside_the_limits_and_bad_arguments_are_refused_before_anything_moves() -> None:
     with connect(PAN_TILT, port="sim") as head:
         with pytest.raises(
@@ -102,6 +107,7 @@ def test_a_target_outside_the_limits_and_bad_arguments_are_refused_before_anythi
         assert head.goto(pose_deg={"pan": 10.0}).wait(10.0).outcome == "completed"
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("ease", ["minjerk", "linear", "ease-in-out", "cartoon"])
 def test_every_ease_arrives_on_the_servo_model_in_real_time(ease: str) -> None:
     with connect(PAN_TILT, port="sim") as head:
@@ -113,6 +119,7 @@ def test_every_ease_arrives_on_the_servo_model_in_real_time(ease: str) -> None:
     assert np.all(np.abs(np.degrees(state.measured_positions_rad) - [30.0, -10.0]) < 3.0)  # the model followed
 
 
+@pytest.mark.realtime
 def test_a_busy_script_thread_does_not_hold_the_loop_up(tmp_path: Path) -> None:
     """The script's thread holds the interpreter's lock in long stretches (a sum over a big
     range is one C call); the loop, in its own process, goes on sending goals all the while.
@@ -140,6 +147,7 @@ def test_a_busy_script_thread_does_not_hold_the_loop_up(tmp_path: Path) -> None:
     assert judge(trace, log, robot) > 100
 
 
+@pytest.mark.realtime
 def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
     from typer.testing import CliRunner
 
@@ -154,6 +162,7 @@ def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
         assert cycles > 100 and missed >= 0  # each ran, and counted what it missed
 
 
+@pytest.mark.realtime
 def test_a_servo_fault_ends_in_the_smooth_stop_and_is_raised_from_the_next_wait(tmp_path: Path) -> None:
     """An overload on servo 1 (pan) 1 s into the session: the loop stops the chain smoothly, and
     the script hears of it as the ServoError it is, from wait() and from any later call."""

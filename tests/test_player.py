@@ -1,5 +1,6 @@
-"""The player: scheduling on a fake clock, safety on the servo model, and end to end through the
-real SDK to the emulator, judged by what was sent (the emulator's trace) and the telemetry."""
+"""The player: safety on the servo model, and end to end through the real SDK to the emulator,
+judged by what was sent (the emulator's trace) and the telemetry. (Its schedule is in
+test_scheduler.py.)"""
 
 from __future__ import annotations
 
@@ -20,39 +21,11 @@ import motionkit as mk
 from motionkit.bus.sim import SimBus
 from motionkit.errors import PlayError
 from motionkit.player import StopRequest, play
-from motionkit.scheduler import FakeClock, Schedule
+from motionkit.scheduler import FakeClock
 from tests.judge import goal_writes, judge
 
 ROOT = Path(__file__).resolve().parent.parent
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
-
-
-# ------------------------------------------------------------------------- scheduling
-def test_deadlines_are_absolute_and_computed_from_k() -> None:
-    clock = FakeClock(10.0)
-    schedule = Schedule(clock, 200.0)
-    ticks = [schedule.next() for _ in range(1000)]
-    assert [k for k, _ in ticks] == list(range(1000))
-    assert all(deadline == 10.0 + k / 200.0 for k, deadline in ticks)
-    assert schedule.stats.missed == 0 and schedule.stats.jitter_s(99) == 0.0
-    assert schedule.stats.achieved_rate_hz == pytest.approx(200.0)
-
-
-def test_a_late_tick_is_counted_and_skipped_never_replayed() -> None:
-    clock = FakeClock()
-    schedule = Schedule(clock, 100.0)
-    seen = [schedule.next()[0] for _ in range(5)]
-    clock.advance(0.055)  # the work of tick 4 overran by five and a half periods
-    seen += [schedule.next()[0] for _ in range(3)]
-    assert seen == [0, 1, 2, 3, 4, 10, 11, 12]
-    assert schedule.stats.missed == 5
-    assert schedule.stats.skips == [(pytest.approx(0.095), 5)]  # one skip, of five deadlines
-    assert schedule.stats.summary().endswith("5 missed in 1 skip(s)")
-    # a tick late by less than a period is taken late, not skipped
-    clock.advance(0.015)  # now 0.135: tick 13 (due 0.130) is 5 ms late
-    k, _ = schedule.next()
-    assert k == 13 and schedule.stats.missed == 5
-    assert schedule.stats.lateness_s[-1] == pytest.approx(0.005)
 
 
 # --------------------------------------------------------------- safety on the model
@@ -115,6 +88,7 @@ def test_playback_starts_where_the_robot_is_and_keeps_every_limit() -> None:
     assert np.abs(v[-1]).max() < AT_REST  # a loop that ends moving is brought to rest
 
 
+@pytest.mark.realtime
 def test_a_motion_that_ends_at_rest_ends_on_its_last_pose_not_a_stop_short_of_it() -> None:
     """The first tick past the end of a rest-to-rest motion follows a goal a cycle before the
     end, still moving a little: that is no reason for a stop (which would stop short of the last
@@ -196,6 +170,7 @@ def run_play(*args: str, motion: Path = TRIPOD) -> subprocess.CompletedProcess[s
     return subprocess.run(play_command(*args, motion=motion), capture_output=True, text=True, timeout=120, check=False)
 
 
+@pytest.mark.realtime
 def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Path) -> None:
     rng = np.random.default_rng(3)
     start = ",".join(f"{v:.2f}" for v in rng.uniform(-20, 20, 18))
@@ -220,6 +195,7 @@ def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Pa
     assert np.allclose(first[3 : 3 + 18], np.array(start.split(","), dtype=np.float64), atol=0.1)
 
 
+@pytest.mark.realtime
 def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tmp_path: Path) -> None:
     """The pan-tilt scan starts at 0, 0, where the emulated chain stands: there is nothing to
     approach, and the motion starts at once."""
@@ -233,6 +209,7 @@ def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tm
     assert float(rows[-1][1]) >= 8.0  # one whole loop of the scan
 
 
+@pytest.mark.realtime
 def test_the_cli_plays_the_same_motion_twice_in_a_row_on_one_chain() -> None:
     """Two ``motionkit play`` runs on one emulated chain (its port given): the second starts
     where the first left the head, the scan's own first pose or near it, and completes too."""
@@ -271,6 +248,7 @@ def start_playing_forever(log: Path, trace: Path) -> subprocess.Popen[str]:
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.realtime
 def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     process = start_playing_forever(log, trace)
@@ -308,6 +286,7 @@ def logged_rows(log: Path) -> int:
     return log.read_text(encoding="utf-8").count("\n") if log.exists() else 0
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("stall_s", [0.3, 1.0])
 def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_path: Path, stall_s: float) -> None:
     """The player's loop process (``motionkit play`` runs it in a process of its own) stopped
@@ -337,6 +316,7 @@ def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_pat
     assert np.diff(arrived).max() >= 0.9 * stall_s  # the stall was real, and is in the trace
 
 
+@pytest.mark.realtime
 def test_a_host_stall_during_the_stop_ends_it_where_the_servos_stand(tmp_path: Path) -> None:
     """The loop held up mid-stop (its progress callback sleeps, as a stalled host would) on the
     emulated chain: the stop does not jump to where its ramp would be, and every pair of goals
@@ -369,6 +349,7 @@ def test_a_host_stall_during_the_stop_ends_it_where_the_servos_stand(tmp_path: P
     assert all(abs(before[i] - last[i]) <= 1 for i in last)  # at rest at the end
 
 
+@pytest.mark.realtime
 def test_the_emulator_stopped_during_the_stop_is_waited_out(tmp_path: Path) -> None:
     """The chain stalled past the SDK's timeout during the stop: the retries hold the loop while
     the servos hold their last goal, and the stop goes on from there, never jumping ahead."""
@@ -390,6 +371,7 @@ def emulators_tracing_to(trace: Path) -> list[int]:
     return found
 
 
+@pytest.mark.realtime
 def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
     log, trace = tmp_path / "play.csv", tmp_path / "trace.jsonl"
     process = subprocess.Popen(
@@ -414,6 +396,7 @@ def test_the_telemetry_log_is_readable_after_sigkill(tmp_path: Path) -> None:
     np.array([line.split(",") for line in whole], dtype=np.float64)  # every whole row parses
 
 
+@pytest.mark.realtime
 def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     done = run_play(
@@ -469,6 +452,7 @@ def goals_in(trace: Path) -> list[dict[str, int]]:
     return [r["values"] for r in goal_writes(trace)]  # type: ignore[misc]
 
 
+@pytest.mark.realtime
 def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path) -> None:
     report, trace, log = play_with_faults(tmp_path, "--drop", "1.0")
     assert report.outcome == "fault", report.message
@@ -477,6 +461,7 @@ def test_replies_lost_mid_gait_stop_the_chain_smoothly_and_say_so(tmp_path: Path
     assert quantised_limits_hold(trace, log) > 100  # the stop that followed kept every limit
 
 
+@pytest.mark.realtime
 def test_a_servo_silenced_mid_gait_is_named_and_the_rest_stop_smoothly(tmp_path: Path) -> None:
     report, trace, log = play_with_faults(tmp_path, "--silence", "7")
     assert report.outcome == "fault", report.message
@@ -486,6 +471,7 @@ def test_a_servo_silenced_mid_gait_is_named_and_the_rest_stop_smoothly(tmp_path:
     assert quantised_limits_hold(trace, log) > 100
 
 
+@pytest.mark.realtime
 def test_an_overload_mid_gait_torques_that_servo_off_and_stops_the_others_smoothly(tmp_path: Path) -> None:
     report, trace, log = play_with_faults(tmp_path, "--hardware-error", "5:0x20@0")
     joint = mk.load_motion(TRIPOD).robot.joints[4]
@@ -542,6 +528,7 @@ def play_with_a_stalled_emulator(tmp_path: Path, during_the_stop: bool) -> tuple
     return report, trace, log
 
 
+@pytest.mark.realtime
 def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gait_goes_on(tmp_path: Path) -> None:
     """The emulator stopped (SIGSTOP) for longer than the SDK waits for an answer, as a machine
     that stalls a process stops it: its answers come late, all at once. The bus throws the late
@@ -577,6 +564,7 @@ def test_where_no_stop_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: p
     assert np.abs(goals[-1] - goals[-2]).max() < 1e-6  # at rest at the end
 
 
+@pytest.mark.realtime
 def test_the_chain_gone_mid_gait_is_a_fault_report_not_a_crash(tmp_path: Path) -> None:
     """The emulator killed mid-gait, as a pulled USB adapter: every later call fails on the port
     itself; the player reports it (it cannot stop servos it can no longer reach)."""
@@ -598,6 +586,7 @@ def test_the_chain_gone_mid_gait_is_a_fault_report_not_a_crash(tmp_path: Path) -
     assert "the port failed" in report.message and "is the adapter still connected" in report.message
 
 
+@pytest.mark.realtime
 def test_the_loop_runs_with_the_heap_frozen_and_gives_it_back() -> None:
     """Full collections would walk every object of the process (12-14 ms, three deadlines at
     200 Hz): during playback the objects alive before it are frozen out of them."""

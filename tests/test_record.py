@@ -103,6 +103,7 @@ def ticks_of(robot: mk.Robot, degrees: list[float]) -> list[float]:
     ]
 
 
+@pytest.mark.realtime
 def test_record_on_the_emulated_chain_posed_by_hand(tmp_path: Path) -> None:
     robot = mk.load_robot(PAN_TILT)
     trace, out = tmp_path / "trace.jsonl", tmp_path / "look.toml"
@@ -151,6 +152,7 @@ def test_record_on_the_emulated_chain_posed_by_hand(tmp_path: Path) -> None:
     ]
 
 
+@pytest.mark.realtime
 def test_record_too_fast_for_the_limits_keeps_the_file_and_says_why(tmp_path: Path) -> None:
     out = tmp_path / "fast.toml"
     with Emulator(PAN_TILT) as emu:
@@ -169,6 +171,7 @@ def test_record_too_fast_for_the_limits_keeps_the_file_and_says_why(tmp_path: Pa
     assert mk.load_motion(out).times_s.tolist() == [0.0, 0.05, 0.1]  # written all the same: nothing lost
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -189,6 +192,7 @@ def test_record_refuses_bad_arguments_with_exit_2(tmp_path: Path, args: list[str
     assert not (tmp_path / "m.toml").exists()
 
 
+@pytest.mark.realtime
 def test_a_chain_lost_mid_session_keeps_the_keyframes_captured(tmp_path: Path) -> None:
     out = tmp_path / "kept.toml"
     with Emulator(PAN_TILT) as emu:
@@ -207,6 +211,7 @@ def test_a_chain_lost_mid_session_keeps_the_keyframes_captured(tmp_path: Path) -
     assert mk.load_motion(out).times_s.tolist() == [0.0, 1.0]
 
 
+@pytest.mark.realtime
 def test_the_end_of_the_input_at_the_prompt_changes_nothing(tmp_path: Path) -> None:
     out = tmp_path / "none.toml"
     with Emulator(PAN_TILT, trace=tmp_path / "trace.jsonl") as emu:

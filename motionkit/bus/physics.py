@@ -33,6 +33,8 @@ from motionkit.curve import FloatArray
 
 @dataclass(frozen=True)
 class MotorSpec:
+    """One model's motor: datasheet stall torque and no-load speed, estimated inertia and friction, PID defaults."""
+
     stall_torque_nm: float
     no_load_speed_rad_s: float
     supply_v: float
@@ -129,6 +131,7 @@ class ServoPhysics:
 
     @property
     def t_s(self) -> float:
+        """Simulated time, seconds: whole controller periods since the start."""
         return self.steps * self.STEP_S
 
     def step(self) -> None:

@@ -51,10 +51,12 @@ class SimBus:
         self.is_open = False
 
     def ping(self) -> tuple[ServoInfo, ...]:
+        """What each simulated servo says of itself: id, model and firmware, in robot order."""
         self._ready()
         return tuple(ServoInfo(j.id, j.model.name, j.model.model_number or 0, X_FIRMWARE) for j in self.robot.joints)
 
     def torque(self, enabled: bool, joints: Sequence[int] | None = None) -> None:
+        """Torque on or off for all joints (or the indices ``joints``); on holds where each servo is."""
         self._ready()
         which = slice(None) if joints is None else list(joints)
         self.physics.torque_on[which] = enabled
@@ -62,6 +64,8 @@ class SimBus:
             self.physics.goal[which] = self.physics.position[which]
 
     def write_goals(self, positions_rad: FloatArray) -> None:
+        """Goal positions of every joint, radians in robot order, quantised to ticks as on the wire; BusError for a
+        goal outside a joint's limits."""
         self._ready()
         goals = np.asarray(positions_rad, dtype=np.float64)
         if goals.shape != (len(self.robot.joints),) or not np.all(np.isfinite(goals)):
@@ -76,6 +80,7 @@ class SimBus:
         self.goals_sent += 1
 
     def read_state(self) -> BusState:
+        """Where every joint is (to the encoder's resolution) and how fast it moves."""
         self._ready()
         physics = self.physics
         codec = self.robot.codec

@@ -106,6 +106,7 @@ class Emulator:
         return line.decode("utf-8", "replace").strip()
 
     def stop(self) -> None:
+        """End the emulator's process (SIGTERM, then SIGKILL after 10 s)."""
         if self.process is not None and self.process.poll() is None:
             self.process.terminate()
             try:

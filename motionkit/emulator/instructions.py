@@ -70,9 +70,11 @@ class Instructions:
     _heard: dict[int, int]
 
     def sync(self, t_s: float) -> None:
+        """The chain's physics up to ``t_s`` (ServoChain's)."""
         raise NotImplementedError  # ServoChain's: the physics up to t_s
 
     def publish(self) -> None:
+        """Present values into the registers (ServoChain's)."""
         raise NotImplementedError  # ServoChain's: present values into the registers
 
     def _apply_registers(self, k: int) -> None:

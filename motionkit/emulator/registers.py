@@ -226,16 +226,20 @@ class Registers:
         return baud_of_register(self.protocol, self.get("Baud Rate"))
 
     def field(self, name: str) -> tuple[int, int]:
+        """(address, size) of the field ``name``."""
         return self.model.control_table[name]
 
     def has(self, name: str) -> bool:
+        """Whether this model's control table has the field ``name``."""
         return name in self.model.control_table
 
     def get(self, name: str, signed: bool = False) -> int:
+        """The field ``name`` as an integer (``signed``: two's complement)."""
         address, size = self.field(name)
         return int.from_bytes(self.memory[address : address + size], "little", signed=signed)
 
     def set(self, name: str, value: int) -> None:
+        """Store ``value`` in the field ``name`` (no access or range checks: the servo's own doing)."""
         address, size = self.field(name)
         self.memory[address : address + size] = (value % (1 << (8 * size))).to_bytes(size, "little")
 
@@ -252,6 +256,7 @@ class Registers:
         return out
 
     def read(self, address: int, length: int) -> bytes | None:
+        """``length`` bytes from ``address``, through indirect addresses; None outside the table."""
         if address < 0 or length < 0 or address + length > MEMORY:
             return None
         if not self.indirect:

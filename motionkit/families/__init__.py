@@ -46,6 +46,12 @@ METHODS: dict[str, Family] = {
 INTERPOLATING = frozenset(METHODS) - {"b-spline"}
 
 
+def methods() -> dict[str, dict[str, bool]]:
+    """Every interpolation method by name, with its options, each mapped to whether it is
+    required (``interpolate(..., method=name, **options)``)."""
+    return {name: method_options(name) for name in METHODS}
+
+
 def method_options(method: str) -> dict[str, bool]:
     """Option names a method takes, each mapped to whether it is required."""
     family = _family(method)

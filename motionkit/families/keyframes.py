@@ -30,14 +30,17 @@ class Keyframes:
 
     @property
     def count(self) -> int:
+        """Number of keyframes."""
         return int(self.times_s.size)
 
     @property
     def segments(self) -> int:
+        """Number of segments between keyframes (one more for a loop, which closes)."""
         return self.count - 1
 
     @property
     def joints(self) -> int:
+        """Number of joints."""
         return int(self.poses_rad.shape[1])
 
     @property

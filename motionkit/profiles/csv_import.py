@@ -51,6 +51,8 @@ def read_columns(path: Path, robot: Robot) -> tuple[list[str], list[float], list
 
 
 def motion_from_csv(path: Path, robot: Robot, out: Path, method: str, loop: bool, period_s: float | None) -> MotionText:
+    """A motion file's text from a CSV of keyframes (``t_s`` and one column of degrees a joint), fitted with
+    ``method``."""
     joints, times, poses = read_columns(path, robot)
     return MotionText(
         name=out.stem,

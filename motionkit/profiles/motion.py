@@ -49,14 +49,17 @@ class Playable:
     joints: tuple[str, ...]
 
     def curve(self) -> PiecewisePolynomial:
+        """The fitted curve of every joint (radians, seconds)."""
         return self.fitted
 
     @property
     def limits(self) -> JointLimits:
+        """The limits of the motion's joints, in its joint order."""
         return self.robot.limits(self.joints)
 
     @property
     def duration_s(self) -> float:
+        """Seconds from the first to the last pose (one period of a loop)."""
         return self.fitted.duration_s
 
 
@@ -229,6 +232,7 @@ def _handles(reader: _Reader, sections: list[Section], loop: bool) -> dict[str, 
 
 
 def resolve_robot(motion: Section, path: Path) -> Robot:
+    """The robot file a motion names (relative to the motion file), loaded; ProfileError if missing."""
     robot_path = (path.parent / motion.string("robot")).resolve()
     if not robot_path.exists():
         motion.fail(f"robot file {motion.string('robot')!r} not found (looked for {robot_path})")

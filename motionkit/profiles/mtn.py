@@ -28,6 +28,8 @@ SLOTS = 26  # servo ids 0..25
 
 @dataclass(frozen=True)
 class Step:
+    """One step of a RoboPlus page: ticks of ids 0..25, pause and play time."""
+
     ticks: tuple[int, ...]  # one per id 0..25
     pause_s: float
     play_s: float
@@ -35,6 +37,8 @@ class Step:
 
 @dataclass(frozen=True)
 class Page:
+    """One RoboPlus page: number, name, the pages it runs next or on exit, repeat and speed, its steps."""
+
     number: int  # 1..255, in file order
     name: str
     next_page: int  # 0: none
@@ -47,6 +51,8 @@ class Page:
 
 @dataclass(frozen=True)
 class MtnFile:
+    """A parsed .mtn file: its path, version, the enabled servo ids and the pages."""
+
     path: Path
     version: str
     enabled: tuple[int, ...]  # servo ids marked in enable=
@@ -167,6 +173,8 @@ def keyframes(page: Page, robot: Robot, enabled: tuple[int, ...]) -> tuple[list[
 
 @dataclass(frozen=True)
 class ImportReport:
+    """What an import wrote (motion and sequence files) and the pages it skipped, a line each."""
+
     motions: tuple[Path, ...]
     sequences: tuple[Path, ...]
     skipped: tuple[str, ...]  # one line per page that could not become a motion

@@ -97,6 +97,7 @@ def _fmt(value: float | str, digits: int = 1) -> str:
 
 
 def render_check(doc: dict[str, Any]) -> str:
+    """``motionkit check``'s report in words: continuity per knot and the exact limit check per joint."""
     kind = f"loop of {doc['duration_s']:g} s" if doc["loop"] else f"{doc['duration_s']:g} s"
     lines = [f"{doc['file']}: {doc['name']!r}, {len(doc['joints'])} joints, {doc['method']}, {kind}"]
     knots = doc["continuity"]
@@ -135,6 +136,7 @@ def render_violation(v: dict[str, Any]) -> str:
 
 
 def render_robot(robot: Robot) -> str:
+    """``motionkit info``'s words for a robot: its bus and each joint's servo, mounting and limits."""
     lines = [
         f"{robot.path}: robot {robot.name!r}, {len(robot.joints)} joints, "
         f"Protocol {robot.protocol}.0 at {robot.baud} baud",
@@ -151,6 +153,7 @@ def render_robot(robot: Robot) -> str:
 
 
 def render_motion(motion: AnyMotion) -> str:
+    """``motionkit info``'s words for a motion: its method, duration and joints."""
     curve = motion.curve()
     lines = [f"{motion.path}: motion {motion.name!r} for robot {motion.robot.name!r} ({motion.robot.path})"]
     if isinstance(motion, Motion):

@@ -153,6 +153,8 @@ class JointCodec:
 
 @dataclass(frozen=True)
 class Robot:
+    """A robot from its ``robot.toml``: name, file, bus protocol and baud rate, and its joints in order."""
+
     name: str
     path: Path
     protocol: int
@@ -161,6 +163,7 @@ class Robot:
 
     @property
     def names(self) -> tuple[str, ...]:
+        """The joints' names, in robot order."""
         return tuple(j.name for j in self.joints)
 
     @cached_property
@@ -175,6 +178,7 @@ class Robot:
         return np.array([0.0 if j.min_rad <= 0.0 <= j.max_rad else 0.5 * (j.min_rad + j.max_rad) for j in self.joints])
 
     def joint(self, name: str) -> Joint:
+        """The joint called ``name``; InputError naming the nearest names otherwise."""
         for joint in self.joints:
             if joint.name == name:
                 return joint

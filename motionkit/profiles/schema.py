@@ -37,6 +37,7 @@ def read_toml(path: Path, what: str) -> dict[str, Any]:
 
 
 def suggest(key: str, known: Iterable[str]) -> str:
+    """' (did you mean ...?)' for the nearest of ``known`` to ``key``, or ''."""
     close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
@@ -69,12 +70,15 @@ class Section:
                 self.fail(f"unknown key {key!r} in {where}{suggest(key, self.known)}")
 
     def fail(self, message: str, joint: str | None = None) -> NoReturn:
+        """Raise ProfileError with ``message``, naming the file, the table and the keyframe or joint."""
         raise ProfileError(self.file, message, self.keyframe, joint if joint is not None else self.joint)
 
     def has(self, key: str) -> bool:
+        """Whether the table has ``key``."""
         return key in self.data
 
     def raw(self, key: str, default: Any = _MISSING) -> Any:
+        """The value of ``key`` as TOML gave it (``default`` when absent; without one, a missing key fails)."""
         if key in self.data:
             return self.data[key]
         if default is _MISSING:
@@ -82,12 +86,15 @@ class Section:
         return default
 
     def number(self, key: str) -> float:
+        """``key`` as a finite number."""
         return self.as_number(self.raw(key), key)
 
     def optional_number(self, key: str) -> float | None:
+        """``key`` as a finite number, or None when absent."""
         return self.as_number(self.data[key], key) if key in self.data else None
 
     def as_number(self, value: object, label: str, joint: str | None = None) -> float:
+        """``value`` (called ``label`` in messages) as a finite float; fails on booleans, strings, NaN and infinity."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(f"{label} must be a number, not {_type_name(value)}", joint)
         if not math.isfinite(value):
@@ -95,15 +102,18 @@ class Section:
         return float(value)
 
     def positive(self, key: str) -> float:
+        """``key`` as a number > 0."""
         value = self.number(key)
         if value <= 0:
             self.fail(f"{key} must be > 0, got {value:g}")
         return value
 
     def optional_positive(self, key: str) -> float | None:
+        """``key`` as a number > 0, or None when absent."""
         return self.positive(key) if key in self.data else None
 
     def integer(self, key: str, default: int | None = None) -> int:
+        """``key`` as a whole number (``default`` when absent)."""
         if key not in self.data and default is not None:
             return default
         value = self.raw(key)
@@ -112,6 +122,7 @@ class Section:
         return value
 
     def string(self, key: str, default: str | None = None) -> str:
+        """``key`` as a non-empty string (``default`` when absent)."""
         if key not in self.data and default is not None:
             return default
         value = self.raw(key)
@@ -120,6 +131,7 @@ class Section:
         return value
 
     def boolean(self, key: str, default: bool | None = None) -> bool:
+        """``key`` as true or false (``default`` when absent)."""
         if key not in self.data and default is not None:
             return default
         value = self.raw(key)

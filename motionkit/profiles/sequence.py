@@ -28,6 +28,9 @@ _SAME_STATE = 1e-9
 
 @dataclass(frozen=True)
 class Part:
+    """One part of a sequence: a motion (or sequence), its loops, and the transition into it (seconds; None:
+    planned)."""
+
     motion: Motion | SequenceMotion
     loops: int
     transition_s: float | None
@@ -74,6 +77,8 @@ def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: Jo
 
 
 def load_sequence(path: Path, top: Section, stack: tuple[Path, ...]) -> SequenceMotion:
+    """A sequence file's motion: its parts loaded (recursively, ``stack`` guarding against cycles) and joined by
+    moves."""
     from motionkit.profiles import load_any  # the loader that handles both kinds, recursively
 
     motion = Section(top.raw("motion"), str(path), "[motion]", SEQUENCE_MOTION_KEYS)
@@ -103,4 +108,5 @@ def load_sequence(path: Path, top: Section, stack: tuple[Path, ...]) -> Sequence
 
 
 def is_sequence(top: Section) -> bool:
+    """Whether a motion file is a sequence (it has ``[[sequence]]`` tables)."""
     return bool(top.tables("sequence"))

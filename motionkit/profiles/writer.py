@@ -17,15 +17,18 @@ from typing import Any
 
 
 def number(value: float) -> str:
+    """A float as TOML, shortest round-tripping form ('-0.0' written as '0.0')."""
     text = repr(float(value))
     return "0.0" if text == "-0.0" else text
 
 
 def string(value: str) -> str:
+    """A string as a TOML basic string, escaped."""
     return json.dumps(value, ensure_ascii=False)  # JSON string escapes are valid TOML
 
 
 def array(values: Iterable[float]) -> str:
+    """Numbers as a one-line TOML array."""
     return "[" + ", ".join(number(v) for v in values) + "]"
 
 
@@ -84,6 +87,7 @@ class MotionText:
     keyframe_comments: dict[int, str] = field(default_factory=dict)
 
     def render(self) -> str:
+        """The motion file's text."""
         lines = _head(self.comments, self.name, self.robot)
         lines.append(f"method = {string(self.method)}")
         lines.append(f"loop = {'true' if self.loop else 'false'}")
@@ -109,6 +113,7 @@ class SequenceText:
     comments: list[str] = field(default_factory=list)
 
     def render(self) -> str:
+        """The sequence file's text."""
         lines = _head(self.comments, self.name, self.robot)
         for motion, loops, transition in self.parts:
             lines += ["", "[[sequence]]", f"motion = {string(motion)}", f"loops = {loops}"]

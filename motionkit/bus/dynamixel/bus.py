@@ -196,6 +196,7 @@ class DynamixelBus:
         self.close()
 
     def close(self) -> None:
+        """Close the port (the servos keep their last goals and torque)."""
         if self._open_port is not None and self._open_port.is_open:
             self._open_port.closePort()
 
@@ -329,6 +330,7 @@ class DynamixelBus:
     # ------------------------------------------------------------------ the ServoBus side
     @_port_errors
     def ping(self) -> tuple[ServoInfo, ...]:
+        """What each joint's servo says of itself: id, model and firmware, in robot order."""
         names = {(m.protocol, m.model_number): m.name for m in catalogue().values()}
         found = []
         for joint in self.robot.joints:
@@ -366,6 +368,8 @@ class DynamixelBus:
 
     @_port_errors
     def write_goals(self, positions_rad: FloatArray) -> None:
+        """Goal positions of every joint, radians in robot order, in one Sync Write; BusError for a goal outside a
+        joint's limits (nothing is sent)."""
         goals = np.asarray(positions_rad, dtype=np.float64)
         if goals.shape != (len(self.robot.joints),) or not np.all(np.isfinite(goals)):
             raise BusError(f"write_goals needs {len(self.robot.joints)} finite positions, got shape {goals.shape}")
@@ -408,6 +412,7 @@ class DynamixelBus:
 
     @_port_errors
     def read_state(self) -> BusState:
+        """Where every joint is and how fast it moves, from one Fast Sync Read (or Sync Read, or reads one by one)."""
         self._take_answer()
         raw = self._read_x_state() if self.protocol == 2 else [self._read_ax_state(j) for j in self.robot.joints]
         return self._state(raw)
@@ -456,6 +461,7 @@ class DynamixelBus:
 
     @_port_errors
     def clear_line(self) -> None:
+        """Take an answer still owed off the line, so the next instruction does not meet it."""
         self._take_answer()
 
     def _take_answer(self) -> None:

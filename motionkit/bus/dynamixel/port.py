@@ -24,16 +24,35 @@ class Port(Protocol):
     packet_timeout: float  # ms, set by setPacketTimeout
     tx_time_per_byte: float  # ms
 
-    def openPort(self) -> bool: ...
-    def closePort(self) -> None: ...
-    def setBaudRate(self, baudrate: int) -> bool: ...
-    def clearPort(self) -> None: ...
-    def writePort(self, packet: Sequence[int]) -> int: ...
-    def readPort(self, length: int) -> Sequence[int]: ...
-    def setPacketTimeout(self, packet_length: int) -> None: ...
-    def setPacketTimeoutMillis(self, msec: float) -> None: ...
-    def isPacketTimeout(self) -> bool: ...
-    def getTimeSinceStart(self) -> float: ...
+    def openPort(self) -> bool:
+        """Open the device; whether it opened."""
+
+    def closePort(self) -> None:
+        """Close the device."""
+
+    def setBaudRate(self, baudrate: int) -> bool:
+        """Set the line's rate, bits per second; whether it could be set."""
+
+    def clearPort(self) -> None:
+        """What the SDK calls before each instruction it sends."""
+
+    def writePort(self, packet: Sequence[int]) -> int:
+        """Send ``packet``; the bytes written."""
+
+    def readPort(self, length: int) -> Sequence[int]:
+        """Up to ``length`` bytes received, without waiting."""
+
+    def setPacketTimeout(self, packet_length: int) -> None:
+        """Start the wait for an answer of ``packet_length`` bytes."""
+
+    def setPacketTimeoutMillis(self, msec: float) -> None:
+        """Start a wait of ``msec`` milliseconds."""
+
+    def isPacketTimeout(self) -> bool:
+        """Whether the wait is up."""
+
+    def getTimeSinceStart(self) -> float:
+        """Milliseconds since the wait began."""
 
     def bytes_waiting(self) -> int:
         """Bytes received and not yet read."""
@@ -51,22 +70,49 @@ class Port(Protocol):
 class PacketHandler(Protocol):
     """The SDK packet handler's calls that the bus makes (Protocol 1.0 and 2.0 alike)."""
 
-    def getTxRxResult(self, result: int) -> str: ...
-    def getRxPacketError(self, error: int) -> str: ...
-    def ping(self, port: Any, dxl_id: int) -> tuple[int, int, int]: ...
-    def read1ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]: ...
-    def read2ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]: ...
-    def read4ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]: ...
-    def readTxRx(self, port: Any, dxl_id: int, address: int, length: int) -> tuple[list[int], int, int]: ...
-    def readRx(self, port: Any, dxl_id: int, length: int) -> tuple[list[int], int, int]: ...
-    def write1ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]: ...
-    def write2ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]: ...
-    def write4ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]: ...
-    def syncWriteTxOnly(self, port: Any, address: int, length: int, param: list[int], param_length: int) -> int: ...
+    def getTxRxResult(self, result: int) -> str:
+        """A result code in words."""
+
+    def getRxPacketError(self, error: int) -> str:
+        """A status packet's error in words."""
+
+    def ping(self, port: Any, dxl_id: int) -> tuple[int, int, int]:
+        """Ping ``dxl_id``: (model number, result, error)."""
+
+    def read1ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]:
+        """Read 1 byte at ``address``: (value, result, error)."""
+
+    def read2ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]:
+        """Read 2 bytes at ``address``: (value, result, error)."""
+
+    def read4ByteTxRx(self, port: Any, dxl_id: int, address: int) -> tuple[int, int, int]:
+        """Read 4 bytes at ``address``: (value, result, error)."""
+
+    def readTxRx(self, port: Any, dxl_id: int, address: int, length: int) -> tuple[list[int], int, int]:
+        """Read ``length`` bytes at ``address``: (bytes, result, error)."""
+
+    def readRx(self, port: Any, dxl_id: int, length: int) -> tuple[list[int], int, int]:
+        """Receive the answer to a read sent before: (bytes, result, error)."""
+
+    def write1ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]:
+        """Write 1 byte at ``address``: (result, error)."""
+
+    def write2ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]:
+        """Write 2 bytes at ``address``: (result, error)."""
+
+    def write4ByteTxRx(self, port: Any, dxl_id: int, address: int, data: int) -> tuple[int, int]:
+        """Write 4 bytes at ``address``: (result, error)."""
+
+    def syncWriteTxOnly(self, port: Any, address: int, length: int, param: list[int], param_length: int) -> int:
+        """Send a Sync Write (no answer comes): the result."""
+
     def syncReadTx(
         self, port: Any, address: int, length: int, param: list[int], param_length: int, fast_option: bool
-    ) -> int: ...
-    def fastSyncReadRx(self, port: Any, dxl_id: int, length: int) -> tuple[list[int], int, int]: ...
+    ) -> int:
+        """Send a Sync Read (Fast Sync Read with ``fast_option``): the result."""
+
+    def fastSyncReadRx(self, port: Any, dxl_id: int, length: int) -> tuple[list[int], int, int]:
+        """Receive a Fast Sync Read's one status packet: (its bytes, result, error)."""
 
 
 PortFactory = Callable[[str], Port]

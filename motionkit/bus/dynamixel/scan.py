@@ -13,6 +13,8 @@ from motionkit.servo_models import catalogue
 
 @dataclass(frozen=True)
 class Found:
+    """One servo that answered a scan: id, baud rate, model, firmware, return delay and hardware error."""
+
     servo_id: int
     baud: int
     model: str
@@ -66,6 +68,7 @@ def scan(
 
 
 def render(port: str, found: list[Found], protocol: int) -> str:
+    """A scan's findings as a table, with the fastest cycle each baud rate allows."""
     lines = []
     latency = latency_timer_ms(port)
     if not found:

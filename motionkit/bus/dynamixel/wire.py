@@ -57,6 +57,7 @@ def stuff(body: bytes) -> bytes:
 
 
 def unstuff(body: bytes) -> bytes:
+    """A packet body with its byte stuffing taken out (FF FF FD FD back to FF FF FD)."""
     return body.replace(b"\xff\xff\xfd\xfd", b"\xff\xff\xfd")
 
 
@@ -100,15 +101,60 @@ class Corrupt:
 
 
 class _Incremental(ABC):
-    """A byte buffer fed as bytes arrive; ``status=True`` parses status packets (an error byte)."""
+    """A byte buffer fed as bytes arrive; ``status=True`` parses status packets (an error byte).
+
+    One loop for both protocols: find a header, ask the protocol how long the packet is (or that
+    this is no header after all), wait for the rest, check it, and take it out; a packet that
+    fails its check is reported and the search goes on from the next byte, so a real header
+    inside it is still found."""
+
+    header: bytes  # the bytes a packet starts with
+    id_at: int  # where the packet's id is
 
     def __init__(self, status: bool = False) -> None:
         self.buffer = bytearray()
         self.status = status
 
     @abstractmethod
+    def _size(self) -> int | None:
+        """The whole packet's size at the start of the buffer: None until more bytes come, -1
+        where what looked like a header is not one."""
+
+    @abstractmethod
+    def _valid(self, raw: bytes) -> bool:
+        """Whether a packet's CRC (checksum) is right."""
+
+    @abstractmethod
+    def _packet(self, raw: bytes) -> Packet | None:
+        """A checked packet's fields (None: too short to be what it says)."""
+
     def feed(self, data: bytes) -> list[Packet | Corrupt]:
         """Take bytes as they arrive; return the whole packets (and corrupt ones) now complete."""
+        self.buffer += data
+        out: list[Packet | Corrupt] = []
+        while True:
+            start = self.buffer.find(self.header)
+            if start < 0:
+                # a header may straddle the next read
+                del self.buffer[: max(0, len(self.buffer) - (len(self.header) - 1))]
+                return out
+            del self.buffer[:start]
+            total = self._size()
+            if total is None:
+                return out
+            if total < 0 or (len(self.buffer) >= total and not self._valid(bytes(self.buffer[:total]))):
+                if total > 0:
+                    raw = bytes(self.buffer[:total])
+                    out.append(Corrupt(raw[self.id_at], raw))
+                del self.buffer[0]  # resynchronise: the real header may be inside
+                continue
+            if len(self.buffer) < total:
+                return out
+            raw = bytes(self.buffer[:total])
+            del self.buffer[:total]
+            packet = self._packet(raw)
+            if packet is not None:
+                out.append(packet)
 
     def idle(self) -> list[Packet | Corrupt]:
         """The line went quiet: a partial packet in the buffer will never complete (its length
@@ -124,74 +170,46 @@ class _Incremental(ABC):
 class Parser2(_Incremental):
     """Incremental Protocol 2.0 parser; ``status=True`` for status packets (an error byte)."""
 
-    def feed(self, data: bytes) -> list[Packet | Corrupt]:
-        self.buffer += data
-        out: list[Packet | Corrupt] = []
-        while True:
-            start = self.buffer.find(HEADER2[:3])
-            if start < 0:
-                del self.buffer[: max(0, len(self.buffer) - 2)]  # a header may straddle the next read
-                return out
-            del self.buffer[:start]
-            if len(self.buffer) < 7:
-                return out
-            if self.buffer[3] != 0x00:  # FF FF FD FD is stuffing, anything else is not a header
-                del self.buffer[0]
-                continue
-            length = int.from_bytes(self.buffer[5:7], "little")
-            if length < 3 or length + 7 > MAX_PACKET:
-                del self.buffer[0]
-                continue
-            total = 7 + length
-            if len(self.buffer) < total:
-                return out
-            raw = bytes(self.buffer[:total])
-            if crc16(raw[:-2]) != int.from_bytes(raw[-2:], "little"):
-                out.append(Corrupt(raw[4], raw))
-                del self.buffer[0]  # resynchronise: the real header may be inside
-                continue
-            del self.buffer[:total]
-            body = unstuff(raw[7:-2])
-            if self.status:
-                if len(body) < 2:
-                    continue
-                out.append(Packet(2, raw[4], body[0], bytes(body[2:]), body[1], raw))
-            else:
-                out.append(Packet(2, raw[4], body[0], bytes(body[1:]), None, raw))
+    header = HEADER2[:3]
+    id_at = 4
+
+    def _size(self) -> int | None:
+        if len(self.buffer) < 7:
+            return None
+        if self.buffer[3] != 0x00:  # FF FF FD FD is stuffing, anything else is not a header
+            return -1
+        length = int.from_bytes(self.buffer[5:7], "little")
+        return 7 + length if length >= 3 and length + 7 <= MAX_PACKET else -1
+
+    def _valid(self, raw: bytes) -> bool:
+        return crc16(raw[:-2]) == int.from_bytes(raw[-2:], "little")
+
+    def _packet(self, raw: bytes) -> Packet | None:
+        body = unstuff(raw[7:-2])
+        if self.status:
+            return Packet(2, raw[4], body[0], bytes(body[2:]), body[1], raw) if len(body) >= 2 else None
+        return Packet(2, raw[4], body[0], bytes(body[1:]), None, raw)
 
 
 class Parser1(_Incremental):
     """Incremental Protocol 1.0 parser (instruction packets, or status packets)."""
 
-    def feed(self, data: bytes) -> list[Packet | Corrupt]:
-        self.buffer += data
-        out: list[Packet | Corrupt] = []
-        while True:
-            start = self.buffer.find(HEADER1)
-            if start < 0:
-                del self.buffer[: max(0, len(self.buffer) - 1)]
-                return out
-            del self.buffer[:start]
-            if len(self.buffer) < 4:
-                return out
-            if self.buffer[2] == 0xFF:  # FF FF FF: the header starts one byte later
-                del self.buffer[0]
-                continue
-            length = self.buffer[3]
-            if length < 2 or length + 4 > MAX_PACKET_1:
-                del self.buffer[0]
-                continue
-            total = 4 + length
-            if len(self.buffer) < total:
-                return out
-            raw = bytes(self.buffer[:total])
-            if (~sum(raw[2:-1])) & 0xFF != raw[-1]:
-                out.append(Corrupt(raw[2], raw))
-                del self.buffer[0]
-                continue
-            del self.buffer[:total]
-            code, params = raw[4], bytes(raw[5:-1])
-            if self.status:
-                out.append(Packet(1, raw[2], STATUS, params, code, raw))
-            else:
-                out.append(Packet(1, raw[2], code, params, None, raw))
+    header = HEADER1
+    id_at = 2
+
+    def _size(self) -> int | None:
+        if len(self.buffer) < 4:
+            return None
+        if self.buffer[2] == 0xFF:  # FF FF FF: the header starts one byte later
+            return -1
+        length = self.buffer[3]
+        return 4 + length if length >= 2 and length + 4 <= MAX_PACKET_1 else -1
+
+    def _valid(self, raw: bytes) -> bool:
+        return (~sum(raw[2:-1])) & 0xFF == raw[-1]
+
+    def _packet(self, raw: bytes) -> Packet | None:
+        code, params = raw[4], bytes(raw[5:-1])
+        if self.status:
+            return Packet(1, raw[2], STATUS, params, code, raw)
+        return Packet(1, raw[2], code, params, None, raw)
