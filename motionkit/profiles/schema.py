@@ -114,30 +114,28 @@ class Section:
 
     def integer(self, key: str, default: int | None = None) -> int:
         """``key`` as a whole number (``default`` when absent)."""
-        if key not in self.data and default is not None:
-            return default
-        value = self.raw(key)
+        value = self._given(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(f"{key} must be a whole number, not {_type_name(value)} ({value!r})")
         return value
 
     def string(self, key: str, default: str | None = None) -> str:
         """``key`` as a non-empty string (``default`` when absent)."""
-        if key not in self.data and default is not None:
-            return default
-        value = self.raw(key)
+        value = self._given(key, default)
         if not isinstance(value, str) or not value.strip():
             self.fail(f"{key} must be a non-empty string, not {_type_name(value)}")
         return value
 
     def boolean(self, key: str, default: bool | None = None) -> bool:
         """``key`` as true or false (``default`` when absent)."""
-        if key not in self.data and default is not None:
-            return default
-        value = self.raw(key)
+        value = self._given(key, default)
         if not isinstance(value, bool):
             self.fail(f"{key} must be true or false, not {_type_name(value)}")
         return value
+
+    def _given(self, key: str, default: object) -> object:
+        """The value of ``key``, or ``default`` when the key is absent and a default is given."""
+        return default if key not in self.data and default is not None else self.raw(key)
 
     def tables(self, key: str) -> list[Any]:
         """An array of tables (``[[key]]``); empty when absent."""
