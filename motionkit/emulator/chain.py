@@ -54,7 +54,7 @@ class ServoChain(Instructions):
         self._heard: dict[int, int] = {}
         self.codec = robot.codec
         start = robot.neutral_rad if start_rad is None else np.asarray(start_rad, dtype=np.float64)
-        self.rad_per_tick, self.zero = self.codec.rad_per_tick, self.codec.zero_tick
+        self.rad_per_tick = self.codec.rad_per_tick
         self.physics = ServoPhysics([j.model.name for j in joints], self.rad_per_tick, self.codec.servo_rad(start))
         self.pending: dict[int, tuple[int, bytes]] = {}  # reg write: id -> (address, data)
         self.last_heard = np.zeros(len(joints))
@@ -129,7 +129,7 @@ class ServoChain(Instructions):
         series servo does on Clear, on torque on in Position Control Mode, on entering that mode
         and on reboot (e-manual, "Present Position")."""
         turn = 2 * np.pi
-        ticks = self.zero[k] + self.physics.position[k] / self.rad_per_tick[k]
+        ticks = float(self.robot.joints[k].codec.servo_ticks(self.physics.position[k]))
         shift = np.floor(ticks / 4096) * turn
         if shift:
             self.physics.position[k] -= shift
@@ -168,10 +168,12 @@ class ServoChain(Instructions):
                 self._one_turn(k)
             # torque coming on holds the present position
             physics.goal[k] = physics.position[k]
-            regs.set(self.goal_name, round(self.zero[k] + physics.position[k] / self.rad_per_tick[k]))
+            regs.set(self.goal_name, round(float(self.robot.joints[k].codec.servo_ticks(physics.position[k]))))
         physics.torque_on[k] = on
         if on:
-            physics.goal[k] = (regs.get(self.goal_name, signed=True) - self.zero[k]) * self.rad_per_tick[k]
+            physics.goal[k] = float(
+                self.robot.joints[k].codec.servo_rad_of_ticks(regs.get(self.goal_name, signed=True))
+            )
 
     def _faults_due(self, t_s: float) -> None:
         for fault in self.faults.hardware_errors:

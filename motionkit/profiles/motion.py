@@ -41,6 +41,16 @@ MOTION_KEYS = ("name", "robot", "method", "loop", "period_s", "joints", *MOTION_
 KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS)
 
 
+@dataclass(frozen=True, eq=False)
+class Named:
+    """What names a loaded motion: its name, its file, its robot and the joints it moves."""
+
+    name: str
+    path: Path
+    robot: Robot
+    joints: tuple[str, ...]
+
+
 class Playable:
     """What every loaded motion offers: its curve, its joints' limits, its duration."""
 
@@ -64,13 +74,9 @@ class Playable:
 
 
 @dataclass(frozen=True, eq=False)
-class Motion(Playable):
+class Motion(Named, Playable):
     """A motion from keyframes: its robot, joints, method and the curve fitted through them."""
 
-    name: str
-    path: Path
-    robot: Robot
-    joints: tuple[str, ...]
     method: str
     loop: bool
     period_s: float | None

@@ -17,8 +17,7 @@ from motionkit.curve import PiecewisePolynomial, join
 from motionkit.errors import LimitError, ProfileError
 from motionkit.limits import JointLimits
 from motionkit.moves import JointState, MoveGenerator
-from motionkit.profiles.motion import Motion, Playable, resolve_robot
-from motionkit.profiles.robot import Robot
+from motionkit.profiles.motion import Motion, Named, Playable, resolve_robot
 from motionkit.profiles.schema import Section
 
 SEQUENCE_MOTION_KEYS = ("name", "robot")
@@ -37,13 +36,9 @@ class Part:
 
 
 @dataclass(frozen=True, eq=False)
-class SequenceMotion(Playable):
+class SequenceMotion(Named, Playable):
     """A sequence of motions as one open curve."""
 
-    name: str
-    path: Path
-    robot: Robot
-    joints: tuple[str, ...]
     parts: tuple[Part, ...]
     fitted: PiecewisePolynomial = field(repr=False)
     loop: bool = False
