@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motionkit.errors import InputError
+from motionkit.numbers import float_array, real
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -157,7 +158,7 @@ class PiecewisePolynomial:
         orders = [int(d) for d in derivatives]
         if any(d < 0 for d in orders):
             raise InputError(f"derivative orders must be >= 0, got {orders}")
-        segment, u = self._locate(np.atleast_1d(np.asarray(t_s, dtype=np.float64)).ravel())
+        segment, u = self._locate(np.atleast_1d(float_array(t_s, "t_s")).ravel())
         size = self.order + 1
         powers = np.empty((size, u.size))  # U: row k holds u**k
         powers[0] = 1.0
@@ -218,7 +219,7 @@ class PiecewisePolynomial:
         Velocities scale by ``1/factor``, accelerations by ``1/factor**2``, jerk by
         ``1/factor**3``. Breakpoints (and so the start time) are multiplied by ``factor``.
         """
-        factor = float(factor)
+        factor = real(factor, "time scale factor")
         if not (math.isfinite(factor) and factor > 0):
             raise InputError(f"time scale factor must be finite and > 0, got {factor!r}")
         scale = factor ** -np.arange(self.order + 1, dtype=np.float64)

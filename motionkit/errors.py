@@ -14,6 +14,9 @@ thing; anything else escaping motionkit is a bug. Below the root, by what a call
   start. :class:`PlotUnavailable`: plotting needs the optional ``plot`` extra.
   :class:`BenchError`: a benchmark run whose figures would mean nothing.
 
+A wrong type (a string where a :class:`~motionkit.limits.JointLimits` belongs) is a
+:class:`TypeError`, as in Python's own functions: a programming mistake, not an input.
+
 The command line maps them to exit codes (``motionkit --help`` lists them): 2 for an
 :class:`InputError` or :class:`PlotUnavailable`, 1 for the rest; anything else is an internal
 error with an exit code of its own (70).

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 from motionkit.continuity import continuity_report
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import InputError
+from motionkit.numbers import float_array
 
 QUANTITIES = ("position", "velocity", "acceleration", "jerk")
 # Rounding allowance when comparing an extreme with its limit.
@@ -27,7 +28,7 @@ _LIMIT_SLACK = 1e-12
 
 
 def _as_joint_array(values: ArrayLike, name: str, joints: int | None) -> FloatArray:
-    array = np.atleast_1d(np.asarray(values, dtype=np.float64))
+    array = np.atleast_1d(float_array(values, name))
     if array.ndim != 1 or (joints is not None and array.size != joints):
         raise InputError(f"{name} must have one value per joint ({joints}), got shape {array.shape}")
     return array
@@ -234,8 +235,16 @@ def position_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray, 
     return min_pos, min_t, max_pos, max_t
 
 
+def expect_limits(limits: object) -> None:
+    """TypeError unless ``limits`` is a :class:`JointLimits` (a wrong type is a programming
+    mistake, as in Python's own functions; a wrong value is an InputError)."""
+    if not isinstance(limits, JointLimits):
+        raise TypeError(f"limits must be a JointLimits, got {type(limits).__name__}")
+
+
 def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport:
     """Exact extremes of ``curve`` against ``limits``; see :class:`LimitReport`."""
+    expect_limits(limits)
     if limits.joints != curve.joints:
         raise InputError(f"limits are for {limits.joints} joints, the curve has {curve.joints}")
     names = limits.names or ()

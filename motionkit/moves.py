@@ -28,7 +28,8 @@ from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchroniza
 
 from motionkit.curve import FloatArray, PiecewisePolynomial, join
 from motionkit.errors import InputError, LimitError
-from motionkit.limits import JointLimits
+from motionkit.limits import JointLimits, expect_limits
+from motionkit.numbers import real
 
 # A robot.toml without jerk limits still gets jerk-limited moves (so acceleration is continuous,
 # also across a retarget): each joint may go from no acceleration to its limit in this long.
@@ -203,6 +204,8 @@ class MoveGenerator:
     """
 
     def __init__(self, limits: JointLimits, jerk_time_s: float = DEFAULT_JERK_TIME_S) -> None:
+        expect_limits(limits)
+        jerk_time_s = real(jerk_time_s, "jerk_time_s")
         if not (math.isfinite(jerk_time_s) and jerk_time_s > 0):
             raise InputError(f"jerk_time_s must be finite and > 0, got {jerk_time_s!r}")
         self.limits = limits

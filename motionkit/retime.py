@@ -15,7 +15,7 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import KeyframeError, LimitError
 from motionkit.families import fit
 from motionkit.families.keyframes import Keyframes, make_keyframes
-from motionkit.limits import JointLimits, LimitReport, check_limits
+from motionkit.limits import JointLimits, LimitReport, check_limits, expect_limits
 
 # Scaling exactly onto a limit can land one rounding step above it; aim this far inside.
 _MARGIN = 1e-9
@@ -170,6 +170,7 @@ def fit_to_limits(
         When time cannot help: a position overshoot (use ``monotone``), or a method whose
         velocity or acceleration steps at knots make a limit unbounded.
     """
+    expect_limits(limits)
     keys = make_keyframes(times_s, poses_rad, periodic, period_s)
     if limits.joints != keys.joints:
         raise KeyframeError(f"limits are for {limits.joints} joints, the keyframes have {keys.joints}")

@@ -16,8 +16,13 @@ import numpy as np
 
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import InputError
+from motionkit.numbers import real
 
 CHUNK = 512
+
+# sample() holds every setpoint at once: position, velocity and acceleration of every joint, 8 bytes
+# each; this many values of each (2.4 GB for the three) at most. stream() has no bound.
+MAX_SAMPLE_VALUES = 100_000_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +50,7 @@ class Samples:
 
 def _count(curve: PiecewisePolynomial, rate_hz: float, loops: int | None) -> int | None:
     """Number of setpoints, end included: ``floor(duration * rate) + 1`` (None = forever)."""
+    rate_hz = real(rate_hz, "rate_hz")
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise InputError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
     if loops is None:
@@ -82,6 +88,12 @@ def sample(curve: PiecewisePolynomial, rate_hz: float, loops: int = 1) -> Sample
     """Every setpoint of :func:`stream` as arrays, for export and plots."""
     total = _count(curve, rate_hz, loops)
     assert total is not None
+    if total * curve.joints > MAX_SAMPLE_VALUES:
+        raise InputError(
+            f"sampling {curve.duration_s * loops:g} s at {rate_hz:g} Hz would hold {total:,} setpoints of "
+            f"{curve.joints} joints in memory at once, more than {MAX_SAMPLE_VALUES:,} values; lower the rate, "
+            "or stream() them one by one"
+        )
     t = np.arange(total, dtype=np.float64) / rate_hz
     positions, velocities, accelerations = curve.evaluate(curve.start_s + t, (0, 1, 2))
     return Samples(t, positions, velocities, accelerations)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -128,3 +129,35 @@ def test_every_error_derives_from_the_one_root_and_input_errors_are_value_errors
         assert issubclass(kind, errors.InputError) and issubclass(kind, ValueError)
     for kind in (errors.LimitError, errors.BusError, errors.PlayError):
         assert not issubclass(kind, errors.InputError)
+
+
+CURVE = mk.interpolate([0.0, 1.0], [[0.0], [1.0]])
+NOT_NUMBERS = [
+    ("times_s must be numbers", lambda: mk.interpolate("abc", [[0.0]], "natural")),
+    ("poses_rad must be numbers", lambda: mk.interpolate([0, 1], [[0.0], [1.0, 2.0]], "natural")),
+    ("tension must be numbers", lambda: mk.interpolate([0, 1], [[0.0], [1.0]], "kochanek-bartels", tension="x")),
+    (
+        "min_rad must be numbers",
+        lambda: mk.JointLimits(min_rad="a", max_rad=[1], max_velocity_rad_s=[1], max_acceleration_rad_s2=[1]),
+    ),
+    ("rate_hz must be a number, got 'fast'", lambda: list(mk.stream(CURVE, "fast"))),  # type: ignore[arg-type]
+    ("t_s must be numbers", lambda: CURVE("x")),  # type: ignore[arg-type]
+    ("time scale factor must be a number", lambda: CURVE.time_scaled("x")),  # type: ignore[arg-type]
+    ("would hold 1,000,000,000,002 setpoints of 1 joints", lambda: mk.sample(CURVE, 1e12)),
+]
+
+
+@pytest.mark.parametrize(("message", "call"), NOT_NUMBERS, ids=[m.split(" must")[0] for m, _ in NOT_NUMBERS])
+def test_what_is_not_a_number_is_an_input_error_naming_the_argument(message: str, call: object) -> None:
+    with pytest.raises(mk.InputError, match=re.escape(message)):
+        call()  # type: ignore[operator]
+
+
+def test_a_wrong_type_of_limits_is_a_type_error_that_says_so() -> None:
+    for call in (
+        lambda: mk.check_limits(CURVE, "limits"),
+        lambda: mk.fit_to_limits([0, 1], [[0.0], [1.0]], "limits"),
+        lambda: mk.MoveGenerator("limits"),
+    ):
+        with pytest.raises(TypeError, match="limits must be a JointLimits, got str"):
+            call()  # type: ignore[no-untyped-call]

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 
 from motionkit.curve import FloatArray
 from motionkit.errors import KeyframeError
+from motionkit.numbers import float_array
 
 # A loop given without period_s must repeat its first pose; this much difference is rounding.
 _SEAM_TOLERANCE_RAD = 1e-12
@@ -84,7 +85,7 @@ class Keyframes:
         Accepts a scalar, one value per joint ``(joints,)``, one per keyframe ``(keyframes,)``
         or the full ``(keyframes, joints)``; a loop's closing row repeats the first.
         """
-        array = np.asarray(values, dtype=np.float64)
+        array = float_array(values, name, KeyframeError)
         shape = (self.distinct, self.joints)
         if array.ndim == 1 and array.size == self.distinct:
             if array.size == self.joints and array.size > 1:
@@ -116,8 +117,8 @@ def make_keyframes(
     ``period_s`` is the time from the first keyframe until its pose comes round again; without
     it the last keyframe must repeat the first pose and closes the loop itself.
     """
-    times = np.asarray(times_s, dtype=np.float64)
-    poses = np.asarray(poses_rad, dtype=np.float64)
+    times = float_array(times_s, "times_s", KeyframeError)
+    poses = float_array(poses_rad, "poses_rad", KeyframeError)
     if times.ndim != 1:
         raise KeyframeError(f"times_s must be 1-D, got shape {times.shape}")
     if poses.ndim == 1:
