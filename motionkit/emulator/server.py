@@ -163,8 +163,6 @@ def serve(
     tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
     os.set_blocking(master, False)
     fcntl.ioctl(master, termios.TIOCPKT, struct.pack("i", 1))  # told when the host flushes (see above)
-    path = os.ttyname(slave)
-    parser = wire.Parser2() if robot.protocol == 2 else wire.Parser1()
     log = trace.open("w", encoding="utf-8", buffering=1) if trace else None
     _fine_timers()
 
@@ -174,90 +172,10 @@ def serve(
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
     if announce is not None:
-        announce.write(f"{path}\n")
+        announce.write(f"{os.ttyname(slave)}\n")
         announce.flush()
-    parent = os.getppid()  # an emulator outlives no one: when its parent dies, it ends too
-    epoch = time.monotonic()
-
-    def clock() -> float:
-        return time.monotonic() - epoch
-
-    checked = 0.0
-    line_free = 0.0  # when everything the host has written so far has crossed the wire
-    last_byte = 0.0  # when the host's last bytes were read
-    last_traffic = 0.0  # when bytes last went either way
-    arriving: deque[tuple[float, wire.Packet | wire.Corrupt, int]] = deque()  # (when across, packet, baud)
-    replies = _Replies()
-    typed = b""
-    rate = host_baud(slave)  # the host's baud rate, as last read (at each read of its bytes)
-
-    def carry_out(at: float, packet: wire.Packet | wire.Corrupt, baud: int) -> None:
-        nonlocal line_free
-        answers = chain.handle(packet, at, baud)
-        for reply in answers:
-            done = at + reply.delay_s + wire_time_s(len(reply.data), baud if wire_time else 0)
-            line_free = max(line_free, done)
-            replies.add(done, reply.data)
-        if log is not None:
-            record = {"t_s": round(at, 6), "protocol": robot.protocol, **decode(packet, robot.protocol)}
-            # when each answer starts after the instruction ends (its return delay)
-            record["replies"] = [{"id": r.servo_id, "after_us": round(r.delay_s * 1e6, 1)} for r in answers]
-            log.write(json.dumps(record) + "\n")
-
     try:
-        while True:
-            now = time.monotonic() - epoch
-            if replies.send_due(master, now, clock):
-                last_traffic = clock()
-            while arriving and arriving[0][0] <= now:
-                carry_out(*arriving.popleft())
-                replies.send_due(master, clock(), clock)
-            if len(parser.buffer) > 1 and now - last_byte > _QUIET_S:
-                baud = host_baud(slave)
-                for packet in parser.idle():  # a quiet line ends any partial packet
-                    carry_out(now, packet, baud)
-            chain.sync(now)  # the controllers run whatever the line does
-            if now - checked > _PARENT_CHECK_S:
-                checked = now
-                if os.getppid() != parent:
-                    raise _Stop
-            baud = rate
-            backlog_s = line_free - now
-            listen = backlog_s < wire_time_s(ADAPTER_BUFFER, baud if wire_time else 0) or not wire_time
-            wake = now + _SYNC_S
-            if replies.due:
-                wake = min(wake, replies.due[0][0] - _WAKE_EARLY_S)
-            if arriving:
-                wake = min(wake, arriving[0][0])
-            if not listen:
-                wake = min(wake, line_free - wire_time_s(ADAPTER_BUFFER, baud))
-            inputs = ([master] if listen else []) + ([commands] if commands is not None else [])
-            timeout = max(0.0, wake - clock())
-            if listen and clock() - last_traffic < (_FLUSHER_LINGER_S if replies.host_flushes else _LINGER_S):
-                timeout = 0.0  # the host is busy on the line: poll it (see _LINGER_S)
-            ready, _, _ = select.select(inputs, [], [], timeout)
-            now = clock()
-            if commands is not None and commands in ready:
-                chunk = os.read(commands, 4096)
-                if not chunk:
-                    commands = None  # the input closed: no more commands
-                typed += chunk
-                *lines, typed = typed.split(b"\n")
-                for line in lines:
-                    _command(chain, replies, line.decode("utf-8", "replace"), announce, now)
-            if master in ready:
-                rate = host_baud(slave)
-                audible = any(heard(r.baud, rate) for r in chain.registers)
-                chunk, flushed = _read_packet_mode(master)
-                replies.host_flushes |= flushed
-                if chunk:
-                    last_byte = last_traffic = now
-                if chunk and not audible:  # at another rate the servos hear noise: nothing to carry out
-                    line_free = max(now, line_free) + wire_time_s(len(chunk), rate if wire_time else 0)
-                elif chunk:
-                    for packet in parser.feed(chunk):
-                        line_free = max(now, line_free) + wire_time_s(len(packet.raw), rate if wire_time else 0)
-                        arriving.append((line_free, packet, rate))
+        _Server(chain, master, slave, log, wire_time, announce, commands).run()
     except _Stop:
         pass
     finally:
@@ -265,6 +183,132 @@ def serve(
             log.close()
         os.close(master)
         os.close(slave)
+
+
+class _Server:
+    """The emulator's loop: replies out when due, instructions carried out when they have
+    crossed the wire, the servos' physics kept running, and the line and the command input
+    read as they come (see the module docstring)."""
+
+    def __init__(
+        self,
+        chain: ServoChain,
+        master: int,
+        slave: int,
+        log: IO[str] | None,
+        wire_time: bool,
+        announce: IO[str] | None,
+        commands: int | None,
+    ) -> None:
+        self.chain, self.master, self.slave, self.log = chain, master, slave, log
+        self.wire_time, self.announce, self.commands = wire_time, announce, commands
+        self.protocol = chain.robot.protocol
+        self.parser = wire.Parser2() if self.protocol == 2 else wire.Parser1()
+        self.parent = os.getppid()  # an emulator outlives no one: when its parent dies, it ends too
+        self.epoch = time.monotonic()
+        self.checked = 0.0
+        self.line_free = 0.0  # when everything the host has written so far has crossed the wire
+        self.last_byte = 0.0  # when the host's last bytes were read
+        self.last_traffic = 0.0  # when bytes last went either way
+        self.arriving: deque[tuple[float, wire.Packet | wire.Corrupt, int]] = deque()  # (when across, packet, baud)
+        self.replies = _Replies()
+        self.typed = b""
+        self.rate = host_baud(slave)  # the host's baud rate, as last read (at each read of its bytes)
+
+    def clock(self) -> float:
+        """Seconds since the emulator started."""
+        return time.monotonic() - self.epoch
+
+    def run(self) -> None:
+        """Serve until stopped (SIGTERM, SIGINT, or the parent gone)."""
+        while True:
+            now = self.clock()
+            self._deliver(now)
+            self.chain.sync(now)  # the controllers run whatever the line does
+            if now - self.checked > _PARENT_CHECK_S:
+                self.checked = now
+                if os.getppid() != self.parent:
+                    raise _Stop
+            ready = self._wait(now)
+            now = self.clock()
+            if self.commands is not None and self.commands in ready:
+                self._read_commands(now)
+            if self.master in ready:
+                self._read_line(now)
+
+    def _wire_s(self, size: int, baud: int) -> float:
+        return wire_time_s(size, baud if self.wire_time else 0)
+
+    def _deliver(self, now: float) -> None:
+        """Replies due out; instructions that have crossed the wire carried out; a partial packet
+        that a quiet line will not complete, ended."""
+        if self.replies.send_due(self.master, now, self.clock):
+            self.last_traffic = self.clock()
+        while self.arriving and self.arriving[0][0] <= now:
+            self._carry_out(*self.arriving.popleft())
+            self.replies.send_due(self.master, self.clock(), self.clock)
+        if len(self.parser.buffer) > 1 and now - self.last_byte > _QUIET_S:
+            baud = host_baud(self.slave)
+            for packet in self.parser.idle():
+                self._carry_out(now, packet, baud)
+
+    def _wait(self, now: float) -> list[int]:
+        """Sleep until the next thing is due or input comes (poll while the host is busy)."""
+        buffer_s = self._wire_s(ADAPTER_BUFFER, self.rate)
+        listen = self.line_free - now < buffer_s or not self.wire_time
+        wake = now + _SYNC_S
+        if self.replies.due:
+            wake = min(wake, self.replies.due[0][0] - _WAKE_EARLY_S)
+        if self.arriving:
+            wake = min(wake, self.arriving[0][0])
+        if not listen:
+            wake = min(wake, self.line_free - buffer_s)
+        inputs = ([self.master] if listen else []) + ([self.commands] if self.commands is not None else [])
+        timeout = max(0.0, wake - self.clock())
+        linger = _FLUSHER_LINGER_S if self.replies.host_flushes else _LINGER_S
+        if listen and self.clock() - self.last_traffic < linger:
+            timeout = 0.0  # the host is busy on the line: poll it (see _LINGER_S)
+        ready: list[int] = select.select(inputs, [], [], timeout)[0]
+        return ready
+
+    def _read_commands(self, now: float) -> None:
+        assert self.commands is not None
+        chunk = os.read(self.commands, 4096)
+        if not chunk:
+            self.commands = None  # the input closed: no more commands
+        self.typed += chunk
+        *lines, self.typed = self.typed.split(b"\n")
+        for line in lines:
+            _command(self.chain, self.replies, line.decode("utf-8", "replace"), self.announce, now)
+
+    def _read_line(self, now: float) -> None:
+        """What the host wrote, each packet due when it has crossed the wire at the host's rate;
+        at a rate no servo runs at, noise that only takes its time on the wire."""
+        self.rate = host_baud(self.slave)
+        audible = any(heard(r.baud, self.rate) for r in self.chain.registers)
+        chunk, flushed = _read_packet_mode(self.master)
+        self.replies.host_flushes |= flushed
+        if not chunk:
+            return
+        self.last_byte = self.last_traffic = now
+        if not audible:
+            self.line_free = max(now, self.line_free) + self._wire_s(len(chunk), self.rate)
+            return
+        for packet in self.parser.feed(chunk):
+            self.line_free = max(now, self.line_free) + self._wire_s(len(packet.raw), self.rate)
+            self.arriving.append((self.line_free, packet, self.rate))
+
+    def _carry_out(self, at: float, packet: wire.Packet | wire.Corrupt, baud: int) -> None:
+        answers = self.chain.handle(packet, at, baud)
+        for reply in answers:
+            done = at + reply.delay_s + self._wire_s(len(reply.data), baud)
+            self.line_free = max(self.line_free, done)
+            self.replies.add(done, reply.data)
+        if self.log is not None:
+            record = {"t_s": round(at, 6), "protocol": self.protocol, **decode(packet, self.protocol)}
+            # when each answer starts after the instruction ends (its return delay)
+            record["replies"] = [{"id": r.servo_id, "after_us": round(r.delay_s * 1e6, 1)} for r in answers]
+            self.log.write(json.dumps(record) + "\n")
 
 
 def _read_packet_mode(master: int) -> tuple[bytes, bool]:
