@@ -17,8 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
+from motionkit.bus.dynamixel.protocol import fast_read_bytes, wire_time_s
+from motionkit.servo_models import lookup
+
+BAUD = 1_000_000  # the hexapod's
 ROBOT = Path(__file__).resolve().parent.parent / "profiles" / "hexapod" / "robot.toml"
-TORQUE, RETURN_DELAY, GOAL, PRESENT = 64, 9, 116, 132
+_TABLE = lookup("XL430-W250").control_table  # the hexapod's servos
+TORQUE, RETURN_DELAY, GOAL, PRESENT = (
+    _TABLE[name][0] for name in ("Torque Enable", "Return Delay Time", "Goal Position", "Present Position")
+)
 
 
 @dataclass(frozen=True)
@@ -51,7 +58,7 @@ def latency_rows(reads: int = 2000, quiet_reads: int = 10, quiet_s: float = 0.5)
     for workload in ("read, back to back", f"read after {quiet_s:g} s quiet", "fast sync read x18, back to back"):
         with Emulator(ROBOT) as emu:
             port = PortHandler(emu.port)
-            if not (port.openPort() and port.setBaudRate(1_000_000)):
+            if not (port.openPort() and port.setBaudRate(BAUD)):
                 raise OSError(f"cannot open the emulator's port {emu.port}")
             ph = PacketHandler(2.0)
             for servo_id in range(1, 19):
@@ -63,7 +70,7 @@ def latency_rows(reads: int = 2000, quiet_reads: int = 10, quiet_s: float = 0.5)
                 group = GroupSyncRead(port, ph, PRESENT, 4)
                 for servo_id in range(1, 19):
                     group.addParam(servo_id)
-                wire = (14 + 18) * 10 / 1e6 + (8 + 18 * 8) * 10 / 1e6
+                wire = wire_time_s(sum(fast_read_bytes(18, 4)), BAUD)
                 for k in range(reads // 4):
                     if k % 200 == 0:
                         ph.write4ByteTxRx(port, 1, GOAL, 2048 + (1500 if k // 200 % 2 == 0 else -1500))
@@ -73,7 +80,7 @@ def latency_rows(reads: int = 2000, quiet_reads: int = 10, quiet_s: float = 0.5)
                     if ok:
                         values.append(int(group.getData(1, PRESENT, 4)))
             else:
-                wire = (14 + 15) * 10 / 1e6
+                wire = wire_time_s(14 + 15, BAUD)  # a Read of 4 bytes and its status packet
                 count = reads if "back" in workload else quiet_reads
                 for k in range(count):
                     if k % 400 == 0 or "quiet" in workload:

@@ -5,6 +5,7 @@ answers with: mixed into :class:`~motionkit.emulator.chain.ServoChain`, which ho
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 import numpy as np
@@ -30,6 +31,7 @@ from motionkit.bus.dynamixel.protocol import (
     RESULT_FAIL,
     X_VELOCITY_UNIT_RAD_S,
     heard,
+    wire_time_s,
 )
 from motionkit.bus.physics import ServoPhysics
 from motionkit.emulator.faults import Faults, Reply
@@ -49,7 +51,7 @@ P1_INSTRUCTIONS = (
 )
 
 
-class Instructions:
+class Instructions(ABC):
     """Instruction dispatch (:meth:`handle`) and one method an instruction."""
 
     # the chain's state these work on (see ServoChain)
@@ -69,19 +71,22 @@ class Instructions:
     _by_id: dict[int, int] | None
     _heard: dict[int, int]
 
+    # what the chain does with its state, which these call (ServoChain implements them)
+    @abstractmethod
     def sync(self, t_s: float) -> None:
-        """The chain's physics up to ``t_s`` (ServoChain's)."""
-        raise NotImplementedError  # ServoChain's: the physics up to t_s
+        """The chain's physics up to ``t_s``."""
 
+    @abstractmethod
     def publish(self) -> None:
-        """Present values into the registers (ServoChain's)."""
-        raise NotImplementedError  # ServoChain's: present values into the registers
+        """Present values into the registers."""
 
+    @abstractmethod
     def _apply_registers(self, k: int) -> None:
-        raise NotImplementedError  # ServoChain's: the control table into the physics
+        """What servo ``k``'s control table now says, into its physics."""
 
+    @abstractmethod
     def _one_turn(self, k: int) -> None:
-        raise NotImplementedError  # ServoChain's: Present Position back within one turn
+        """Servo ``k``'s Present Position back within one turn, its goal shifted with it."""
 
     # ------------------------------------------------------------------------ ids
     @property
@@ -421,7 +426,7 @@ class Instructions:
     def _answer_after(self, order: int, size: int) -> float:
         """Seconds a servo listed ``order``-th waits for those before it, each answering ``size``
         bytes, at the rate the instruction came at."""
-        return order * size * 10 / (self.host_baud or self.robot.baud)
+        return wire_time_s(order * size, self.host_baud or self.robot.baud)
 
     def _sync_read(self, packet: wire.Packet) -> list[Reply]:
         address, length, ids = self._listed(packet)
