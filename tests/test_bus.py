@@ -19,10 +19,7 @@ from motionkit.bus.physics import MOTORS, PWM_FULL, ServoPhysics
 from motionkit.bus.sim import SimBus
 from motionkit.emulator import Emulator
 from motionkit.errors import BusError, CommError
-
-ROOT = Path(__file__).resolve().parent.parent
-HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
-BIOLOID = ROOT / "profiles" / "bioloid" / "robot.toml"
+from tests.paths import BIOLOID, HEXAPOD, ROOT
 
 
 @contextmanager

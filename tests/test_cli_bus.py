@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -11,9 +10,8 @@ from typer.testing import CliRunner
 from motionkit.bench import cpu_jiffies, percent
 from motionkit.cli import app
 from motionkit.emulator import Emulator
+from tests.paths import HEXAPOD
 
-ROOT = Path(__file__).resolve().parent.parent
-HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
 runner = CliRunner()
 
 

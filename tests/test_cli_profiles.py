@@ -14,8 +14,8 @@ import pytest
 from typer.testing import CliRunner
 
 from motionkit.cli import app
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
 MALFORMED = Path(__file__).parent / "data" / "malformed"
 runner = CliRunner()

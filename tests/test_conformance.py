@@ -37,11 +37,8 @@ from dynamixel_sdk import (
 
 from motionkit.bus.dynamixel import protocol, wire
 from motionkit.emulator import Emulator
+from tests.paths import BIOLOID, HEXAPOD, PAN_TILT
 
-ROOT = Path(__file__).resolve().parent.parent
-HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
-BIOLOID = ROOT / "profiles" / "bioloid" / "robot.toml"
-PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
 # X series (the SDK examples' X_SERIES addresses)
 OPERATING_MODE, TORQUE, LED, GOAL_VELOCITY, GOAL, MOVING, PRESENT_VELOCITY, PRESENT = (
     11,

@@ -20,10 +20,8 @@ from dynamixel_sdk import (
 
 from motionkit.emulator import Emulator
 from motionkit.errors import EmulatorError
+from tests.paths import BIOLOID, HEXAPOD
 
-ROOT = Path(__file__).resolve().parent.parent
-HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
-BIOLOID = ROOT / "profiles" / "bioloid" / "robot.toml"
 TORQUE, GOAL, PRESENT, RETURN_DELAY, SRL, HW_ERROR = 64, 116, 132, 9, 68, 70
 
 

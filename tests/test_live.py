@@ -13,10 +13,7 @@ import pytest
 import motionkit as mk
 from motionkit.live import connect
 from tests.judge import goal_writes, judge
-
-ROOT = Path(__file__).resolve().parent.parent
-PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
-HEXAPOD = ROOT / "profiles" / "hexapod" / "robot.toml"
+from tests.paths import HEXAPOD, PAN_TILT, ROOT
 
 
 def goals_on_the_wire(trace: Path, robot: mk.profiles.robot.Robot) -> tuple[np.ndarray, np.ndarray]:

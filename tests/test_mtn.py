@@ -12,8 +12,8 @@ import pytest
 from motionkit.errors import ProfileError
 from motionkit.profiles import Motion, SequenceMotion, load_motion, load_robot
 from motionkit.profiles.mtn import import_mtn, keyframes, parse_mtn
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT.parent / "shared" / "data" / "mtn"
 PREMIUM = DATA / "bio_prm_humanoidtypea_en.mtn"
 GP = DATA / "bio_gp_humanoid_kr.mtn"

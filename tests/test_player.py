@@ -23,8 +23,8 @@ from motionkit.errors import PlayError
 from motionkit.player import StopRequest, play
 from motionkit.scheduler import FakeClock
 from tests.judge import goal_writes, judge
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
 
 

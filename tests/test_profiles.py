@@ -14,8 +14,8 @@ import motionkit as mk
 from motionkit.errors import ProfileError
 from motionkit.profiles import Motion, SequenceMotion, load_motion, load_robot
 from motionkit.profiles.writer import value
+from tests.paths import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 MALFORMED = Path(__file__).parent / "data" / "malformed"
 CORPUS = sorted(p for p in MALFORMED.glob("*.toml") if p.name.startswith(("motion-", "robot-")))
 SHIPPED = sorted(p for p in (ROOT / "profiles").glob("*/*.toml") if p.name != "robot.toml")

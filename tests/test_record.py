@@ -18,9 +18,7 @@ import pytest
 import motionkit as mk
 from motionkit.emulator import Emulator
 from motionkit.record import Recording
-
-ROOT = Path(__file__).resolve().parent.parent
-PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
+from tests.paths import PAN_TILT
 
 
 def test_captures_undo_and_times_by_spacing_or_by_press() -> None:

@@ -86,6 +86,7 @@ def interpolate(
     times_s: ArrayLike,
     poses_rad: ArrayLike,
     method: str = "natural",
+    *,
     periodic: bool = False,
     period_s: float | None = None,
     **options: Any,
@@ -103,9 +104,9 @@ def interpolate(
         ``bezier``, ``b-spline``, ``b-spline-interpolating``, ``natural``, ``clamped``,
         ``not-a-knot``, ``quintic``, ``monotone``, ``lagrange``, ``four-point``,
         ``blended-parabolas``.
-    periodic : bool
+    periodic : bool, keyword-only
         Close the curve into a loop whose seam is as smooth as every other knot.
-    period_s : float, optional
+    period_s : float, optional, keyword-only
         For a loop: time from the first keyframe until its pose comes round again. Without it
         the last keyframe must repeat the first pose.
     **options
