@@ -22,7 +22,7 @@ from motionkit.bus.dynamixel.protocol import AX_FIRMWARE, X_FIRMWARE
 
 if TYPE_CHECKING:
     from motionkit.player import PlayReport
-    from motionkit.profiles import AnyMotion
+    from motionkit.profiles import AnyMotion, Robot
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -40,6 +40,42 @@ MotionArg = Annotated[Path, typer.Argument(help="A motion file (profiles/<robot>
 EXIT_LIMIT, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 1, 2, 70, 130  # 70: EX_SOFTWARE (sysexits.h)
 
 
+class Number:
+    """An option's number (a typer ``parser``): finite, within ``low..high`` (``low`` itself
+    excluded when ``above``), in ``unit``; anything else is refused with the range it may take."""
+
+    def __init__(self, low: float, high: float, unit: str = "", above: bool = False) -> None:
+        self.low, self.high, self.unit, self.above = low, high, unit, above
+
+    def allowed(self) -> str:
+        """The range in words, e.g. '0 < x <= 10000 Hz'."""
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{self.low:g} {'<' if self.above else '<='} x <= {self.high:g}{unit}"
+
+    def __call__(self, value: str | float) -> float:
+        """``value`` as a float in range; typer.BadParameter naming the range otherwise."""
+        try:
+            number = float(value)
+        except ValueError:
+            raise typer.BadParameter(f"{str(value)[:40]!r} is not a number") from None
+        inside = (self.low < number if self.above else self.low <= number) and number <= self.high
+        if not (math.isfinite(number) and inside):
+            raise typer.BadParameter(f"{number:g} is outside {self.allowed()}")
+        return number
+
+
+RATE = Number(0, 10_000, "Hz", above=True)  # setpoints or samples a second
+SECONDS = Number(0, 3600, "s")
+FRACTION = Number(0, 1)
+
+
+def _say(message: object) -> None:
+    """One line on stderr, ``motionkit: message``: control characters (a newline in a file's
+    name, say) are escaped, so a message is always one line."""
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(message))
+    typer.echo(f"motionkit: {text}", err=True)
+
+
 @contextmanager
 def _bad_input_exits() -> Iterator[None]:
     """Errors in files and arguments: one line on stderr, exit code 2, no traceback."""
@@ -48,7 +84,7 @@ def _bad_input_exits() -> Iterator[None]:
     try:
         yield
     except (InputError, PlotUnavailable, OSError) as err:
-        typer.echo(f"motionkit: {err}", err=True)
+        _say(err)
         raise typer.Exit(EXIT_INPUT) from None
 
 
@@ -100,15 +136,13 @@ def methods() -> None:
 
 @app.command()
 def demo(
-    rate: Annotated[float, typer.Option(help="Stream rate for the streaming step, Hz.")] = 200.0,
-    loops: Annotated[int, typer.Option(min=1, help="Gait loops to stream.")] = 3,
+    rate: Annotated[float, typer.Option(parser=RATE, help="Stream rate for the streaming step, Hz.")] = 200.0,
+    loops: Annotated[int, typer.Option(min=1, max=1000, help="Gait loops to stream.")] = 3,
 ) -> None:
     """Tour the engine on a built-in 18-servo hexapod tripod gait: every family's continuity
     and exact limit check, a retime onto the limits, and a setpoint stream."""
     from motionkit.demo import run_demo
 
-    if not (math.isfinite(rate) and rate > 0):
-        _bad_input(f"--rate must be a positive number of Hz, got {rate}")
     raise typer.Exit(run_demo(rate_hz=rate, loops=loops, echo=typer.echo))
 
 
@@ -148,29 +182,39 @@ def info(
 @app.command()
 def export(
     motion: MotionArg,
-    rate: Annotated[float, typer.Option("--rate", help="Samples per second, Hz.", show_default=False)],
+    rate: Annotated[
+        float,
+        typer.Option(
+            "--rate",
+            parser=Number(0, 100_000, "Hz", above=True),
+            help="Samples per second, Hz.",
+            show_default=False,
+        ),
+    ],
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="FILE.csv or FILE.npz (default: CSV on stdout).")
     ] = None,
-    loops: Annotated[int, typer.Option(min=1, help="Periods of a looping motion to export.")] = 1,
+    loops: Annotated[int, typer.Option(min=1, max=10_000, help="Periods of a looping motion to export.")] = 1,
     derivatives: Annotated[bool, typer.Option(help="Add <joint>_deg_s and <joint>_deg_s2 columns.")] = False,
 ) -> None:
     """Sample a motion at a fixed rate: t_s, then <joint>_deg per joint (degrees)."""
     from motionkit import export as exporter
+    from motionkit.files import output_target
     from motionkit.stream import sample
 
-    if not (math.isfinite(rate) and rate > 0):
-        _bad_input(f"--rate must be a positive number of Hz, got {rate}")
+    if output is not None and output.suffix.lower() not in (".csv", ".npz"):
+        _bad_input(f"--output must end in .csv or .npz, got {output.name}")
+    with _bad_input_exits():
+        if output is not None:
+            output_target(output)
     loaded = _load(motion)
     if loops > 1 and not loaded.loop:
         _bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
-    if output is not None and output.suffix.lower() not in (".csv", ".npz"):
-        _bad_input(f"--output must end in .csv or .npz, got {output.name}")
-    samples = sample(loaded.curve(), rate, loops=loops)
-    if output is None:
-        typer.echo(exporter.to_csv(samples, loaded.joints, derivatives), nl=False)
-        return
     with _bad_input_exits():
+        samples = sample(loaded.curve(), rate, loops=loops)
+        if output is None:
+            typer.echo(exporter.to_csv(samples, loaded.joints, derivatives), nl=False)
+            return
         exporter.write(samples, loaded.joints, output, derivatives)
     typer.echo(f"wrote {samples.t_s.size} samples of {len(loaded.joints)} joints to {output}", err=True)
 
@@ -181,10 +225,13 @@ def retime(
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
 ) -> None:
     """Fit the keyframe times to the limits; write the motion with the new times."""
-    from motionkit.profiles import Motion
-    from motionkit.profiles.writer import render_document, write_atomically
+    from motionkit.files import output_target, resolve
+    from motionkit.profiles import Motion, load_any, write_motion
+    from motionkit.profiles.writer import render_document
     from motionkit.retime import fit_to_limits
 
+    with _bad_input_exits():
+        target = output_target(output) if output is not None else None
     loaded = _load(motion)
     if not isinstance(loaded, Motion):
         _bad_input(f"{motion} is a sequence; retime the motions it plays")
@@ -204,8 +251,8 @@ def retime(
         table["t_s"] = t
     if result.period_s is not None:
         document["motion"]["period_s"] = result.period_s
-    if output is not None:  # the robot file, as seen from where the new file goes
-        document["motion"]["robot"] = os.path.relpath(loaded.robot.path.resolve(), output.resolve().parent)
+    if target is not None:  # the robot file, as seen from where the new file goes
+        document["motion"]["robot"] = os.path.relpath(resolve(loaded.robot.path), target.parent)
     old = loaded.curve().duration_s
     comments = [
         f"Retimed by `motionkit retime` from {motion.name}: duration {old:g} s -> {result.duration_s:.6g} s",
@@ -214,11 +261,12 @@ def retime(
     ]
     before = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
     text = render_document(document, comments, before)
-    if output is None:
-        typer.echo(text, nl=False)
-    else:
-        with _bad_input_exits():
-            write_atomically(output, text)
+    with _bad_input_exits():
+        if output is None:
+            load_any(loaded.path, text=text)  # what is printed loads, from where the motion is
+            typer.echo(text, nl=False)
+        else:
+            write_motion(output, text)
     typer.echo(
         f"{motion}: {old:g} s -> {result.duration_s:.6g} s (uniform {result.uniform_duration_s:.6g} s, "
         f"lower bound {result.lower_bound_s:.6g} s)" + (f"; wrote {output}" if output else ""),
@@ -233,29 +281,27 @@ def plot(
         "motion.png"
     ),
     joints: Annotated[list[str] | None, typer.Option("--joints", help="Joints to draw (repeat the option).")] = None,
-    size: Annotated[str, typer.Option(help="Image size in pixels, WIDTHxHEIGHT.")] = "1600x1000",
+    size: Annotated[str, typer.Option(help="Image size in pixels, WIDTHxHEIGHT (100 to 10000 each).")] = "1600x1000",
 ) -> None:
     """Position, velocity and acceleration per joint against time, limits shaded, keyframes marked,
     violations in red."""
-    from motionkit.errors import PlotUnavailable
-    from motionkit.plot import plot_motion
+    from motionkit.plot import check_output, plot_motion
 
     try:
         width, height = (int(v) for v in size.lower().split("x"))
-        if width < 100 or height < 100:
+        if not (100 <= width <= 10_000 and 100 <= height <= 10_000):
             raise ValueError
     except ValueError:
-        _bad_input(f"--size must be WIDTHxHEIGHT in pixels, at least 100x100; got {size!r}")
+        _bad_input(f"--size must be WIDTHxHEIGHT in pixels, 100 to 10000 each; got {size[:40]!r}")
         return
+    with _bad_input_exits():
+        check_output(output)
     loaded = _load(motion)
     for name in joints or []:
         if name not in loaded.joints:
             _bad_input(f"--joints: {name!r} is not a joint of {motion} ({', '.join(loaded.joints)})")
-    try:
+    with _bad_input_exits():
         drawn = plot_motion(loaded, output, joints, (width, height))
-    except PlotUnavailable as err:
-        typer.echo(f"motionkit: {err}", err=True)
-        raise typer.Exit(2) from None
     more = len(loaded.joints) - len(drawn)
     hint = f" ({more} more; choose with --joints)" if more > 0 else ""
     typer.echo(f"wrote {output}: {len(drawn)} joints{hint}", err=True)
@@ -283,6 +329,10 @@ def import_mtn(
         _bad_input(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
     with _bad_input_exits():
         report = run(parse_mtn(source), load_robot(robot), out, method)
+    if not report.motions:
+        for line in report.skipped:
+            typer.echo(f"skipped {line}", err=True)
+        _bad_input(f"{source}: no page could be imported; nothing was written")
     typer.echo(f"{source.name}: {len(report.motions)} motions and {len(report.sequences)} sequences written to {out}")
     for line in report.skipped:
         typer.echo(f"skipped {line}", err=True)
@@ -297,23 +347,26 @@ def import_csv(
     robot: Annotated[Path, typer.Option("--robot", help="The robot.toml the joints belong to.", show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="The motion file to write.", show_default=False)],
     method: Annotated[str, typer.Option(help="Interpolation method.")] = "natural",
-    period: Annotated[float | None, typer.Option(help="Make it a loop with this period, s.")] = None,
+    period: Annotated[
+        float | None, typer.Option(parser=Number(1e-3, 1e6, "s"), help="Make it a loop with this period, s.")
+    ] = None,
 ) -> None:
     """A motion file from a CSV of keyframes; it is checked by loading before it is written."""
-    from motionkit.profiles import load_motion, load_robot
-    from motionkit.profiles.csv_import import motion_from_csv
-    from motionkit.profiles.writer import write_atomically
+    from motionkit.families import METHODS
+    from motionkit.files import output_target
+    from motionkit.profiles import load_robot, write_motion
+    from motionkit.profiles.csv_import import lines_of, motion_from_csv, read_columns
 
+    if method not in METHODS:
+        _bad_input(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
     with _bad_input_exits():
-        text = motion_from_csv(source, load_robot(robot), output, method, period is not None, period).render()
-        trial = output.with_name(f".{output.name}.check.toml")
-        write_atomically(trial, text)
-        try:
-            load_motion(trial)
-        finally:
-            trial.unlink(missing_ok=True)
-        write_atomically(output, text)
-    typer.echo(f"wrote {output}")
+        target = output_target(output)
+        bot = load_robot(robot)
+        columns = read_columns(source, bot)
+        text = motion_from_csv(columns, source, bot, target, method, period is not None, period).render()
+        with lines_of(source, target, columns):
+            write_motion(output, text)
+    typer.echo(f"wrote {output}: {len(columns.times_s)} keyframes of {len(columns.joints)} joints")
 
 
 def _hardware_error(text: str) -> tuple[int, int, float]:
@@ -321,10 +374,31 @@ def _hardware_error(text: str) -> tuple[int, int, float]:
     try:
         head, _, at = text.partition("@")
         servo_id, _, bits = head.partition(":")
-        return int(servo_id), int(bits, 0), float(at or 0.0)
+        parsed = int(servo_id), int(bits, 0), float(at or 0.0)
     except ValueError:
-        _bad_input(f"--hardware-error takes ID:BITS@SECONDS (e.g. 5:0x20@2.0), got {text!r}")
+        parsed = (-1, -1, math.nan)
+    if not (0 <= parsed[0] <= 252 and 0 <= parsed[1] <= 255 and 0 <= parsed[2] <= 1e6):
+        _bad_input(
+            f"--hardware-error takes ID:BITS@SECONDS (e.g. 5:0x20@2.0; id 0..252, bits 0..0xFF, "
+            f"0..1e6 s), got {text[:40]!r}"
+        )
+    return parsed
+
+
+def _start_pose(text: str, robot: Robot) -> list[float]:
+    """``--start-deg``: one angle a joint, degrees, comma-separated, each within its servo's range; radians."""
+    try:
+        degrees = [float(v) for v in text.split(",")]
+    except ValueError:
+        _bad_input(f"--start-deg must be numbers separated by commas, got {text[:40]!r}")
         raise
+    if len(degrees) != len(robot.joints):
+        _bad_input(f"--start-deg needs {len(robot.joints)} angles, one per joint; got {len(degrees)}")
+    for joint, value in zip(robot.joints, degrees, strict=True):
+        low, high = math.degrees(joint.model.min_rad), math.degrees(joint.model.max_rad)
+        if not low <= value <= high:  # NaN too
+            _bad_input(f"--start-deg: {joint.name} at {value:g} deg is outside its servo's range {low:g}..{high:g} deg")
+    return [math.radians(v) for v in degrees]
 
 
 def _player_header(loaded: AnyMotion, rate: float) -> list[str]:
@@ -356,10 +430,13 @@ def _report_play(report: PlayReport) -> None:
 def play(
     motion: MotionArg,
     port: Annotated[str | None, typer.Option(help="Serial port of the servos (default: an emulated chain).")] = None,
-    rate: Annotated[float, typer.Option(help="Setpoints per second, Hz.")] = 200.0,
-    loops: Annotated[int, typer.Option(min=1, help="Periods of a looping motion.")] = 1,
+    rate: Annotated[float, typer.Option(parser=RATE, help="Setpoints per second, Hz.")] = 200.0,
+    loops: Annotated[int, typer.Option(min=1, max=1_000_000, help="Periods of a looping motion.")] = 1,
     forever: Annotated[bool, typer.Option(help="Loop until Ctrl-C.")] = False,
-    speed: Annotated[float, typer.Option(help="Play faster (>1) or slower (<1); refused if it breaks a limit.")] = 1.0,
+    speed: Annotated[
+        float,
+        typer.Option(parser=Number(0.01, 100), help="Play faster (>1) or slower (<1); refused if it breaks a limit."),
+    ] = 1.0,
     log: Annotated[
         Path | None, typer.Option(help="Telemetry CSV: per cycle, commanded and measured positions.")
     ] = None,
@@ -380,14 +457,17 @@ def play(
     import signal
 
     from motionkit.errors import MotionkitError
+    from motionkit.files import output_target
     from motionkit.limits import check_limits
     from motionkit.live import connect
 
-    if not (math.isfinite(rate) and rate > 0):
-        _bad_input(f"--rate must be a positive number of Hz, got {rate}")
-    if not (math.isfinite(speed) and speed > 0):
-        _bad_input(f"--speed must be > 0, got {speed}")
+    with _bad_input_exits():
+        for option in (log, trace):
+            if option is not None:
+                output_target(option)
     loaded = _load(motion)
+    if start_deg is not None and port is None:
+        _start_pose(start_deg, loaded.robot)
     curve = loaded.curve().time_scaled(1.0 / speed) if speed != 1.0 else loaded.curve()
     broken = check_limits(curve, loaded.limits)
     if not broken.ok:
@@ -458,8 +538,8 @@ def play(
 @app.command()
 def simulate(
     motion: MotionArg,
-    loops: Annotated[int, typer.Option(min=1, help="Periods of a looping motion.")] = 1,
-    rate: Annotated[float, typer.Option(help="Setpoints per second, Hz.")] = 200.0,
+    loops: Annotated[int, typer.Option(min=1, max=10_000, help="Periods of a looping motion.")] = 1,
+    rate: Annotated[float, typer.Option(parser=RATE, help="Setpoints per second, Hz.")] = 200.0,
     plot: Annotated[Path | None, typer.Option(help="Plot commanded vs simulated positions and tracking error.")] = None,
 ) -> None:
     """The player on the in-process servo model, in fast-forward time: a report for a robot
@@ -471,6 +551,11 @@ def simulate(
     from motionkit.player import play as run
     from motionkit.scheduler import FakeClock
 
+    if plot is not None:
+        from motionkit.plot import check_output
+
+        with _bad_input_exits():
+            check_output(plot)
     loaded = _load(motion)
     if loops > 1 and not loaded.loop:
         _bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
@@ -495,14 +580,10 @@ def simulate(
     typer.echo(f"{motion}: simulated {report.duration_s:.2f} s ({loops} loop(s)) on the servo model", err=True)
     _report_play(report)
     if plot is not None:
-        from motionkit.errors import PlotUnavailable
         from motionkit.plot import plot_telemetry
 
-        try:
+        with _bad_input_exits():
             plot_telemetry(log.getvalue(), loaded.joints, plot)
-        except PlotUnavailable as err:
-            typer.echo(f"motionkit: {err}", err=True)
-            raise typer.Exit(2) from None
         typer.echo(f"wrote {plot}", err=True)
     raise typer.Exit(0 if report.ok else 1)
 
@@ -510,7 +591,7 @@ def simulate(
 @app.command()
 def scan(
     port: Annotated[str | None, typer.Option(help="Serial port to scan (default: list the ports).")] = None,
-    baud: Annotated[list[int] | None, typer.Option(help="Baud rate to try (repeatable).")] = None,
+    baud: Annotated[list[int] | None, typer.Option(min=1, help="Baud rate to try (repeatable).")] = None,
     protocol: Annotated[int, typer.Option(min=1, max=2, help="Dynamixel protocol, 1 or 2.")] = 2,
 ) -> None:
     """List serial ports; or ping every id on one and show model, firmware, return delay, errors,
@@ -539,7 +620,9 @@ def record(
     robot: Annotated[Path, typer.Option("--robot", help="The robot.toml of the servos.", show_default=False)],
     port: Annotated[str, typer.Option(help="Serial port of the servos.", show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="The motion file to write.", show_default=False)],
-    spacing: Annotated[float, typer.Option(min=0.0, help="Seconds between keyframes; 0: timed by your presses.")] = 1.0,
+    spacing: Annotated[
+        float, typer.Option(parser=SECONDS, help="Seconds between keyframes; 0: timed by your presses.")
+    ] = 1.0,
     method: Annotated[str, typer.Option(help="Interpolation method of the motion written.")] = "quintic",
     loop: Annotated[bool, typer.Option(help="A loop: back to the first pose one spacing after the last.")] = False,
     torque_at_end: Annotated[
@@ -553,9 +636,9 @@ def record(
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.errors import BusError
     from motionkit.families import METHODS
-    from motionkit.profiles import load_motion, load_robot
+    from motionkit.files import output_target, resolve
+    from motionkit.profiles import load_robot, write_motion
     from motionkit.profiles.report import check_document, render_violation
-    from motionkit.profiles.writer import write_atomically
     from motionkit.record import TORQUE_AT_END, Recording, set_torque_at_end, teach
 
     if output.suffix != ".toml":
@@ -567,6 +650,7 @@ def record(
     if loop and spacing == 0:
         _bad_input("--loop needs a --spacing: the loop closes one spacing after the last keyframe")
     with _bad_input_exits():
+        target = output_target(output)
         loaded = load_robot(robot)
         bus = DynamixelBus(loaded, port).__enter__()
     recording = Recording(loaded, spacing or None)
@@ -588,24 +672,23 @@ def record(
             teach(bus, recording, sys.stdin, typer.echo)
         except BusError as err:  # the chain went away mid-session: keep what was captured
             failed = str(err)
-            typer.echo(f"motionkit: {err}; keeping the {len(recording.poses_rad)} keyframes captured", err=True)
+            _say(f"{err}; keeping the {len(recording.poses_rad)} keyframes captured")
         try:
             typer.echo(set_torque_at_end(bus, torque_at_end, was_on))
         except BusError as err:
             failed = str(err)
-            typer.echo(f"motionkit: setting the torque at the end failed: {err}", err=True)
+            _say(f"setting the torque at the end failed: {err}")
     finally:
         bus.close()
     count = len(recording.poses_rad)
     if count < 2:
-        typer.echo(f"motionkit: a motion needs 2 keyframes or more, {count} captured: nothing written", err=True)
+        _say(f"a motion needs 2 keyframes or more, {count} captured: nothing written")
         raise typer.Exit(1)
     period = recording.times_s[-1] + spacing if loop else None
-    robot_ref = os.path.relpath(Path(loaded.path).resolve(), output.resolve().parent)
+    robot_ref = os.path.relpath(resolve(Path(loaded.path)), target.parent)
     text = recording.motion_text(output.stem, robot_ref, method, period).render()
     with _bad_input_exits():
-        write_atomically(output, text)
-        doc = check_document(load_motion(output))
+        doc = check_document(write_motion(output, text))
     if not doc["ok"]:
         typer.echo(f"wrote {output}, but it breaks a limit: {render_violation(doc['violations'][0])}", err=True)
         typer.echo(
@@ -626,17 +709,21 @@ def emulate(
     trace: Annotated[
         Path | None, typer.Option(help="Write every instruction received, decoded, to this JSONL file.")
     ] = None,
-    drop: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies to drop.")] = 0.0,
-    corrupt: Annotated[float, typer.Option(min=0.0, max=1.0, help="Fraction of replies whose CRC to corrupt.")] = 0.0,
-    silence: Annotated[list[int] | None, typer.Option(help="A servo id that never answers (repeatable).")] = None,
+    drop: Annotated[float, typer.Option(parser=FRACTION, help="Fraction of replies to drop.")] = 0.0,
+    corrupt: Annotated[float, typer.Option(parser=FRACTION, help="Fraction of replies whose CRC to corrupt.")] = 0.0,
+    silence: Annotated[
+        list[int] | None, typer.Option(min=0, max=252, help="A servo id that never answers (repeatable).")
+    ] = None,
     late: Annotated[
-        float, typer.Option(min=0.0, max=1.0, help="Fraction of replies to send late (see --late-ms).")
+        float, typer.Option(parser=FRACTION, help="Fraction of replies to send late (see --late-ms).")
     ] = 0.0,
-    late_ms: Annotated[float, typer.Option(min=0.0, help="How late a late reply comes, ms.")] = 50.0,
+    late_ms: Annotated[
+        float, typer.Option(parser=Number(0, 60_000, "ms"), help="How late a late reply comes, ms.")
+    ] = 50.0,
     faults_from: Annotated[
         float,
         typer.Option(
-            min=0.0,
+            parser=Number(0, 1e6, "s"),
             help="Seconds after the start when --drop, --corrupt, --late and --silence begin, and from which "
             "--hardware-error times count (a 'faults' line on input begins them at once).",
         ),
@@ -664,6 +751,7 @@ def emulate(
     from motionkit.bus.dynamixel.protocol import register_for_baud
     from motionkit.emulator.chain import Faults
     from motionkit.emulator.server import serve
+    from motionkit.files import output_target
     from motionkit.profiles import load_robot
 
     with _bad_input_exits():
@@ -676,14 +764,10 @@ def emulate(
         register_for_baud(loaded.protocol, loaded.baud)
     except ValueError as error:
         _bad_input(str(error))
-    start = None
-    if start_deg is not None:
-        try:
-            start = [math.radians(float(v)) for v in start_deg.split(",")]
-        except ValueError:
-            _bad_input(f"--start-deg must be numbers separated by commas, got {start_deg!r}")
-        if start is None or len(start) != len(loaded.joints):
-            _bad_input(f"--start-deg needs {len(loaded.joints)} angles, one per joint")
+    start = None if start_deg is None else _start_pose(start_deg, loaded)
+    with _bad_input_exits():
+        if trace is not None:
+            output_target(trace)
     faults = Faults(
         drop,
         corrupt,
@@ -740,7 +824,9 @@ def bench_bus(
     robot: Annotated[Path, typer.Option("--robot", help="Robot whose chain to emulate.")] = Path(
         "profiles/hexapod/robot.toml"
     ),
-    seconds: Annotated[float, typer.Option(min=0.2, help="Seconds of cycles per measurement.")] = 2.0,
+    seconds: Annotated[
+        float, typer.Option(parser=Number(0.2, 3600, "s"), help="Seconds of cycles per measurement.")
+    ] = 2.0,
     baud: Annotated[list[int] | None, typer.Option(help="Baud rates to measure (repeatable).")] = None,
 ) -> None:
     """Sync write, and sync write + fast sync read, on the emulated chain, beside the wire ceiling."""
@@ -762,7 +848,7 @@ def bench_moves(
     robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits to plan within.")] = Path(
         "profiles/hexapod/robot.toml"
     ),
-    plans: Annotated[int, typer.Option(min=10, help="Plans of each kind of move.")] = 500,
+    plans: Annotated[int, typer.Option(min=10, max=1_000_000, help="Plans of each kind of move.")] = 500,
     seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
 ) -> None:
     """The move generator beside Ruckig alone: plan time and move duration for the same random states."""
@@ -779,8 +865,10 @@ def bench_moves(
 
 @bench_app.command("live")
 def bench_live(
-    seconds: Annotated[float, typer.Option(min=1.0, help="Seconds the script's thread is busy (or idle).")] = 10.0,
-    rate: Annotated[float, typer.Option(min=1.0, help="The loop's rate, Hz.")] = 200.0,
+    seconds: Annotated[
+        float, typer.Option(parser=Number(1, 3600, "s"), help="Seconds the script's thread is busy (or idle).")
+    ] = 10.0,
+    rate: Annotated[float, typer.Option(parser=Number(1, 10_000, "Hz"), help="The loop's rate, Hz.")] = 200.0,
 ) -> None:
     """The live robot's loop (tripod, emulated hexapod) with the script idle, with its thread
     spinning, and the same player in a thread of the script beside it."""
@@ -801,8 +889,10 @@ def bench_live(
 
 @bench_app.command("emulator")
 def bench_emulator(
-    reads: Annotated[int, typer.Option(min=10, help="Back-to-back reads of the moving servo.")] = 2000,
-    quiet_s: Annotated[float, typer.Option(min=0.0, help="Seconds of silence before each read after quiet.")] = 0.5,
+    reads: Annotated[int, typer.Option(min=10, max=1_000_000, help="Back-to-back reads of the moving servo.")] = 2000,
+    quiet_s: Annotated[
+        float, typer.Option(parser=Number(0, 60, "s"), help="Seconds of silence before each read after quiet.")
+    ] = 0.5,
 ) -> None:
     """How promptly the emulator answers the real SDK: polled back to back, after quiet spells,
     and a fast sync read of 18 servos, beside the wire time of the same exchanges."""
@@ -815,13 +905,15 @@ def bench_emulator(
 @bench_app.command("play")
 def bench_play(
     motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),
-    seconds: Annotated[float, typer.Option(min=0.5, help="Seconds at each rate of the table.")] = 10.0,
-    rate: Annotated[list[float] | None, typer.Option(help="Rates of the table, Hz (repeatable).")] = None,
+    seconds: Annotated[
+        float, typer.Option(parser=Number(0.5, 3600, "s"), help="Seconds at each rate of the table.")
+    ] = 10.0,
+    rate: Annotated[list[float] | None, typer.Option(parser=RATE, help="Rates of the table, Hz (repeatable).")] = None,
     target_seconds: Annotated[
-        float, typer.Option(min=0.0, help="Seconds of the 200 Hz target run (0: skip it).")
+        float, typer.Option(parser=SECONDS, help="Seconds of the 200 Hz target run (0: skip it).")
     ] = 60.0,
     trial_seconds: Annotated[
-        float, typer.Option(min=0.0, help="Seconds of each trial of the highest-rate search (0: skip it).")
+        float, typer.Option(parser=SECONDS, help="Seconds of each trial of the highest-rate search (0: skip it).")
     ] = 5.0,
 ) -> None:
     """The player's tick lateness (jitter) and missed deadlines: at each rate on the emulated
@@ -836,7 +928,7 @@ def bench_play(
     try:
         met = _bench_play(loaded, rates, seconds, target_seconds, trial_seconds)
     except BenchError as err:
-        typer.echo(f"motionkit: benchmark run failed: {err}", err=True)
+        _say(f"benchmark run failed: {err}")
         raise typer.Exit(1) from None
     raise typer.Exit(0 if met else 1)
 
@@ -889,21 +981,29 @@ def _bench_play(
 
 
 def _bad_input(message: str) -> None:
-    typer.echo(f"motionkit: {message}", err=True)
+    _say(message)
     raise typer.Exit(2)
 
 
 def main() -> None:
-    """Console entry point."""
+    """Console entry point: every way a command can end, as one line and an exit code."""
     from motionkit.errors import InputError, MotionkitError, PlotUnavailable
 
     try:
-        app()
+        code = app(standalone_mode=False, prog_name="motionkit")
+    except typer.Abort:  # Ctrl-C while typer read or parsed
+        sys.exit(EXIT_INTERRUPTED)
+    except typer.TyperException as err:  # an option or argument the command line cannot take
+        message, context = err.format_message(), getattr(err, "ctx", None)
+        if message:  # none: the command's help, asked for by giving it nothing, is printed already
+            command = context.command_path if context is not None else "motionkit"
+            _say(f"{message} (see {command} --help)")
+        sys.exit(EXIT_INPUT)
     except (InputError, PlotUnavailable) as err:  # anything the commands did not phrase themselves
-        typer.echo(f"motionkit: {err}", err=True)
+        _say(err)
         sys.exit(EXIT_INPUT)
     except MotionkitError as err:
-        typer.echo(f"motionkit: {err}", err=True)
+        _say(err)
         sys.exit(EXIT_LIMIT)
     except KeyboardInterrupt:
         sys.exit(EXIT_INTERRUPTED)
@@ -914,3 +1014,4 @@ def main() -> None:
             f"motionkit: internal error: {type(err).__name__}: {err} (run with --debug for the traceback)", err=True
         )
         sys.exit(EXIT_INTERNAL)
+    sys.exit(code if isinstance(code, int) else 0)

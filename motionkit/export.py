@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from motionkit.errors import InputError
+from motionkit.files import replace
 from motionkit.stream import Samples
 
 
@@ -29,21 +31,43 @@ def table(samples: Samples, derivatives: bool) -> np.ndarray:
     return np.hstack(parts)
 
 
+def finite_table(samples: Samples, derivatives: bool) -> np.ndarray:
+    """:func:`table`, refused (InputError) if anything in it is not finite: nothing unproven is exported."""
+    data = table(samples, derivatives)
+    if not np.isfinite(data).all():
+        raise InputError("the sampled motion holds numbers that are not finite; nothing was written")
+    return data
+
+
 def to_csv(samples: Samples, joints: Sequence[str], derivatives: bool) -> str:
-    """The samples as CSV text, with a header row."""
+    """The samples as CSV text, with a header row (every number finite, see :func:`finite_table`)."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(columns(joints, derivatives))
-    for row in table(samples, derivatives):
+    for row in finite_table(samples, derivatives):
         writer.writerow([f"{row[0]:.9g}", *(f"{v:.9g}" for v in row[1:])])
     return out.getvalue()
 
 
 def write(samples: Samples, joints: Sequence[str], path: Path, derivatives: bool) -> None:
-    """CSV or NPZ by the file's suffix (NPZ holds one array per column, named as in the CSV)."""
+    """CSV or NPZ by the file's suffix, in any case (NPZ holds one array per column, named as in
+    the CSV), written whole or not at all (:func:`motionkit.files.replace`); the file is read back
+    before it takes the name."""
+    names = columns(joints, derivatives)
     if path.suffix.lower() == ".npz":
-        data = table(samples, derivatives)
-        arrays: dict[str, Any] = {name: data[:, k] for k, name in enumerate(columns(joints, derivatives))}
-        np.savez(path, **arrays)
+        data = finite_table(samples, derivatives)
+        with replace(path) as temporary:
+            with temporary.open("wb") as out:  # a file, not a name: numpy would append ".npz" to "o.NPZ"
+                arrays: dict[str, Any] = {name: data[:, k] for k, name in enumerate(names)}
+                np.savez(out, **arrays)
+            with np.load(temporary, allow_pickle=False) as back:
+                if list(back.files) != names or not all(
+                    np.array_equal(back[n], data[:, k]) for k, n in enumerate(names)
+                ):
+                    raise InputError(f"{path}: the file written does not read back as written")
     else:
-        path.write_text(to_csv(samples, joints, derivatives), encoding="utf-8")
+        text = to_csv(samples, joints, derivatives)
+        with replace(path) as temporary:
+            temporary.write_text(text, encoding="utf-8")
+            if temporary.read_text(encoding="utf-8") != text:
+                raise InputError(f"{path}: the file written does not read back as written")

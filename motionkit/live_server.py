@@ -23,6 +23,7 @@ from typing import IO, Any
 
 import numpy as np
 
+from motionkit import files
 from motionkit.bus.base import ServoBus
 from motionkit.curve import FloatArray
 from motionkit.eases import eased
@@ -98,9 +99,11 @@ def serve(conn: Connection, shared: Any, options: dict[str, Any]) -> None:
     try:
         robot = load_robot(options["robot"])
         with contextlib.ExitStack() as stack:
-            path = options["log"]
-            log = None if path is None else stack.enter_context(Path(path).open("w", encoding="utf-8"))
             bus, where, every, notes = stack.enter_context(_opened(robot, port, options))
+            path = options["log"]  # opened once the bus is: a start refused leaves an old log as it was;
+            log = None  # written in place, line by line, so it can be followed as the robot plays
+            if path is not None:
+                log = stack.enter_context(files.output_target(Path(path)).open("w", encoding="utf-8"))
             server = _Server(conn, shared, bus, robot, options["rate_hz"], every, log, options["log_header"])
             conn.send(("ready", where, server.present.tolist(), notes, every))
             server.run()

@@ -24,7 +24,15 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchronization, Trajectory
+from ruckig import (
+    ControlInterface,
+    InputParameter,
+    Result,
+    Ruckig,
+    RuckigError,
+    Synchronization,
+    Trajectory,
+)
 
 from motionkit.curve import FloatArray, PiecewisePolynomial, join
 from motionkit.errors import InputError, LimitError
@@ -335,7 +343,11 @@ class MoveGenerator:
         return to_curve(self.ruckig_trajectory, target)
 
     def _calculate(self, what: str) -> None:
-        result = self._otg.calculate(self.ruckig_input, self.ruckig_trajectory)
+        try:
+            result = self._otg.calculate(self.ruckig_input, self.ruckig_trajectory)
+        except RuckigError as err:  # a state Ruckig refuses outright, e.g. beyond a velocity limit
+            reason = " ".join(str(err).replace("[ruckig]", "").split())
+            raise LimitError(f"no {what} within the limits from this state: {reason}") from None
         if result not in (Result.Working, Result.Finished):
             raise LimitError(f"no {what} within the limits from this state (the move generator said {result.name})")
 

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from motionkit.curve import FloatArray
-from motionkit.errors import PlotUnavailable
+from motionkit.errors import InputError, PlotUnavailable
+from motionkit.files import output_target, replace
 from motionkit.limits import check_limits
 from motionkit.profiles import AnyMotion, Motion
 
@@ -23,6 +24,32 @@ _ROWS = (
     ("velocity", "deg/s", 1),
     ("acceleration", "deg/s²", 2),
 )
+
+
+# The image formats a plot is written in, by suffix (any case), and how each file begins.
+FORMATS = {".png": ("png", b"\x89PNG\r\n\x1a\n"), ".svg": ("svg", b"<?xml"), ".pdf": ("pdf", b"%PDF-")}
+
+
+def check_output(out: Path) -> Path:
+    """Where a plot of ``out`` goes (see :func:`motionkit.files.output_target`); InputError for a
+    suffix that is not an image format or a place that cannot be written."""
+    if out.suffix.lower() not in FORMATS:
+        raise InputError(f"{out}: a plot is written as .png, .svg or .pdf, not {out.suffix or 'a file without suffix'}")
+    return output_target(out)
+
+
+def _save(plt: Any, fig: Any, out: Path, dpi: int) -> None:
+    """The figure to ``out``, whole or not at all, checked to begin as its format does."""
+    check_output(out)
+    kind, magic = FORMATS[out.suffix.lower()]
+    try:
+        with replace(out) as temporary:
+            fig.savefig(temporary, format=kind, dpi=dpi)
+            with temporary.open("rb") as written:
+                if written.read(len(magic)) != magic:
+                    raise InputError(f"{out}: matplotlib wrote something that is not a {kind.upper()} file")
+    finally:
+        plt.close(fig)
 
 
 def _pyplot() -> Any:
@@ -81,8 +108,7 @@ def plot_motion(
     verdict = "within limits" if report.ok else f"{len(report.violations)} limit violation(s), in red"
     fig.suptitle(f"{motion.name} ({motion.path.name}): {verdict}", fontsize=12)
     fig.tight_layout()
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
+    _save(plt, fig, out, dpi)
     return chosen
 
 
@@ -126,5 +152,4 @@ def plot_telemetry(csv_text: str, joints: Sequence[str], out: Path, size_px: tup
     axes[1][0].set_ylabel("tracking error [deg]")
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _save(plt, fig, out, 100)

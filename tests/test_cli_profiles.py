@@ -112,7 +112,7 @@ def test_export_npz(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--rate", "0"], "--rate must be a positive number"),
+        (["--rate", "0"], "0 is outside 0 < x <= 100000 Hz"),
         (["--rate", "10", "-o", "x.txt"], "--output must end in .csv or .npz"),
     ],
 )
@@ -129,6 +129,7 @@ def test_export_loops_need_a_loop() -> None:
 def test_retime_writes_a_motion_that_passes(tmp_path: Path) -> None:
     fast = fast_copy(tmp_path)
     out = tmp_path / "sub" / "retimed.toml"
+    out.parent.mkdir()
     result = runner.invoke(app, ["retime", str(fast), "-o", str(out)])
     assert result.exit_code == 0, result.output
     assert "0.6 s ->" in result.stderr and "lower bound" in result.stderr
@@ -230,7 +231,7 @@ def test_import_csv_refuses_an_unknown_column(tmp_path: Path) -> None:
     result = runner.invoke(
         app, ["import", "csv", str(csv_file), "--robot", str(TRIPOD.parent / "robot.toml"), "-o", str(out)]
     )
-    assert result.exit_code == 2 and "column 'knee' is not a joint" in result.stderr
+    assert result.exit_code == 2 and "line 1: column 'knee_deg' is not a joint" in result.stderr
     assert not out.exists()
 
 
@@ -241,7 +242,8 @@ def test_import_mtn_reports_what_it_wrote(tmp_path: Path) -> None:
     robot = ROOT / "profiles" / "bioloid" / "robot.toml"
     result = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(robot), "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    assert "225 motions and 104 sequences written" in result.stdout
+    assert "225 motions and 103 sequences written" in result.stdout
+    assert "skipped the sequence of page 5 (Rap chest)" in result.stderr
     assert runner.invoke(app, ["check", str(tmp_path / "025-sit-down.toml")]).exit_code == 0
     two_joints = MALFORMED / "robot.toml"  # ids 1 and 2 only
     wrong = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(two_joints), "--out", str(tmp_path / "x")])

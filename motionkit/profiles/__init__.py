@@ -4,19 +4,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from motionkit.files import output_target, write_text
 from motionkit.profiles.motion import Motion, load_keyframe_motion
 from motionkit.profiles.robot import Joint, Robot, load_robot
-from motionkit.profiles.schema import Section, read_toml
+from motionkit.profiles.schema import Section, parse_toml, read_toml
 from motionkit.profiles.sequence import SequenceMotion, load_sequence
 
 AnyMotion = Motion | SequenceMotion
 TOP_KEYS = ("motion", "keyframe", "sequence")
 
 
-def load_any(path: Path, stack: tuple[Path, ...] = ()) -> AnyMotion:
-    """A motion file of either kind; ``stack`` holds the sequences that led here."""
+def load_any(path: Path, stack: tuple[Path, ...] = (), text: str | None = None) -> AnyMotion:
+    """A motion file of either kind; ``stack`` holds the sequences that led here. With ``text``,
+    that text is read as though it were the file at ``path`` (which need not exist)."""
     path = Path(path)
-    top = Section(read_toml(path, "motion file"), str(path), "the motion file", TOP_KEYS)
+    data = read_toml(path, "motion file") if text is None else parse_toml(text, str(path))
+    top = Section(data, str(path), "the motion file", TOP_KEYS)
     if top.has("keyframe") and top.has("sequence"):
         top.fail("a motion has [[keyframe]] tables or [[sequence]] tables, not both")
     if top.has("sequence"):
@@ -32,6 +35,16 @@ def load_motion(path: str | Path) -> AnyMotion:
     return load_any(Path(path))
 
 
+def write_motion(path: Path, text: str) -> AnyMotion:
+    """Write a motion file only once its text loads, as the file it becomes (its robot found
+    from there): nothing unproven is written. The motion as loaded; ProfileError if it does not
+    load, InputError if ``path`` cannot be written (see :mod:`motionkit.files`)."""
+    target = output_target(path)
+    loaded = load_any(target, text=text)
+    write_text(target, text)
+    return loaded
+
+
 __all__ = [
     "AnyMotion",
     "Joint",
@@ -43,4 +56,5 @@ __all__ = [
     "load_motion",
     "load_robot",
     "read_toml",
+    "write_motion",
 ]

@@ -6,6 +6,7 @@ Files are in degrees and seconds; a loaded :class:`Motion` is in radians and sec
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,8 +15,9 @@ from typing import Any
 import numpy as np
 
 from motionkit.curve import FloatArray, PiecewisePolynomial
-from motionkit.errors import KeyframeError, ProfileError
+from motionkit.errors import InputError, ProfileError
 from motionkit.families import METHODS, interpolate
+from motionkit.files import resolve
 from motionkit.limits import JointLimits
 from motionkit.profiles.robot import Robot, load_robot
 from motionkit.profiles.schema import Section, suggest
@@ -239,8 +241,8 @@ def _handles(reader: _Reader, sections: list[Section], loop: bool) -> dict[str, 
 
 def resolve_robot(motion: Section, path: Path) -> Robot:
     """The robot file a motion names (relative to the motion file), loaded; ProfileError if missing."""
-    robot_path = (path.parent / motion.string("robot")).resolve()
-    if not robot_path.exists():
+    robot_path = resolve(path.parent / motion.string("robot"))
+    if not os.path.lexists(robot_path):  # a loop of links exists, and reading it says so
         motion.fail(f"robot file {motion.string('robot')!r} not found (looked for {robot_path})")
     return load_robot(robot_path)
 
@@ -270,6 +272,6 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
     options = _method_options(reader, motion, sections, method, loop)
     try:
         curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
-    except KeyframeError as err:
+    except InputError as err:  # keyframes the file's checks let through but the family refuses
         raise ProfileError(str(path), str(err)) from None
     return Motion(name, path, robot, reader.joints, method, loop, period, times, poses, options, curve, top.data)

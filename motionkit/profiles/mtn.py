@@ -19,11 +19,13 @@ import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
-from motionkit.errors import ProfileError
+from motionkit.errors import InputError, ProfileError
+from motionkit.files import read_bytes, resolve
 from motionkit.profiles.robot import Robot
-from motionkit.profiles.writer import MotionText, SequenceText, write_atomically
+from motionkit.profiles.writer import MotionText, SequenceText
 
 SLOTS = 26  # servo ids 0..25
+MAX_SECONDS = 1e4  # a step's PAUSE or PLAY time, seconds (RoboPlus itself stops far below)
 
 
 @dataclass(frozen=True)
@@ -70,9 +72,9 @@ def parse_mtn(path: Path) -> MtnFile:
     """Read a RoboPlus Motion file; ProfileError names the line of anything malformed."""
     file = str(path)
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except FileNotFoundError:
-        raise ProfileError(file, "motion file not found") from None
+        text = read_bytes(path, "motion file").decode("utf-8-sig")
+    except InputError as err:
+        raise ProfileError(file, str(err).removeprefix(f"{file}: ")) from None
     except UnicodeDecodeError as err:
         raise ProfileError(file, f"not UTF-8 text (byte {err.start})") from None
     header: dict[str, str] = {}
@@ -102,7 +104,8 @@ def parse_mtn(path: Path) -> MtnFile:
                 current["play"] = value
             elif key == "step":
                 cells = _numbers(value, SLOTS + 2, file, number, "step")
-                steps.append(Step(tuple(int(c) for c in cells[:SLOTS]), float(cells[-2]), float(cells[-1])))
+                pause, play = _seconds(cells[-2], "PAUSE"), _seconds(cells[-1], "PLAY")
+                steps.append(Step(tuple(int(c) for c in cells[:SLOTS]), pause, play))
             elif key != "compliance":
                 raise ValueError(f"unexpected line {line!r}")
         except ValueError as err:
@@ -113,14 +116,24 @@ def parse_mtn(path: Path) -> MtnFile:
         raise ProfileError(file, "the last page has no page_end")
     flags = _numbers(header.get("enable", ""), SLOTS, file, 3, "enable")
     enabled = tuple(i for i, flag in enumerate(flags) if flag == "1")
+    if not enabled:
+        raise ProfileError(file, "enable= marks no servo id: the file moves nothing")
     return MtnFile(path, header["version"], enabled, tuple(pages))
+
+
+def _seconds(cell: str, what: str) -> float:
+    """A step's PAUSE or PLAY time: a number of seconds, 0..MAX_SECONDS."""
+    value = float(cell)
+    if not 0 <= value <= MAX_SECONDS:  # NaN too
+        raise ValueError(f"{what} time {cell[:20]} is not a number of seconds in 0..{MAX_SECONDS:g}")
+    return value
 
 
 def _page(number: int, fields: dict[str, object], steps: list[Step], file: str, line: int) -> Page:
     play = _numbers(str(fields["play"]), 5, file, line, "play_param")
     speed = float(play[3])
-    if not speed > 0:
-        raise ValueError(f"page {number}: SPEED_RATE must be > 0, got {speed}")
+    if not 0 < speed <= 100:  # NaN too
+        raise ValueError(f"page {number}: SPEED_RATE must be a number in 0 < x <= 100, got {play[3][:20]}")
     return Page(
         number=number,
         name=str(fields["name"]),
@@ -181,13 +194,19 @@ class ImportReport:
 
 
 def import_mtn(mtn: MtnFile, robot: Robot, out: Path, method: str = "monotone") -> ImportReport:
-    """Write one motion file per non-empty page, and sequence files for REPEAT and NEXT."""
+    """Write one motion file per non-empty page, and sequence files for REPEAT and NEXT, each
+    only once it loads (:func:`motionkit.profiles.write_motion`); a page or a sequence that does
+    not load is skipped, and the report says why."""
+    from motionkit.profiles import write_motion  # the package's loader, which does not import this module
+
     missing = [i for i in mtn.enabled if i not in {j.id for j in robot.joints}]
     if missing:
         raise ProfileError(str(robot.path), f"has no joint for servo id(s) {missing}, which {mtn.path.name} uses")
-    robot_ref = Path(robot.path).resolve()
-    out.mkdir(parents=True, exist_ok=True)
-    relative = Path(os.path.relpath(robot_ref, out.resolve()))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError(f"{out}: cannot make the folder: {err.strerror}") from None
+    relative = Path(os.path.relpath(resolve(Path(robot.path)), resolve(out)))
     by_id = {j.id: j.name for j in robot.joints}
     names = [by_id[i] for i in mtn.enabled]
     written: dict[int, Path] = {}
@@ -215,18 +234,32 @@ def import_mtn(mtn: MtnFile, robot: Robot, out: Path, method: str = "monotone") 
             keyframe_comments=dict(enumerate(notes)),
         )
         path = out / f"{slug(page)}.toml"
-        write_atomically(path, text.render())
+        try:
+            write_motion(path, text.render())
+        except ProfileError as err:
+            skipped.append(f"page {page.number} ({page.name or 'unnamed'}): {err.message}")
+            continue
         written[page.number] = path
-    sequences = [_chain(mtn, page, written, out, relative) for page in mtn.pages if _starts_chain(page, written)]
-    return ImportReport(tuple(written.values()), tuple(s for s in sequences if s is not None), tuple(skipped))
+    sequences: list[Path] = []
+    for page in mtn.pages:
+        if _starts_chain(page, written):
+            path, sequence = _chain(mtn, page, written, out, relative)
+            try:
+                write_motion(path, sequence)
+            except ProfileError as err:
+                skipped.append(f"the sequence of page {page.number} ({page.name}): {err.message}")
+                continue
+            sequences.append(path)
+    return ImportReport(tuple(written.values()), tuple(sequences), tuple(skipped))
 
 
 def _starts_chain(page: Page, written: dict[int, Path]) -> bool:
     return page.number in written and bool(page.name) and (page.next_page != 0 or page.repeat > 1)
 
 
-def _chain(mtn: MtnFile, first: Page, written: dict[int, Path], out: Path, robot: Path) -> Path | None:
-    """Follow NEXT from ``first`` until it ends or returns to a page already in the chain."""
+def _chain(mtn: MtnFile, first: Page, written: dict[int, Path], out: Path, robot: Path) -> tuple[Path, str]:
+    """The sequence file (path and text) that follows NEXT from ``first`` until it ends or
+    returns to a page already in the chain."""
     pages = {p.number: p for p in mtn.pages}
     parts: list[tuple[str, int, float | None]] = []
     comments = [f"Page {first.number} ({first.name}) of {mtn.path.name} and the pages its NEXT links lead to."]
@@ -246,6 +279,4 @@ def _chain(mtn: MtnFile, first: Page, written: dict[int, Path], out: Path, robot
         )
     if first.exit_page:
         comments.append(f"RoboPlus EXIT page (played when stopped early): {first.exit_page}.")
-    path = out / f"{slug(first)}.sequence.toml"
-    write_atomically(path, SequenceText(first.name, str(robot), parts, comments).render())
-    return path
+    return out / f"{slug(first)}.sequence.toml", SequenceText(first.name, str(robot), parts, comments).render()

@@ -8,13 +8,14 @@ where the file gives that and the limits allow it (longer where they do not).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from motionkit.curve import PiecewisePolynomial, join
 from motionkit.errors import LimitError, ProfileError
+from motionkit.files import resolve
 from motionkit.limits import JointLimits
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.profiles.motion import Motion, Named, Playable, resolve_robot
@@ -23,6 +24,7 @@ from motionkit.profiles.schema import Section
 SEQUENCE_MOTION_KEYS = ("name", "robot")
 PART_KEYS = ("motion", "loops", "transition_s")
 _SAME_STATE = 1e-9
+MAX_SEGMENTS = 100_000  # a sequence's curve, loops unrolled: bounds the memory and the exact check's time
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,28 @@ def _part_curve(part: Part, joints: tuple[str, ...]) -> PiecewisePolynomial:
     return curve.unrolled(part.loops) if curve.periodic else curve
 
 
+def _transition(
+    generator: MoveGenerator, limits: JointLimits, before: JointState, after: JointState, duration_s: float | None
+) -> PiecewisePolynomial | None:
+    """The move from one part into the next. Where a part itself breaks a velocity or
+    acceleration limit, a state it is in may be one no move within the limits can reach; then
+    the move is planned within limits widened just enough to hold both states, so the sequence
+    still loads and the exact check reports the part's breach (exit 1, as for the part alone)."""
+    try:
+        return generator.move(before, after, duration_s)
+    except LimitError:
+        speed = np.maximum(np.abs(before.velocities_rad_s), np.abs(after.velocities_rad_s))
+        push = np.maximum(np.abs(before.accelerations_rad_s2), np.abs(after.accelerations_rad_s2))
+        if np.all(speed <= limits.max_velocity_rad_s) and np.all(push <= limits.max_acceleration_rad_s2):
+            raise  # both states are within the limits: the limits themselves leave no way
+        widened = replace(
+            limits,
+            max_velocity_rad_s=np.maximum(limits.max_velocity_rad_s, 1.25 * speed),
+            max_acceleration_rad_s2=np.maximum(limits.max_acceleration_rad_s2, 1.25 * push),
+        )
+        return MoveGenerator(widened).move(before, after, duration_s)
+
+
 def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: JointLimits) -> PiecewisePolynomial:
     pieces: list[PiecewisePolynomial] = []
     generator = MoveGenerator(limits)
@@ -62,7 +86,7 @@ def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: Jo
                 before, after = JointState.of(pieces[-1], pieces[-1].end_s), JointState.of(curve, curve.start_s)
                 if np.abs(before.as_array() - after.as_array()).max() > _SAME_STATE:
                     try:
-                        move = generator.move(before, after, part.transition_s)
+                        move = _transition(generator, limits, before, after, part.transition_s)
                     except LimitError as err:
                         raise ProfileError(str(path), f"sequence entry {index}: {err}") from None
                     if move is not None:
@@ -81,17 +105,23 @@ def load_sequence(path: Path, top: Section, stack: tuple[Path, ...]) -> Sequence
     parts: list[Part] = []
     for index, table in enumerate(top.tables("sequence")):
         entry = Section(table, str(path), f"[[sequence]] {index}", PART_KEYS)
-        target = (path.parent / entry.string("motion")).resolve()
-        if target in stack or target == path.resolve():
+        target = resolve(path.parent / entry.string("motion"))
+        if target in stack or target == resolve(path):
             chain = " -> ".join(p.name for p in (*stack, path, target))
             entry.fail(f"the sequence refers to itself: {chain}")
         loops = entry.integer("loops", 1)
-        if loops < 1:
-            entry.fail(f"loops must be >= 1, got {loops}")
-        inner = load_any(target, (*stack, path.resolve()))
-        if inner.robot.path.resolve() != robot.path.resolve():
+        inner = load_any(target, (*stack, resolve(path)))
+        if resolve(inner.robot.path) != resolve(robot.path):
             entry.fail(f"{entry.string('motion')} is for robot {inner.robot.path}, this sequence for {robot.path}")
         parts.append(Part(inner, loops, entry.optional_positive("transition_s")))
+    if not parts:
+        motion.fail("a sequence needs at least one [[sequence]] table")
+    segments = sum((part.motion.curve().breakpoints_s.size - 1) * part.loops for part in parts)
+    if segments > MAX_SEGMENTS:
+        motion.fail(
+            f"the sequence would be {segments:,} curve segments long, more than {MAX_SEGMENTS:,}; "
+            "play fewer loops, or loop the sequence where it is played"
+        )
     joints = parts[0].motion.joints
     for index, part in enumerate(parts):
         if set(part.motion.joints) != set(joints):

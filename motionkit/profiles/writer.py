@@ -1,4 +1,6 @@
-"""Writing motion files: the format :mod:`motionkit.profiles.motion` reads, atomically.
+"""Writing motion files: the text of the format :mod:`motionkit.profiles.motion` reads.
+
+:func:`motionkit.profiles.write_motion` writes it, once it loads.
 
 Numbers are written with ``repr``, the shortest text that reads back to the same float, so a
 file written and read again holds exactly the values it was given.
@@ -7,12 +9,9 @@ file written and read again holds exactly the values it was given.
 from __future__ import annotations
 
 import json
-import os
 import re
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 
@@ -23,8 +22,16 @@ def number(value: float) -> str:
 
 
 def string(value: str) -> str:
-    """A string as a TOML basic string, escaped."""
-    return json.dumps(value, ensure_ascii=False)  # JSON string escapes are valid TOML
+    """A string as a TOML basic string, escaped (every control character, DEL too)."""
+    return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")  # JSON escapes are valid TOML
+
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def comment(text: str) -> str:
+    """One TOML comment line saying ``text``, its control characters (a newline too) escaped."""
+    return "# " + _CONTROL.sub(lambda m: repr(m.group())[1:-1], text) if text else "#"
 
 
 def array(values: Iterable[float]) -> str:
@@ -55,20 +62,20 @@ def value(item: Any) -> str:
 
 def render_document(document: Mapping[str, Any], comments: Sequence[str], keyframe_comments: Mapping[int, str]) -> str:
     """A parsed keyframe motion file ([motion] and [[keyframe]] tables) as TOML text."""
-    lines = [f"# {c}" if c else "#" for c in comments]
+    lines = [comment(c) for c in comments]
     lines.append("[motion]")
     lines += [f"{k} = {value(v)}" for k, v in document["motion"].items()]
     for index, table in enumerate(document["keyframe"]):
         lines.append("")
         if index in keyframe_comments:
-            lines.append(f"# {keyframe_comments[index]}")
+            lines.append(comment(keyframe_comments[index]))
         lines.append("[[keyframe]]")
         lines += [f"{k} = {value(v)}" for k, v in table.items()]
     return "\n".join(lines) + "\n"
 
 
 def _head(comments: Sequence[str], name: str, robot: str) -> list[str]:
-    lines = [f"# {c}" if c else "#" for c in comments]
+    lines = [comment(c) for c in comments]
     return [*lines, "[motion]", f"name = {string(name)}", f"robot = {string(robot)}"]
 
 
@@ -97,7 +104,7 @@ class MotionText:
         for index, (t, pose, extra) in enumerate(self.keyframes):
             lines.append("")
             if index in self.keyframe_comments:
-                lines.append(f"# {self.keyframe_comments[index]}")
+                lines.append(comment(self.keyframe_comments[index]))
             lines += ["[[keyframe]]", f"t_s = {number(t)}", f"pose_deg = {array(pose)}"]
             lines += [f"{key} = {value}" for key, value in extra.items()]
         return "\n".join(lines) + "\n"
@@ -120,19 +127,3 @@ class SequenceText:
             if transition is not None:
                 lines.append(f"transition_s = {number(transition)}")
         return "\n".join(lines) + "\n"
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """Write to a temporary file beside ``path``, then rename: a crash leaves the old file or
-    the new one, never half of either."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            out.write(text)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise

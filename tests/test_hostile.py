@@ -1,0 +1,291 @@
+"""Hostile input: each case an adversarial user found, run through the real command line in
+this process. Bad input ends in exit 2 and one line naming the file, the key and what is
+allowed; what is written loads back; nothing that was there is destroyed.
+
+The files are in tests/data/hostile/ (each says, in its first line, what it once did); the
+cases that need the file system (links, FIFOs, devices, a huge CSV cell) are made here.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import stat
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motionkit.profiles import load_motion
+from tests.clirun import run
+from tests.paths import BIOLOID, PAN_TILT, PROFILES, ROOT
+
+HOSTILE = ROOT / "tests" / "data" / "hostile"
+SCAN = PROFILES / "pan-tilt" / "scan.toml"
+
+
+def refused(capsys: pytest.CaptureFixture[str], *args: str) -> str:
+    """The one line of a run that must exit 2."""
+    code, _, err = run(capsys, *args)
+    lines = err.splitlines()
+    assert code == 2, err
+    assert len(lines) == 1 and lines[0].startswith("motionkit: "), err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("period-400-digits.toml", r"period_s is 1000.*\(401 characters\); allowed 0.001..1e\+06"),
+        ("empty-sequence.toml", r"a sequence needs at least one \[\[sequence\]\] table"),
+        ("nested-1000-deep.toml", r"arrays or tables nested more than 16 deep"),
+        ("loops-2-63.toml", r"loops is 9223372036854775807; allowed 1..10,000"),
+        ("loops-1e9.toml", r"loops is 1000000000; allowed 1..10,000"),
+        ("tension-1e308.toml", r"tension is 1e\+308; allowed -1..1"),
+        ("pose-nan.toml", r"keyframe 2: joint pan: pose_deg is nan; numbers must be finite"),
+        ("t-inf.toml", r"keyframe 2: t_s is inf; numbers must be finite"),
+        ("tiny-limit/scan.toml", r"robot.toml: joint pan: max_velocity_deg_s is 4.94066e-324; allowed 0.001..1e\+06"),
+    ],
+)
+def test_a_hostile_motion_file_is_one_line_and_exit_2_for_every_command(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, name: str, message: str
+) -> None:
+    path = HOSTILE / name
+    for args in (
+        ["check", str(path)],
+        ["check", "--json", str(path)],
+        ["export", str(path), "--rate", "50", "-o", str(tmp_path / "out.csv")],
+        ["retime", str(path), "-o", str(tmp_path / "out.toml")],
+        ["plot", str(path), "-o", str(tmp_path / "out.png")],
+        ["info", str(path)],
+    ):
+        line = refused(capsys, *args)
+        assert str(path) in line or "robot.toml" in line, line
+        assert re.search(message, line), line
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["export", str(SCAN), "--rate", "1e9"], r"'--rate': 1e\+09 is outside 0 < x <= 100000 Hz"),
+        (["export", str(SCAN), "--rate", "nan"], r"'--rate': nan is outside"),
+        (["export", str(SCAN), "--rate", "10", "--loops", "100000"], r"'--loops'"),
+        (["play", str(SCAN), "--speed", "1e-300"], r"'--speed': 1e-300 is outside 0.01 <= x <= 100"),
+        (["play", str(SCAN), "--rate", "inf"], r"'--rate': inf is outside"),
+        (["simulate", str(SCAN), "--rate", "0"], r"'--rate': 0 is outside"),
+        (["demo", "--rate", "-1"], r"'--rate': -1 is outside"),
+        (["plot", str(SCAN), "--size", "100000x100000"], r"--size must be WIDTHxHEIGHT in pixels, 100 to 10000"),
+        (["emulate", "--robot", str(PAN_TILT), "--start-deg", "nan,0"], r"--start-deg: pan at nan deg is outside"),
+        (["emulate", "--robot", str(PAN_TILT), "--late", "nan"], r"'--late': nan is outside 0 <= x <= 1"),
+        (["emulate", "--robot", str(PAN_TILT), "--faults-from", "nan"], r"'--faults-from': nan is outside"),
+        (["emulate", "--robot", str(PAN_TILT), "--late-ms", "-5"], r"'--late-ms': -5 is outside"),
+        (["emulate", "--robot", str(PAN_TILT), "--hardware-error", "1:0x20@nan"], r"--hardware-error takes ID:BITS"),
+        (["play", str(SCAN), "--start-deg", "1e9,0"], r"--start-deg: pan at 1e\+09 deg is outside"),
+        (["import", "csv", str(SCAN), "--robot", str(PAN_TILT), "-o", "x.toml", "--period", "nan"], r"'--period'"),
+        (["export"], r"Missing argument 'motion'. \(see motionkit export --help\)"),
+        (["no-such-command"], r"No such command 'no-such-command'"),
+    ],
+)
+def test_a_hostile_option_is_one_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
+    assert re.search(message, refused(capsys, *args))
+
+
+def test_files_that_are_not_regular_files_are_refused_by_name(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    loop = tmp_path / "loop"
+    loop.symlink_to(tmp_path / "loop2")
+    (tmp_path / "loop2").symlink_to(loop)
+    robot_in_loop = tmp_path / "motion.toml"
+    robot_in_loop.write_text(SCAN.read_text(encoding="utf-8").replace('"robot.toml"', f'"{loop.name}"'))
+    assert "the CSV file is a FIFO" in refused(
+        capsys, "import", "csv", str(fifo), "--robot", str(PAN_TILT), "-o", "x.toml"
+    )
+    assert "is a FIFO" in refused(capsys, "import", "mtn", str(fifo), "--robot", str(BIOLOID), "--out", str(tmp_path))
+    assert "a character device" in refused(
+        capsys, "import", "mtn", "/dev/zero", "--robot", str(BIOLOID), "--out", str(tmp_path)
+    )
+    assert "is a directory" in refused(capsys, "check", str(tmp_path))
+    assert "a loop of symbolic links" in refused(capsys, "check", str(robot_in_loop))
+    assert "a loop of symbolic links" in refused(capsys, "check", str(loop))
+
+
+def test_a_file_over_the_size_bound_is_refused_before_it_is_read(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    from motionkit.files import MAX_FILE_BYTES
+
+    big = tmp_path / "big.toml"
+    with big.open("wb") as out:
+        out.truncate(MAX_FILE_BYTES + 1)  # sparse: nothing of it on disk
+    assert f"at most {MAX_FILE_BYTES:,} are read" in refused(capsys, "check", str(big))
+
+
+def test_outputs_that_are_not_regular_files_are_refused_and_left_as_they_were(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    csv = tmp_path / "keys.csv"
+    csv.write_text("t_s,pan_deg,tilt_deg\n0,0,0\n1,10,5\n", encoding="utf-8")
+    import_csv = ["import", "csv", str(csv), "--robot", str(PAN_TILT), "-o"]
+    assert "is a character device; motionkit writes regular files only" in refused(capsys, *import_csv, "/dev/null")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert "is a FIFO" in refused(capsys, "export", str(SCAN), "--rate", "10", "-o", str(fifo))
+    assert stat.S_ISFIFO(fifo.stat().st_mode)
+    assert "is a directory" in refused(capsys, "retime", str(SCAN), "-o", str(tmp_path))
+    assert "the folder" in refused(capsys, "plot", str(SCAN), "-o", str(tmp_path / "missing" / "x.png"))
+    assert "a plot is written as .png, .svg or .pdf" in refused(
+        capsys, "plot", str(SCAN), "-o", str(tmp_path / "x.txt")
+    )
+    assert "is a directory" in refused(capsys, "play", str(SCAN), "--log", str(tmp_path))
+
+
+def test_a_link_is_written_through_and_new_files_get_the_users_mode(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    real = tmp_path / "real.toml"
+    real.write_text("old\n", encoding="utf-8")
+    real.chmod(0o640)
+    link = tmp_path / "link.toml"
+    link.symlink_to(real.name)
+    code, _, err = run(capsys, "retime", str(SCAN), "-o", str(link))
+    assert code == 0, err
+    assert link.is_symlink() and real.read_text(encoding="utf-8").startswith("# Retimed")
+    assert stat.S_IMODE(real.stat().st_mode) == 0o640  # a replaced file keeps its mode
+    old = os.umask(0o022)
+    try:
+        code, _, err = run(capsys, "export", str(SCAN), "--rate", "10", "-o", str(tmp_path / "new.csv"))
+    finally:
+        os.umask(old)
+    assert code == 0, err
+    assert stat.S_IMODE((tmp_path / "new.csv").stat().st_mode) == 0o644
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.toml", "new.csv", "real.toml"]  # no temporaries
+
+
+def test_a_refused_play_keeps_the_old_log(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    log = tmp_path / "run.csv"
+    log.write_text("the last run's telemetry\n", encoding="utf-8")
+    line = refused(capsys, "play", str(SCAN), "--port", str(tmp_path / "no-such-port"), "--log", str(log))
+    assert "no-such-port" in line
+    assert log.read_text(encoding="utf-8") == "the last run's telemetry\n"
+    assert "'--speed'" in refused(capsys, "play", str(SCAN), "--speed", "0", "--log", str(log))
+    assert log.read_text(encoding="utf-8") == "the last run's telemetry\n"
+
+
+def test_a_plot_that_fails_midway_leaves_the_old_image(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    image = tmp_path / "motion.png"
+    image.write_bytes(b"\x89PNG\r\n\x1a\nthe old image")
+
+    def killed(self: Figure, path: Path, **_: object) -> None:
+        Path(path).write_bytes(b"\x89PNG\r\n\x1a\nhalf")
+        raise KeyboardInterrupt  # as if the user stopped it mid-write
+
+    monkeypatch.setattr(Figure, "savefig", killed)
+    code, _, _ = run(capsys, "plot", str(SCAN), "-o", str(image))
+    assert code == 130
+    assert image.read_bytes() == b"\x89PNG\r\n\x1a\nthe old image"
+    assert [p.name for p in tmp_path.iterdir()] == ["motion.png"]
+
+
+def test_a_csv_cell_over_the_csv_modules_limit_names_its_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    csv = tmp_path / "big.csv"
+    csv.write_text("t_s,pan_deg,tilt_deg\n0,0,0\n1," + "1" * 140_000 + ",0\n", encoding="utf-8")
+    line = refused(capsys, "import", "csv", str(csv), "--robot", str(PAN_TILT), "-o", str(tmp_path / "o.toml"))
+    assert f"{csv}: line 3: field larger than field limit" in line
+    assert not (tmp_path / "o.toml").exists()
+
+
+def test_import_csv_errors_name_the_csv_and_its_line(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    csv = tmp_path / "keys.csv"
+    csv.write_text("t_s,pan_deg,tilt_deg\n0,0,0\n\n1,200,0\n", encoding="utf-8")
+    line = refused(capsys, "import", "csv", str(csv), "--robot", str(PAN_TILT), "-o", str(tmp_path / "o.toml"))
+    assert line == f"motionkit: {csv}: joint pan: line 4: 200 deg is outside the joint's limits -90..90 deg"
+    csv.write_text("t_s,pan_deg,tilt_deg\n0,0,0\n1,10,0\n2,20,0\n", encoding="utf-8")
+    line = refused(
+        capsys, "import", "csv", str(csv), "--robot", str(PAN_TILT), "-o", str(tmp_path / "o.toml"), "--period", "1"
+    )
+    assert line.startswith(f"motionkit: {csv}: period_s (1) must be longer than"), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keys.csv"]  # no temporary left, nothing written
+
+
+@pytest.mark.parametrize("derivatives", [False, True])
+def test_import_csv_reads_what_export_writes(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, derivatives: bool
+) -> None:
+    exported = tmp_path / "scan.csv"
+    flags = ["--derivatives"] if derivatives else []
+    assert run(capsys, "export", str(SCAN), "--rate", "20", "-o", str(exported), *flags)[0] == 0
+    out = tmp_path / "again.toml"
+    code, _, err = run(capsys, "import", "csv", str(exported), "--robot", str(PAN_TILT), "-o", str(out))
+    assert code == 0, err
+    again = load_motion(out)
+    columns = np.loadtxt(exported, delimiter=",", skiprows=1)
+    assert again.joints == ("pan", "tilt")
+    assert np.allclose(np.degrees(again.curve()(columns[:, 0])), columns[:, 1:3], atol=1e-6)
+
+
+def test_export_keeps_the_name_it_was_given(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out = tmp_path / "o.NPZ"
+    assert run(capsys, "export", str(SCAN), "--rate", "10", "-o", str(out))[0] == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["o.NPZ"]
+    with np.load(out) as data:
+        assert data.files == ["t_s", "pan_deg", "tilt_deg"] and data["t_s"].size == 81
+
+
+def test_retime_of_a_file_with_a_newline_in_its_name_writes_valid_toml(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    odd = tmp_path / "two\nlines.toml"
+    odd.write_text(SCAN.read_text(encoding="utf-8").replace('"robot.toml"', f'"{PAN_TILT}"'), encoding="utf-8")
+    out = tmp_path / "out.toml"
+    code, _, err = run(capsys, "retime", str(odd), "-o", str(out))
+    assert code == 0, err
+    tomllib.loads(out.read_text(encoding="utf-8"))
+    assert "two\\nlines.toml" in out.read_text(encoding="utf-8")
+    assert run(capsys, "check", str(out))[0] == 0
+
+
+def test_mtn_numbers_that_are_not_times_are_refused_with_their_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    for name, message in (
+        ("mtn-play-nan.mtn", "line 10: PLAY time nan is not a number of seconds in 0..10000"),
+        ("mtn-pause-inf.mtn", "line 10: PAUSE time inf is not a number of seconds in 0..10000"),
+        ("mtn-speed-nan.mtn", "SPEED_RATE must be a number in 0 < x <= 100, got nan"),
+        ("mtn-nothing-enabled.mtn", "enable= marks no servo id: the file moves nothing"),
+    ):
+        line = refused(capsys, "import", "mtn", str(HOSTILE / name), "--robot", str(BIOLOID), "--out", str(tmp_path))
+        assert message in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_mtn_pages_are_written_only_when_they_load_and_the_rest_said_skipped(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    code, out, err = run(
+        capsys, "import", "mtn", str(HOSTILE / "mtn-repeat-1e9.mtn"), "--robot", str(BIOLOID), "--out", str(tmp_path)
+    )
+    assert code == 0, err
+    assert "1 motions and 0 sequences written" in out
+    assert err.strip() == "skipped the sequence of page 1 (wave): loops is 1000000000; allowed 1..10,000"
+    assert [p.name for p in tmp_path.iterdir()] == ["001-wave.toml"]
+    code, out, err = run(
+        capsys, "import", "mtn", str(HOSTILE / "mtn-name-del.mtn"), "--robot", str(BIOLOID), "--out", str(tmp_path)
+    )
+    assert code == 0, err
+    (written,) = (p for p in tmp_path.iterdir() if p.name != "001-wave.toml")
+    assert load_motion(written).name == "wave\x7fhello"  # escaped in the file, itself once loaded
