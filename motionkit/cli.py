@@ -10,6 +10,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -827,7 +828,7 @@ def bench_bus(
     seconds: Annotated[
         float, typer.Option(parser=Number(0.2, 3600, "s"), help="Seconds of cycles per measurement.")
     ] = 2.0,
-    baud: Annotated[list[int] | None, typer.Option(help="Baud rates to measure (repeatable).")] = None,
+    baud: Annotated[list[int] | None, typer.Option(min=1, help="Baud rates to measure (repeatable).")] = None,
 ) -> None:
     """Sync write, and sync write + fast sync read, on the emulated chain, beside the wire ceiling."""
     from motionkit.bench import bus_rows, host_cycle_us, render_bus
@@ -990,7 +991,9 @@ def main() -> None:
     from motionkit.errors import InputError, MotionkitError, PlotUnavailable
 
     try:
-        code = app(standalone_mode=False, prog_name="motionkit")
+        with warnings.catch_warnings():  # numpy's floating-point warnings are bugs: one line, exit 70
+            warnings.simplefilter("error", RuntimeWarning)
+            code = app(standalone_mode=False, prog_name="motionkit")
     except typer.Abort:  # Ctrl-C while typer read or parsed
         sys.exit(EXIT_INTERRUPTED)
     except typer.TyperException as err:  # an option or argument the command line cannot take

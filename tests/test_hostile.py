@@ -289,3 +289,23 @@ def test_mtn_pages_are_written_only_when_they_load_and_the_rest_said_skipped(
     assert code == 0, err
     (written,) = (p for p in tmp_path.iterdir() if p.name != "001-wave.toml")
     assert load_motion(written).name == "wave\x7fhello"  # escaped in the file, itself once loaded
+
+
+def test_the_documented_ranges_are_the_loaders_ranges() -> None:
+    from motionkit.files import MAX_FILE_BYTES
+    from motionkit.profiles.schema import MAX_DEPTH, MAX_MAGNITUDE, RANGES
+    from motionkit.profiles.sequence import MAX_SEGMENTS
+
+    text = (ROOT / "docs" / "formats.md").read_text(encoding="utf-8")
+    table = text[text.index("| key | lowest | highest |") :].split("\n\n")[0].splitlines()[2:]
+    documented = {}
+    for row in table:
+        keys, low, high = (cell.strip() for cell in row.strip("|").split("|"))
+        for key in keys.split(","):
+            documented[key.strip().strip("`")] = (float(low), float(high))
+    assert documented == RANGES
+    assert f"at most {MAX_FILE_BYTES // 2**20} MiB" in text and f"nest at most {MAX_DEPTH} deep" in text
+    assert (
+        f"at most {MAX_MAGNITUDE:.0e}".replace("e+0", "e") + " in size" in text
+        and f"at most {MAX_SEGMENTS:,} curve segments" in text
+    )
