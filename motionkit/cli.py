@@ -70,10 +70,15 @@ SECONDS = Number(0, 3600, "s")
 FRACTION = Number(0, 1)
 
 
+_LONGEST = 600  # characters of a message, at most
+
+
 def _say(message: object) -> None:
     """One line on stderr, ``motionkit: message``: control characters (a newline in a file's
     name, say) are escaped, so a message is always one line."""
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(message))
+    if len(text) > _LONGEST:  # a key or a name of a megabyte stays a readable line
+        text = f"{text[: _LONGEST // 2]} ... {text[-_LONGEST // 2 :]}"
     typer.echo(f"motionkit: {text}", err=True)
 
 

@@ -155,6 +155,10 @@ def to_toml(document: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def copy_into(folder: Path, source: Path) -> None:
+    (folder / source.name).write_bytes(source.read_bytes())
+
+
 def assert_one_line_exit_2(code: int, err: str) -> None:
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith("motionkit: "), (code, err)
@@ -183,11 +187,10 @@ def test_a_mutated_shipped_motion_loads_or_is_one_input_error_and_every_command_
     tmp_path_factory: pytest.TempPathFactory, capsys: pytest.CaptureFixture[str], data: st.DataObject, source: Path
 ) -> None:
     folder = tmp_path_factory.mktemp("motion")
-    (folder / "robot.toml").write_text((source.parent / "robot.toml").read_text(encoding="utf-8"), encoding="utf-8")
     original = tomllib.loads(source.read_text(encoding="utf-8"))
-    for part in original.get("sequence", []):  # the parts a sequence plays, beside it
-        name = part["motion"]
-        (folder / name).write_text((source.parent / name).read_text(encoding="utf-8"), encoding="utf-8")
+    beside = ["robot.toml", *(part["motion"] for part in original.get("sequence", []))]  # and a sequence's parts
+    for name in beside:
+        copy_into(folder, source.parent / name)
     path = folder / source.name
     path.write_text(to_toml(data.draw(mutated(original))), encoding="utf-8")
     with bounded():
@@ -221,7 +224,7 @@ def test_a_mutated_shipped_robot_loads_or_is_one_input_error(
 ) -> None:
     folder = tmp_path_factory.mktemp("robot")
     motion = next(p for p in SHIPPED if p.parent == source.parent and "sequence" not in p.read_text(encoding="utf-8"))
-    (folder / motion.name).write_text(motion.read_text(encoding="utf-8"), encoding="utf-8")
+    copy_into(folder, motion)
     robot = tomllib.loads(source.read_text(encoding="utf-8"))
     (folder / "robot.toml").write_text(to_toml(data.draw(mutated(robot))), encoding="utf-8")
     with bounded():

@@ -45,6 +45,7 @@ def refused(capsys: pytest.CaptureFixture[str], *args: str) -> str:
         ("tension-1e308.toml", r"tension is 1e\+308; allowed -1..1"),
         ("pose-nan.toml", r"keyframe 2: joint pan: pose_deg is nan; numbers must be finite"),
         ("t-inf.toml", r"keyframe 2: t_s is inf; numbers must be finite"),
+        ("keyframes-1e-300-apart.toml", r"keyframe 1: t_s \(1e-300\) is 1e-300 s after keyframe 0; at least 1e-06 s"),
         ("tiny-limit/scan.toml", r"robot.toml: joint pan: max_velocity_deg_s is 4.94066e-324; allowed 0.001..1e\+06"),
     ],
 )
@@ -292,6 +293,7 @@ def test_mtn_pages_are_written_only_when_they_load_and_the_rest_said_skipped(
 
 
 def test_the_documented_ranges_are_the_loaders_ranges() -> None:
+    from motionkit.families.keyframes import MIN_SPACING_S
     from motionkit.files import MAX_FILE_BYTES
     from motionkit.profiles.schema import MAX_DEPTH, MAX_MAGNITUDE, RANGES
     from motionkit.profiles.sequence import MAX_SEGMENTS
@@ -304,6 +306,7 @@ def test_the_documented_ranges_are_the_loaders_ranges() -> None:
         for key in keys.split(","):
             documented[key.strip().strip("`")] = (float(low), float(high))
     assert documented == RANGES
+    assert f"at least {MIN_SPACING_S:.0e}".replace("e-0", "e-") + " s apart" in text
     assert f"at most {MAX_FILE_BYTES // 2**20} MiB" in text and f"nest at most {MAX_DEPTH} deep" in text
     assert (
         f"at most {MAX_MAGNITUDE:.0e}".replace("e+0", "e") + " in size" in text

@@ -15,6 +15,11 @@ from motionkit.numbers import float_array
 
 # A loop given without period_s must repeat its first pose; this much difference is rounding.
 _SEAM_TOLERANCE_RAD = 1e-12
+# Keyframes closer than this (a thousandth of a servo's 1 ms control period) would make a
+# segment's coefficients overflow, h**-5 for a quintic; times and poses beyond these sizes too.
+MIN_SPACING_S = 1e-6
+MAX_TIME_S = 1e9
+MAX_POSE_RAD = 1e6
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,6 +146,13 @@ def make_keyframes(
     for k in range(1, times.size):
         if not times[k] > times[k - 1]:
             raise KeyframeError(f"t_s of keyframe {k} ({times[k]:g}) is not after keyframe {k - 1} ({times[k - 1]:g})")
+        if times[k] - times[k - 1] < MIN_SPACING_S:
+            raise KeyframeError(
+                f"keyframe {k} is {times[k] - times[k - 1]:.3g} s after keyframe {k - 1}; "
+                f"keyframes are at least {MIN_SPACING_S:g} s apart"
+            )
+    if np.abs(times).max() > MAX_TIME_S or np.abs(poses).max() > MAX_POSE_RAD:
+        raise KeyframeError(f"times are at most {MAX_TIME_S:g} s and poses {MAX_POSE_RAD:g} rad in size")
     if not periodic:
         if period_s is not None:
             raise KeyframeError("period_s is only meaningful with periodic=True")
@@ -158,8 +170,9 @@ def make_keyframes(
         return Keyframes(times, poses, periodic=True)
     period = float(period_s)
     span = float(times[-1] - times[0])
-    if not (math.isfinite(period) and period > span):
+    if not (math.isfinite(period) and period - span >= MIN_SPACING_S):
         raise KeyframeError(
-            f"period_s ({period:g}) must be longer than the time from the first to the last keyframe ({span:g} s)"
+            f"period_s ({period:g}) must be longer than the time from the first to the last keyframe ({span:g} s), "
+            f"by {MIN_SPACING_S:g} s at least"
         )
     return Keyframes(np.r_[times, times[0] + period], np.vstack([poses, poses[:1]]), periodic=True)

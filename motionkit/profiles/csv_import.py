@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from motionkit.errors import ProfileError
+from motionkit.families.keyframes import MIN_SPACING_S
 from motionkit.files import read_text, resolve
 from motionkit.profiles.robot import Robot
 from motionkit.profiles.schema import RANGES, suggest
@@ -98,9 +99,11 @@ def read_columns(path: Path, robot: Robot) -> Columns:
         t = values[0]
         if not low_t <= t <= high_t:
             raise ProfileError(file, f"line {line}: t_s is {t:.6g}; allowed {low_t:g}..{high_t:g}")
-        if columns.times_s and not t > columns.times_s[-1]:
+        if columns.times_s and not t - columns.times_s[-1] >= MIN_SPACING_S:
             raise ProfileError(
-                file, f"line {line}: t_s ({t:g}) is not after the line before's ({columns.times_s[-1]:g})"
+                file,
+                f"line {line}: t_s ({t:.9g}) is not {MIN_SPACING_S:g} s or more after the line before's "
+                f"({columns.times_s[-1]:.9g})",
             )
         pose = [values[k] for k in kept]
         for name, degrees in zip(joints, pose, strict=True):

@@ -17,6 +17,7 @@ import numpy as np
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import InputError, ProfileError
 from motionkit.families import METHODS, interpolate
+from motionkit.families.keyframes import MIN_SPACING_S
 from motionkit.files import resolve
 from motionkit.limits import JointLimits
 from motionkit.profiles.robot import Robot, load_robot
@@ -155,6 +156,8 @@ def _keyframes(reader: _Reader, top: Section, method: str) -> tuple[FloatArray, 
         t = section.number("t_s")
         if times and not t > times[-1]:
             section.fail(f"t_s ({t:g}) is not after keyframe {k - 1} ({times[-1]:g})")
+        if times and t - times[-1] < MIN_SPACING_S:
+            section.fail(f"t_s ({t:.9g}) is {t - times[-1]:.3g} s after keyframe {k - 1}; at least {MIN_SPACING_S:g} s")
         pose = np.radians(reader.vector(section, "pose_deg", section.raw("pose_deg"), scalar_ok=False))
         for j, name in enumerate(reader.joints):
             joint = reader.robot.joint(name)
@@ -264,7 +267,7 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
         motion.fail("period_s is only meaningful with loop = true")
     reader = _Reader(path, robot, _joints(motion, robot))
     times, poses, sections = _keyframes(reader, top, method)
-    if period is not None and not period > times[-1] - times[0]:
+    if period is not None and not period - (times[-1] - times[0]) >= MIN_SPACING_S:
         motion.fail(
             f"period_s ({period:g}) must be longer than the time from the first to the last keyframe "
             f"({times[-1] - times[0]:g} s): the first pose comes round again after the last keyframe"
