@@ -6,6 +6,7 @@ A family's docstring says what class it should reach; this module says what it d
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -69,7 +70,7 @@ class ContinuityReport:
     geometric: NDArrayBool
     periodic: bool
 
-    @property
+    @cached_property  # asked once a knot by the reports: computed once
     def knot_classes(self) -> NDArrayInt:
         """Class of each knot over all joints, (knots,)."""
         if self.classes.shape[0] == 0:
