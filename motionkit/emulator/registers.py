@@ -4,6 +4,7 @@ the EEPROM lock while torque is on), each field's range, the goal limits, and in
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -103,42 +104,56 @@ MEMORY = 1024
 # Each field's own range (Data Range Error when a write leaves it): (low, high), signed where
 # low < 0. From the e-manual control tables (XL430-W250, AX-12A); Operating Mode takes the modes
 # the servo model has (position, extended position, velocity, PWM).
-RANGES: dict[str, tuple[tuple[int, int] | None, tuple[int, int] | None]] = {
-    # field: (X series, AX series)
-    "ID": ((0, 252), (0, 253)),
-    "Baud Rate": ((0, 7), (0, 254)),
-    "Return Delay Time": ((0, 254), (0, 254)),
-    "Secondary(Shadow) ID": ((0, 255), None),
-    "Protocol Type": ((1, 2), None),
-    "Homing Offset": ((-1_044_479, 1_044_479), None),
-    "Moving Threshold": ((0, 1023), None),
-    "Temperature Limit": ((0, 100), None),
-    "Max Voltage Limit": ((60, 140), None),
-    "Min Voltage Limit": ((60, 140), None),
-    "PWM Limit": ((0, 885), None),
-    "Velocity Limit": ((0, 1023), None),
-    "Max Position Limit": ((0, 4095), None),
-    "Min Position Limit": ((0, 4095), None),
-    "Torque Enable": ((0, 1), (0, 1)),
-    "LED": ((0, 1), (0, 1)),
-    "Status Return Level": ((0, 2), (0, 2)),
-    "Velocity I Gain": ((0, 16_383), None),
-    "Velocity P Gain": ((0, 16_383), None),
-    "Position D Gain": ((0, 16_383), None),
-    "Position I Gain": ((0, 16_383), None),
-    "Position P Gain": ((0, 16_383), None),
-    "Bus Watchdog": ((0, 127), None),
-    "Profile Acceleration": ((0, 32_767), None),
-    "Profile Velocity": ((0, 32_767), None),
-    "CW Angle Limit": (None, (0, 1023)),
-    "CCW Angle Limit": (None, (0, 1023)),
-    "Max Torque": (None, (0, 1023)),
-    "Goal Position": (None, (0, 1023)),
-    "Moving Speed": (None, (0, 2047)),
-    "Torque Limit": (None, (0, 1023)),
-    "Lock": (None, (0, 1)),
-    "Punch": (None, (32, 1023)),
-}
+_RANGE_TABLE = """
+field                  X series            AX series
+ID                     0..252              0..253
+Baud Rate              0..7                0..254
+Return Delay Time      0..254              0..254
+Secondary(Shadow) ID   0..255              -
+Protocol Type          1..2                -
+Homing Offset          -1044479..1044479   -
+Moving Threshold       0..1023             -
+Temperature Limit      0..100              -
+Max Voltage Limit      60..140             -
+Min Voltage Limit      60..140             -
+PWM Limit              0..885              -
+Velocity Limit         0..1023             -
+Max Position Limit     0..4095             -
+Min Position Limit     0..4095             -
+Torque Enable          0..1                0..1
+LED                    0..1                0..1
+Status Return Level    0..2                0..2
+Velocity I Gain        0..16383            -
+Velocity P Gain        0..16383            -
+Position D Gain        0..16383            -
+Position I Gain        0..16383            -
+Position P Gain        0..16383            -
+Bus Watchdog           0..127              -
+Profile Acceleration   0..32767            -
+Profile Velocity       0..32767            -
+CW Angle Limit         -                   0..1023
+CCW Angle Limit        -                   0..1023
+Max Torque             -                   0..1023
+Goal Position          -                   0..1023
+Moving Speed           -                   0..2047
+Torque Limit           -                   0..1023
+Lock                   -                   0..1
+Punch                  -                   32..1023
+"""
+
+
+def _ranges(series: int) -> dict[str, tuple[int, int]]:
+    """One column of the table: field -> (low, high), for the X series (1) or the AX series (2)."""
+    ranges = {}
+    for row in _RANGE_TABLE.strip().splitlines()[1:]:
+        cells = re.split(r"\s{2,}", row.strip())
+        if cells[series] != "-":
+            low, high = cells[series].split("..")
+            ranges[cells[0]] = (int(low), int(high))
+    return ranges
+
+
+RANGES = {"X": _ranges(1), "AX": _ranges(2)}
 X_OPERATING_MODES = (1, 3, 4, 16)
 INDIRECT_RANGE = (64, 661)  # what an Indirect Address may name (e-manual, XL430-W250)
 EXTENDED_GOAL = 1_048_575  # Goal Position's range in Extended Position Control Mode (256 turns each way)
@@ -162,8 +177,8 @@ class Registers:
         self.eeprom_end = X_EEPROM_END if x else AX_EEPROM_END
         read_only = X_READ_ONLY if x else AX_READ_ONLY
         self.read_only = [table[n] for n in read_only if n in table]
-        series = {n: pair[0 if x else 1] for n, pair in RANGES.items()}
-        self.ranges = {table[n][0]: (n, *r) for n, r in series.items() if r is not None and n in table}
+        ranges = RANGES["X" if x else "AX"]
+        self.ranges = {table[n][0]: (n, low, high) for n, (low, high) in ranges.items() if n in table}
         self.fields = sorted((address, size, name) for name, (address, size) in table.items())
         self.field_at = {
             b: (a, n, name) for a, n, name in self.fields if not name.startswith("Indirect") for b in range(a, a + n)

@@ -87,8 +87,8 @@ def interpolate(
     poses_rad: ArrayLike,
     method: str = "natural",
     *,
-    periodic: bool = False,
     period_s: float | None = None,
+    periodic: bool = False,
     **options: Any,
 ) -> PiecewisePolynomial:
     """Fit a curve through keyframes.
