@@ -1,0 +1,267 @@
+"""Time-optimal retiming of a path: how fast a curve's path can be traversed within the limits.
+
+A curve ``q(s)`` (its own time ``s`` is the path's parameter) is traversed as ``q(s(t))``. With
+``x = (ds/dt)**2`` the joint velocity is ``q'(s) sqrt(x)`` and the joint acceleration
+``q''(s) x + q'(s) s''``: the velocity limits bound ``x``, and the acceleration limits bound
+``s''`` by lines in ``x``. On a grid in ``s``, with ``s''`` constant between grid points, a
+backward pass finds at every point the highest ``x`` from which the end can still be reached,
+and a forward pass then takes the highest ``x`` it may: the time-optimal profile of the grid
+(Bobrow, Dubowsky and Gibson 1985; the reachability form and its "interpolation"
+discretisation, each step's ``s''`` held at both of its ends, are Pham and Pham 2018, "A new
+approach to time-optimal path parameterization based on reachability analysis").
+
+The profile becomes a motion again through ``s(t)``: a C2 cubic spline through the grid points
+at the profile's times (clamped to its end speeds, or periodic for a loop), composed exactly
+with the path (a cubic path gives degree 9 pieces, a quintic one degree 15), so every grid
+point, every keyframe among them, is reached in order. The exact check judges the result.
+Where a piece breaks a limit (the spline rounds the profile's corners), the limits at its grid
+points are tightened by the breach and the profile found again; what is left after a few
+rounds is taken by one uniform stretch, so the result always passes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.errors import LimitError
+from motionkit.families import interpolate
+from motionkit.limits import JointLimits, LimitReport, check_limits
+
+# Scaling exactly onto a limit can land one rounding step above it; aim this far inside.
+_MARGIN = 1e-9
+_TIGHTEN_ROUNDS = 8
+_GRID_POINTS = 400
+_STILL = 1e-12  # |dq/ds| below this: the joint does not move along the path there
+
+
+@dataclass(frozen=True, eq=False)
+class Profile:
+    """A path's timing on its grid: path times ``s`` (the curve's own), ``x = (ds/dt)**2`` and
+    the times ``t`` at which each grid point is reached."""
+
+    s: FloatArray
+    x: FloatArray
+    t: FloatArray
+
+
+def grid_of(curve: PiecewisePolynomial, per_segment: int) -> FloatArray:
+    """Path times: every breakpoint of ``curve`` and ``per_segment - 1`` evenly between each pair."""
+    b = curve.breakpoints_s
+    inner = b[:-1, None] + np.diff(b)[:, None] * np.arange(per_segment)[None, :] / per_segment
+    return np.concatenate([inner.ravel(), b[-1:]])
+
+
+@dataclass(frozen=True, eq=False)
+class _Rows:
+    """Each step's acceleration limits as ``alpha + beta x <= s'' <= -alpha + beta x`` (one row
+    per joint at each end of the step; ``alpha = -inf`` where a row binds nothing), and the
+    highest ``x`` each grid point allows."""
+
+    alpha: FloatArray  # (steps, rows)
+    beta: FloatArray
+    cap: FloatArray  # (points,)
+
+
+def _rows(curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray) -> _Rows:
+    _, first, second = curve.evaluate(s, (0, 1, 2))
+    v = limits.max_velocity_rad_s[None, :] / slow[:, None]
+    a = limits.max_acceleration_rad_s2[None, :] / slow[:, None] ** 2
+    step = np.diff(s)[:, None]
+    # at the step's start: q' s'' + q'' x; at its end, where x has grown by 2 step s'':
+    # (q' + 2 step q'') s'' + q'' x, the end's q' and q''
+    p = np.concatenate([first[:-1], first[1:] + 2 * step * second[1:]], axis=1)
+    r = np.concatenate([second[:-1], second[1:]], axis=1)
+    bound = np.concatenate([a[:-1], a[1:]], axis=1)
+    moving = np.abs(p) > _STILL
+    with np.errstate(divide="ignore", invalid="ignore"):
+        alpha = np.where(moving, -bound / np.abs(p), -np.inf)
+        beta = np.where(moving, -r / p, 0.0)
+        speed_cap = np.where(np.abs(first) > _STILL, (v / np.abs(first)) ** 2, np.inf).min(axis=1)
+        still_cap = np.where(~moving & (np.abs(r) > 0), bound / np.abs(r), np.inf).min(axis=1)
+        # every row's lower bound below every row's upper bound: (beta_j - beta_k) x <= -alpha_j - alpha_k
+        gap = beta[:, :, None] - beta[:, None, :]
+        room = -alpha[:, :, None] - alpha[:, None, :]
+        pair_cap = np.where((gap > 0) & np.isfinite(room), room / gap, np.inf).min(axis=(1, 2))
+    step_cap = np.minimum(still_cap, pair_cap)
+    cap = speed_cap.copy()
+    cap[:-1] = np.minimum(cap[:-1], step_cap)
+    return _Rows(alpha, beta, cap)
+
+
+def _controls(rows: _Rows, i: int, x: float) -> tuple[float, float]:
+    """The range of ``s''`` step ``i`` allows when it starts at ``x``."""
+    alpha, beta = rows.alpha[i], rows.beta[i]
+    bind = np.isfinite(alpha)
+    if not bind.any():
+        return -math.inf, math.inf
+    return float(np.max(alpha[bind] + beta[bind] * x)), float(np.min(-alpha[bind] + beta[bind] * x))
+
+
+def _backward(rows: _Rows, step: FloatArray, end: float) -> FloatArray:
+    """The highest ``x`` at each grid point from which the next point, and so the end, is reachable."""
+    reach = np.empty(rows.cap.size)
+    reach[-1] = min(end, float(rows.cap[-1]))
+    for i in range(step.size - 1, -1, -1):
+        bind = np.isfinite(rows.alpha[i])
+        alpha, beta, two = rows.alpha[i][bind], rows.beta[i][bind], 2.0 * step[i]
+        # some s'' above every lower bound still lands at or below reach[i + 1]:
+        #   alpha + beta x <= (reach - x) / two   ->   (beta + 1 / two) x <= reach / two - alpha
+        slope, room = beta + 1.0 / two, reach[i + 1] / two - alpha
+        with np.errstate(divide="ignore", invalid="ignore"):
+            limited = np.where(slope > 0, room / slope, np.inf)
+        best = min(float(rows.cap[i]), float(limited.min())) if limited.size else float(rows.cap[i])
+        reach[i] = max(best, 0.0)
+    return reach
+
+
+def _forward(rows: _Rows, reach: FloatArray, step: FloatArray, start: float) -> FloatArray:
+    """The fastest profile from ``start``: at each step the highest ``s''`` that keeps the end reachable."""
+    x = np.empty(reach.size)
+    x[0] = min(start, float(reach[0]))
+    for i in range(step.size):
+        low, high = _controls(rows, i, float(x[i]))
+        two = 2.0 * step[i]
+        u = min(high, (reach[i + 1] - x[i]) / two)
+        x[i + 1] = min(max(x[i] + two * max(u, low), 0.0), reach[i + 1])
+    return x
+
+
+def profile(curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray | None = None) -> Profile:
+    """The time-optimal profile along ``curve`` on the grid ``s`` (path times), at rest at both
+    ends of an open curve and the same at a loop's seam. ``slow`` (per grid point, >= 1) divides
+    the velocity limits there, and its square the acceleration limits."""
+    rows = _rows(curve, limits, s, np.ones(s.size) if slow is None else slow)
+    step = np.diff(s)
+    if not curve.periodic:
+        x = _forward(rows, _backward(rows, step, 0.0), step, 0.0)
+    else:  # round the seam: the start's reach is the end's, and the start's speed the end's
+        reach = _backward(rows, step, float(rows.cap[-1]))
+        for _ in range(3):
+            reach = _backward(rows, step, float(reach[0]))
+        start = float(reach[0])
+        for _ in range(30):
+            x = _forward(rows, reach, step, start)
+            if x[-1] >= start * (1 - 1e-12):
+                break
+            start = float(x[-1])
+        x[-1] = x[0] = min(float(x[0]), float(x[-1]))
+    rate = np.sqrt(x)
+    with np.errstate(divide="ignore"):
+        dt = 2.0 * step / (rate[:-1] + rate[1:])
+    if not np.all(np.isfinite(dt)):
+        raise LimitError("the path stands still between two grid points: it has no time-optimal timing")
+    return Profile(s, x, np.concatenate([[0.0], np.cumsum(dt)]) + float(s[0]))
+
+
+def path_time(t: FloatArray, s: FloatArray, periodic: bool) -> PiecewisePolynomial:
+    """``s(t)``: the C2 cubic spline through the path times ``s`` at the times ``t``, at rest at
+    both ends of an open path (as :func:`profile` leaves it), or periodic for a loop (its path
+    time growing by one period a period). A motion file's ``[timing]`` table is these two arrays."""
+    if not periodic:
+        return interpolate(t, s, "clamped", end_velocities_rad_s=(np.zeros(1), np.zeros(1)))
+    slope = (s[-1] - s[0]) / (t[-1] - t[0])
+    offset = interpolate(t[:-1], s[:-1] - slope * (t[:-1] - t[0]), "natural", periodic=True, period_s=t[-1] - t[0])
+    coeffs = offset.coeffs.copy()
+    coeffs[0] += slope * (offset.breakpoints_s[:-1] - t[0])[:, None]
+    coeffs[1] += slope
+    return PiecewisePolynomial(offset.breakpoints_s, coeffs, periodic=False)
+
+
+def compose(curve: PiecewisePolynomial, timing: PiecewisePolynomial, periodic: bool) -> PiecewisePolynomial:
+    """``curve(timing(t))`` exactly: each piece of ``timing`` maps into one piece of ``curve``
+    (its breakpoints land on ``curve``'s), so each is a polynomial of their degrees' product."""
+    b = curve.breakpoints_s
+    starts = timing.coeffs[0, :, 0]
+    piece = np.clip(
+        np.searchsorted(b, starts + 1e-12 * max(1.0, float(np.abs(b).max())), side="right") - 1, 0, b.size - 2
+    )
+    inner = timing.coeffs[:, :, 0].copy()  # (4, segments): the path's local time along each piece
+    inner[0] -= b[piece]
+    order = curve.order
+    power = np.zeros((order * (inner.shape[0] - 1) + 1, inner.shape[1]))
+    power[0] = 1.0
+    result = np.zeros((power.shape[0], inner.shape[1], curve.joints))
+    degree = 0
+    for m in range(order + 1):
+        result += power[:, :, None] * curve.coeffs[m, piece, :][None, :, :]
+        if m < order:  # the next power of the inner polynomial
+            grown = np.zeros_like(power)
+            for k in range(inner.shape[0]):
+                grown[k : k + degree + 1] += inner[k][None, :] * power[: degree + 1]
+            power, degree = grown, degree + inner.shape[0] - 1
+    return PiecewisePolynomial(timing.breakpoints_s, result, periodic)
+
+
+@dataclass(frozen=True, eq=False)
+class Retimed:
+    """A path's retiming: the motion, its exact check, ``s(t)``, and the times at which the
+    path's own breakpoints (its keyframes) are reached."""
+
+    curve: PiecewisePolynomial
+    report: LimitReport
+    path_time: PiecewisePolynomial
+    table_t_s: FloatArray  # s(t) as path_time(table_t_s, table_path_s) builds it: a file's [timing]
+    table_path_s: FloatArray
+    breakpoint_times_s: FloatArray
+    rounds: int
+
+
+def _need(report: LimitReport, limits: JointLimits) -> FloatArray:
+    """Per segment, the time stretch that would make it fit (<= 1 where it does)."""
+    v, a, j = report.segment_peaks
+    need = np.maximum(v / limits.max_velocity_rad_s, np.sqrt(a / limits.max_acceleration_rad_s2))
+    if limits.max_jerk_rad_s3 is not None:
+        need = np.maximum(need, np.cbrt(j / limits.max_jerk_rad_s3))
+    result: FloatArray = need.max(axis=1)
+    return result
+
+
+def grid_size(curve: PiecewisePolynomial) -> int:
+    """Grid points per segment: 16 for a short motion, fewer for a long one (about 400 in all, at
+    least 4 a segment): finer grids come closer to the optimum and cost more to check."""
+    return int(np.clip(_GRID_POINTS // max(curve.segments, 1), 4, 16))
+
+
+def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: int | None = None) -> Retimed:
+    """The fastest timing found of ``curve``'s path within ``limits``; it passes the exact check.
+
+    ``per_segment`` grid points a segment of ``curve`` (default :func:`grid_size`). Raises
+    LimitError when the path itself leaves a position limit (no timing cures that).
+    """
+    per = grid_size(curve) if per_segment is None else int(per_segment)
+    s = grid_of(curve, per)
+    slow = np.ones(s.size)
+    best: tuple[float, PiecewisePolynomial, Profile, float] | None = None
+    rounds = stale = 0
+    for rounds in range(1, _TIGHTEN_ROUNDS + 1):  # noqa: B007 - returned
+        found = profile(curve, limits, s, slow)
+        timing = path_time(found.t, found.s, curve.periodic)
+        timed = compose(curve, timing, curve.periodic)
+        need = _need(check_limits(timed, limits), limits)
+        worst = max(float(need.max()), 1.0)
+        duration = timed.duration_s * worst
+        if best is None or duration < best[0]:
+            best, stale = (duration, timed, found, worst), 0
+        else:
+            stale += 1
+        if worst <= 1.0 or stale >= 2:
+            break
+        # a breach inside the piece between grid points i and i + 1: tighten both by it
+        over = np.maximum(need, 1.0)
+        slow[:-1] = np.maximum(slow[:-1], slow[:-1] * over)
+        slow[1:] = np.maximum(slow[1:], slow[1:] * over)
+    assert best is not None
+    _, timed, found, factor = best
+    t = found.t
+    if factor > 1.0:  # what the rounds left: one uniform stretch, exact for any curve
+        t = t[0] + (t - t[0]) * factor * (1 + _MARGIN)
+    timing = path_time(t, found.s, curve.periodic)
+    timed = compose(curve, timing, curve.periodic)  # built as a file's [timing] table rebuilds it
+    report = check_limits(timed, limits)
+    if not report.ok:
+        raise LimitError(f"the path itself breaks a limit, which no timing cures: {report.violations[0]}")
+    return Retimed(timed, report, timing, t, found.s, t[::per], rounds)
