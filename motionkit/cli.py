@@ -253,19 +253,30 @@ def retime(
             **loaded.options,
         )
     document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
-    for table, t in zip(document["keyframe"], result.times_s.tolist(), strict=True):
-        table["t_s"] = t
-    if result.period_s is not None:
-        document["motion"]["period_s"] = result.period_s
-    if target is not None:  # the robot file, as seen from where the new file goes
-        document["motion"]["robot"] = os.path.relpath(resolve(loaded.robot.path), target.parent)
+    document.pop("timing", None)
     old = loaded.curve().duration_s
     comments = [
         f"Retimed by `motionkit retime` from {motion.name}: duration {old:g} s -> {result.duration_s:.6g} s",
         f"(uniform scaling would give {result.uniform_duration_s:.6g} s; lower bound {result.lower_bound_s:.6g} s).",
-        "Keyframe times were moved so the exact limit check passes; poses and options are unchanged.",
     ]
-    before = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
+    if result.timing is not None:  # the keyframes' own path, on the time-optimal timing found
+        t, path = result.timing
+        document["timing"] = {"t_s": t.tolist(), "path_s": path.tolist()}
+        reached = ", ".join(f"{v:.4g}" for v in result.times_s.tolist())
+        comments += [
+            "The keyframes are as they were: their t_s now only shape the path. [timing] says when the",
+            f"path is where (docs/formats.md); the keyframes are reached at {reached} s.",
+        ]
+        before: dict[int, str] = {}
+    else:
+        for table, t_new in zip(document["keyframe"], result.times_s.tolist(), strict=True):
+            table["t_s"] = t_new
+        if result.period_s is not None:
+            document["motion"]["period_s"] = result.period_s
+        comments.append("Keyframe times were moved so the exact limit check passes; poses and options are unchanged.")
+        before = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
+    if target is not None:  # the robot file, as seen from where the new file goes
+        document["motion"]["robot"] = os.path.relpath(resolve(loaded.robot.path), target.parent)
     text = render_document(document, comments, before)
     with _bad_input_exits():
         if output is None:

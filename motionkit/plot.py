@@ -125,9 +125,9 @@ def _shade_limits(ax, low: float, high: float, series: FloatArray) -> None:  # t
 
 
 def _mark_keyframes(ax, motion: Motion, joint: int) -> None:  # type: ignore[no-untyped-def]
-    times, poses = motion.times_s, np.degrees(motion.poses_rad[:, joint])
+    times, poses = motion.reached_s, np.degrees(motion.poses_rad[:, joint])
     if motion.loop and motion.period_s is not None:
-        times, poses = np.r_[times, times[0] + motion.period_s], np.r_[poses, poses[0]]
+        times, poses = np.r_[times, times[0] + motion.curve().duration_s], np.r_[poses, poses[0]]
     ax.plot(times, poses, "o", color="tab:orange", markersize=4, zorder=4)
 
 

@@ -13,23 +13,30 @@ from numpy.typing import ArrayLike
 
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import KeyframeError, LimitError
-from motionkit.families import fit
+from motionkit.families import INTERPOLATING, fit
 from motionkit.families.keyframes import Keyframes, make_keyframes
 from motionkit.limits import JointLimits, LimitReport, check_limits, expect_limits
+from motionkit.topp import retime_path
 
 # Scaling exactly onto a limit can land one rounding step above it; aim this far inside.
 _MARGIN = 1e-9
 _MAX_ITERATIONS = 60
-# Options in units per second: a retimed curve could not keep them as given.
+# Options in units per second: a curve refitted at new times could not keep them as given
+# (retimed along its path, a zero stays zero and the rest scale with the path's speed).
 _TIMED_OPTIONS = frozenset({"velocities_rad_s", "accelerations_rad_s2", "end_velocities_rad_s"})
+# The methods whose path passes through every keyframe with finite accelerations: the ones
+# retimed along their path too (linear's velocity steps have no such timing).
+PATH_METHODS = INTERPOLATING - {"linear"}
 
 
 @dataclass(frozen=True, eq=False)
 class Retiming:
     """Result of :func:`fit_to_limits`.
 
-    ``times_s`` has the shape of the keyframe times given; ``period_s`` is the new period of a
-    loop given with one (else None). Unpacks as ``new_times_s, curve = fit_to_limits(...)``.
+    ``times_s`` (when each keyframe pose is reached) has the shape of the keyframe times given;
+    ``period_s`` is the new period of a loop given with one (else None). ``timing`` is set when
+    the result is the keyframes' own path on a new timing (see :mod:`motionkit.topp`), not the
+    method refitted at ``times_s``. Unpacks as ``new_times_s, curve = fit_to_limits(...)``.
     """
 
     times_s: FloatArray
@@ -40,6 +47,10 @@ class Retiming:
     uniform_duration_s: float
     lower_bound_s: float
     iterations: int
+    # When the keyframes' path is traversed on a new timing rather than refitted at new times:
+    # s(t) as motionkit.topp.path_time(*timing, periodic) builds it (times, path times), which a
+    # motion file holds as its [timing] table. None: the curve is the method refitted at times_s.
+    timing: tuple[FloatArray, FloatArray] | None = None
 
     def __iter__(self) -> Iterator[Any]:
         # the documented two-value unpacking; the other fields are read by name
@@ -155,7 +166,7 @@ def fit_to_limits(
     period_s: float | None = None,
     **options: Any,
 ) -> Retiming:
-    """The shortest keyframe timing found for which the exact limit check passes.
+    """The shortest timing found for which the exact limit check passes.
 
     First the exact uniform factor ``f = max(v ratio, sqrt(a ratio), cbrt(j ratio))`` (which may
     speed a slow motion up); then every segment is stretched or shrunk by its own factor and the
@@ -163,6 +174,12 @@ def fit_to_limits(
     never loses to uniform scaling. Segments in which no joint moves keep their uniformly scaled
     length (they are pauses). ``lower_bound_s`` (each segment crossed at the slowest joint's
     full speed) holds for interpolating methods.
+
+    Where a retiming along the keyframes' own path is shorter (:mod:`motionkit.topp`: the
+    time-optimal profile of the path, as a C2 timing ``s(t)``), that is the result, with
+    ``timing`` set; it also retimes methods with per-second options (given velocities and
+    accelerations), which a refit at new times could not keep: zeros stay zero, the rest scale
+    with the path's speed. A motion in which no joint moves is returned as it is.
 
     Raises
     ------
@@ -174,33 +191,60 @@ def fit_to_limits(
     keys = make_keyframes(times_s, poses_rad, periodic, period_s)
     if limits.joints != keys.joints:
         raise KeyframeError(f"limits are for {limits.joints} joints, the keyframes have {keys.joints}")
-    timed = sorted(set(options) & _TIMED_OPTIONS)
-    if timed:
-        raise KeyframeError(
-            f"fit_to_limits moves keyframes in time, and option {timed[0]!r} (per second) would not "
-            "move with them; retime a curve with explicit velocities by curve.time_scaled(factor)"
-        )
     refit = _Refitter(keys, method, dict(options), limits)
     original = refit.at(keys.durations_s)
     _incurable(original.report, method)
     ratios = _ratios(original.report, limits)
-    if float(ratios.max()) <= 0:
-        raise LimitError("no joint moves: there is nothing to time")
-    uniform_h = keys.durations_s * float(ratios.max()) * (1 + _MARGIN)
-    scaled = refit.feasible(uniform_h)
-    if scaled is None:
-        raise LimitError("scaling the timing onto the limits did not pass the exact check; please report this motion")
-    best_h, iterations = _search(refit, ratios, uniform_h)
-    searched = refit.feasible(best_h) if best_h is not uniform_h else None
-    best = searched if searched is not None and searched.duration_s <= scaled.duration_s else scaled
     given = np.asarray(times_s, dtype=np.float64)
-    return Retiming(
-        times_s=best.keys.times_s[: given.size],
-        period_s=best.duration_s if (periodic and period_s is not None) else None,
-        curve=best.curve,
-        report=best.report,
-        duration_s=best.duration_s,
-        uniform_duration_s=scaled.duration_s,
-        lower_bound_s=float(_segment_bounds(keys, limits).sum()),
-        iterations=iterations,
-    )
+    if float(ratios.max()) <= 0:  # no joint moves: a pose held, within every limit at any pace
+        duration = original.duration_s
+        held_period = duration if (periodic and period_s is not None) else None
+        bound = float(_segment_bounds(keys, limits).sum())
+        return Retiming(given.copy(), held_period, original.curve, original.report, duration, duration, bound, 0)
+    uniform_s = original.duration_s * float(ratios.max()) * (1 + _MARGIN)
+    lower_s = float(_segment_bounds(keys, limits).sum())
+    candidates: list[Retiming] = []
+    if not set(options) & _TIMED_OPTIONS:  # refitting at new times keeps per-second options only if there are none
+        uniform_h = keys.durations_s * float(ratios.max()) * (1 + _MARGIN)
+        scaled = refit.feasible(uniform_h)
+        if scaled is None:
+            raise LimitError(
+                "scaling the timing onto the limits did not pass the exact check; please report this motion"
+            )
+        uniform_s = scaled.duration_s
+        best_h, iterations = _search(refit, ratios, uniform_h)
+        searched = refit.feasible(best_h) if best_h is not uniform_h else None
+        best = searched if searched is not None and searched.duration_s <= scaled.duration_s else scaled
+        candidates.append(
+            Retiming(
+                best.keys.times_s[: given.size],
+                best.duration_s if (periodic and period_s is not None) else None,
+                best.curve,
+                best.report,
+                best.duration_s,
+                uniform_s,
+                lower_s,
+                iterations,
+            )
+        )
+    if method in PATH_METHODS:
+        path = retime_path(original.curve, limits)
+        candidates.append(
+            Retiming(
+                path.breakpoint_times_s[: given.size],
+                path.curve.duration_s if (periodic and period_s is not None) else None,
+                path.curve,
+                path.report,
+                path.curve.duration_s,
+                uniform_s,
+                lower_s,
+                path.rounds,
+                (path.table_t_s, path.table_path_s),
+            )
+        )
+    if not candidates:
+        raise KeyframeError(
+            f"method {method!r} with option {sorted(set(options) & _TIMED_OPTIONS)[0]!r} (per second) can only be "
+            "retimed along its path, which this method does not keep; scale it with curve.time_scaled(factor)"
+        )
+    return min(candidates, key=lambda r: r.duration_s)

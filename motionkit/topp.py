@@ -66,7 +66,7 @@ class _Rows:
     cap: FloatArray  # (points,)
 
 
-def _rows(curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray) -> _Rows:
+def _rows(curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray, rest_x: float) -> _Rows:
     _, first, second = curve.evaluate(s, (0, 1, 2))
     v = limits.max_velocity_rad_s[None, :] / slow[:, None]
     a = limits.max_acceleration_rad_s2[None, :] / slow[:, None] ** 2
@@ -89,6 +89,10 @@ def _rows(curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: 
     step_cap = np.minimum(still_cap, pair_cap)
     cap = speed_cap.copy()
     cap[:-1] = np.minimum(cap[:-1], step_cap)
+    # where no joint moves at all (a pause) nothing bounds the speed along the path: it is
+    # crossed at rest_x, the pace of the whole motion stretched uniformly onto its limits
+    paused = (np.abs(first) <= _STILL).all(axis=1) & (np.abs(second) <= _STILL).all(axis=1)
+    cap[paused] = np.minimum(cap[paused], rest_x)
     return _Rows(alpha, beta, cap)
 
 
@@ -130,11 +134,14 @@ def _forward(rows: _Rows, reach: FloatArray, step: FloatArray, start: float) -> 
     return x
 
 
-def profile(curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray | None = None) -> Profile:
+def profile(
+    curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray | None = None, rest_x: float = 1.0
+) -> Profile:
     """The time-optimal profile along ``curve`` on the grid ``s`` (path times), at rest at both
     ends of an open curve and the same at a loop's seam. ``slow`` (per grid point, >= 1) divides
-    the velocity limits there, and its square the acceleration limits."""
-    rows = _rows(curve, limits, s, np.ones(s.size) if slow is None else slow)
+    the velocity limits there, and its square the acceleration limits; ``rest_x`` is the ``x``
+    at which a pause (no joint moving) is crossed."""
+    rows = _rows(curve, limits, s, np.ones(s.size) if slow is None else slow, rest_x)
     step = np.diff(s)
     if not curve.periodic:
         x = _forward(rows, _backward(rows, step, 0.0), step, 0.0)
@@ -234,11 +241,15 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
     """
     per = grid_size(curve) if per_segment is None else int(per_segment)
     s = grid_of(curve, per)
+    uniform = float(_need(check_limits(curve, limits), limits).max())
+    if not uniform > 0:
+        raise LimitError("no joint moves: there is nothing to time")
+    rest_x = 1.0 / uniform**2  # pauses keep their length as uniform scaling would stretch it
     slow = np.ones(s.size)
     best: tuple[float, PiecewisePolynomial, Profile, float] | None = None
     rounds = stale = 0
     for rounds in range(1, _TIGHTEN_ROUNDS + 1):  # noqa: B007 - returned
-        found = profile(curve, limits, s, slow)
+        found = profile(curve, limits, s, slow, rest_x)
         timing = path_time(found.t, found.s, curve.periodic)
         timed = compose(curve, timing, curve.periodic)
         need = _need(check_limits(timed, limits), limits)

@@ -134,7 +134,7 @@ def test_retime_writes_a_motion_that_passes(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "0.6 s ->" in result.stderr and "lower bound" in result.stderr
     text = out.read_text(encoding="utf-8")
-    assert "# Retimed by `motionkit retime`" in text and "# t_s was 0.3" in text
+    assert "# Retimed by `motionkit retime`" in text and "[timing]" in text  # the path on a new timing
     assert 'robot = "../robot.toml"' in text
     check = runner.invoke(app, ["check", str(out)])
     assert check.exit_code == 0, check.output

@@ -70,10 +70,18 @@ def test_a_c0_method_cannot_meet_an_acceleration_limit() -> None:
         mk.fit_to_limits([0.0, 0.5, 1.0], [[0.0], [1.0], [0.0]], limits, method="linear")
 
 
-def test_options_in_per_second_units_are_refused() -> None:
+def test_options_in_per_second_units_are_retimed_along_the_path_and_zeros_stay_zero() -> None:
+    """Given velocities and accelerations cannot be refitted at new times, but the path they
+    shape can be retimed: a keyframe at rest stays at rest, the rest scale with the path's speed."""
     limits = mk.JointLimits(min_rad=[-2.0], max_rad=[2.0], max_velocity_rad_s=[2.0], max_acceleration_rad_s2=[20.0])
-    with pytest.raises(mk.KeyframeError, match="option 'velocities_rad_s' \\(per second\\) would not move"):
-        mk.fit_to_limits([0.0, 1.0], [[0.0], [1.0]], limits, method="hermite", velocities_rad_s=0.0)
+    times, poses = [0.0, 1.0, 2.0], [[0.0], [1.0], [1.5]]
+    result = mk.fit_to_limits(
+        times, poses, limits, "quintic", velocities_rad_s=[[0.0], [0.5], [0.0]], accelerations_rad_s2=0.0
+    )
+    assert result.timing is not None and result.report.ok
+    velocity = result.curve(result.times_s, 1)[:, 0]
+    assert velocity[0] == 0.0 and abs(velocity[2]) <= 1e-12 and velocity[1] > 0
+    assert np.abs(result.curve(result.times_s) - np.array(poses)).max() <= 1e-9
 
 
 def test_a_slow_motion_is_sped_up_to_its_limits() -> None:

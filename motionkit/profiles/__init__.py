@@ -11,7 +11,7 @@ from motionkit.profiles.schema import Section, parse_toml, read_toml
 from motionkit.profiles.sequence import SequenceMotion, load_sequence
 
 AnyMotion = Motion | SequenceMotion
-TOP_KEYS = ("motion", "keyframe", "sequence")
+TOP_KEYS = ("motion", "keyframe", "sequence", "timing")
 
 
 def load_any(path: Path, stack: tuple[Path, ...] = (), text: str | None = None) -> AnyMotion:

@@ -22,6 +22,8 @@ from motionkit.files import resolve
 from motionkit.limits import JointLimits
 from motionkit.profiles.robot import Robot, load_robot
 from motionkit.profiles.schema import Section, suggest
+from motionkit.retime import PATH_METHODS
+from motionkit.topp import compose, path_time
 
 # File options, in degrees, and the methods that take them (at [motion] level / per keyframe).
 MOTION_OPTIONS = {
@@ -42,6 +44,7 @@ KEYFRAME_OPTIONS = {
 }
 MOTION_KEYS = ("name", "robot", "method", "loop", "period_s", "joints", *MOTION_OPTIONS)
 KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS)
+TIMING_KEYS = ("t_s", "path_s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,6 +91,18 @@ class Motion(Named, Playable):
     options: Mapping[str, Any] = field(repr=False)
     fitted: PiecewisePolynomial = field(repr=False)
     document: Mapping[str, Any] = field(repr=False)  # the parsed file, for rewriting it
+    # a [timing] table: the keyframes' path traversed on these (times, path times); see motionkit.topp
+    timing: tuple[FloatArray, FloatArray] | None = field(default=None, repr=False)
+
+    @property
+    def reached_s(self) -> FloatArray:
+        """When each keyframe pose is reached: its ``t_s``, or with a ``[timing]`` table the time
+        at which the path reaches that ``t_s``."""
+        if self.timing is None:
+            return self.times_s
+        t, path = self.timing
+        result: FloatArray = t[np.searchsorted(path, self.times_s)]
+        return result
 
 
 class _Reader:
@@ -277,4 +292,37 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
         curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
     except InputError as err:  # keyframes the file's checks let through but the family refuses
         raise ProfileError(str(path), str(err)) from None
-    return Motion(name, path, robot, reader.joints, method, loop, period, times, poses, options, curve, top.data)
+    timing = _timing(top, str(path), curve, method) if top.has("timing") else None
+    if timing is not None:
+        curve = compose(curve, path_time(*timing, loop), loop)
+    return Motion(
+        name, path, robot, reader.joints, method, loop, period, times, poses, options, curve, top.data, timing
+    )
+
+
+def _timing(top: Section, file: str, path: PiecewisePolynomial, method: str) -> tuple[FloatArray, FloatArray]:
+    """A ``[timing]`` table (written by ``motionkit retime``): ``t_s``, the times at which the
+    keyframes' path reaches ``path_s``, its own times; both strictly increasing, ``path_s``
+    holding every keyframe's ``t_s`` (and a loop's end, one period on)."""
+    table = Section(top.raw("timing"), file, "[timing]", TIMING_KEYS)
+    if method not in PATH_METHODS:
+        table.fail(f"a [timing] table retimes a path through the keyframes, which method {method!r} does not keep")
+    arrays = []
+    for key in TIMING_KEYS:
+        values = table.raw(key)
+        if not isinstance(values, list) or len(values) < 2:
+            table.fail(f"{key} must be an array of at least 2 numbers")
+        array = np.array([table.as_number(v, key) for v in values])
+        if np.any(np.diff(array) < MIN_SPACING_S):
+            k = int(np.argmax(np.diff(array) < MIN_SPACING_S)) + 1
+            table.fail(f"{key}[{k}] is not {MIN_SPACING_S:g} s or more after {key}[{k - 1}]: it must increase")
+        arrays.append(array)
+    t, along = arrays
+    if t.size != along.size:
+        table.fail(f"t_s has {t.size} values and path_s {along.size}: one time for each path time")
+    breakpoints = path.breakpoints_s
+    missing = breakpoints[~np.isin(breakpoints, along)]
+    if missing.size or along[0] != breakpoints[0] or along[-1] != breakpoints[-1]:
+        what = f"{missing[0]:.9g}" if missing.size else f"{breakpoints[0]:.9g} to {breakpoints[-1]:.9g}"
+        table.fail(f"path_s must run from the first keyframe's t_s to the path's end through every keyframe's ({what})")
+    return t, along

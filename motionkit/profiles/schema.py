@@ -24,6 +24,7 @@ _MISSING: Any = object()
 MAX_MAGNITUDE = 1e9
 RANGES: dict[str, tuple[float, float]] = {
     "t_s": (-1e6, 1e6),
+    "path_s": (-1e6, 1e6),
     "period_s": (1e-3, 1e6),
     "transition_s": (1e-3, 1e4),
     "loops": (1, 10_000),

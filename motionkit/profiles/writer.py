@@ -61,7 +61,7 @@ def value(item: Any) -> str:
 
 
 def render_document(document: Mapping[str, Any], comments: Sequence[str], keyframe_comments: Mapping[int, str]) -> str:
-    """A parsed keyframe motion file ([motion] and [[keyframe]] tables) as TOML text."""
+    """A parsed keyframe motion file ([motion], [[keyframe]] and [timing] tables) as TOML text."""
     lines = [comment(c) for c in comments]
     lines.append("[motion]")
     lines += [f"{k} = {value(v)}" for k, v in document["motion"].items()]
@@ -71,6 +71,11 @@ def render_document(document: Mapping[str, Any], comments: Sequence[str], keyfra
             lines.append(comment(keyframe_comments[index]))
         lines.append("[[keyframe]]")
         lines += [f"{k} = {value(v)}" for k, v in table.items()]
+    if "timing" in document:
+        lines += ["", "[timing]"]
+        for key, values in document["timing"].items():
+            rows = [", ".join(number(v) for v in values[i : i + 6]) for i in range(0, len(values), 6)]
+            lines += [f"{key} = [", *(f"    {row}," for row in rows), "]"]
     return "\n".join(lines) + "\n"
 
 
