@@ -230,65 +230,43 @@ def retime(
     motion: MotionArg,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
 ) -> None:
-    """Fit the keyframe times to the limits; write the motion with the new times."""
+    """Fit a motion to its limits, as fast as they allow: the keyframes at new times, or their
+    own path on its time-optimal timing (a [timing] table). A sequence: its parts, each retimed
+    and written beside the new sequence file."""
     from motionkit.files import output_target, resolve
     from motionkit.profiles import Motion, load_any, write_motion
-    from motionkit.profiles.writer import render_document
-    from motionkit.retime import fit_to_limits
+    from motionkit.profiles.retiming import retimed_motion, retimed_sequence
 
     with _bad_input_exits():
         target = output_target(output) if output is not None else None
     loaded = _load(motion)
-    if not isinstance(loaded, Motion):
-        _bad_input(f"{motion} is a sequence; retime the motions it plays")
-        return
+    if not isinstance(loaded, Motion) and target is None:
+        _bad_input(f"{motion} is a sequence: its parts are written beside it, so give -o NEW.sequence.toml")
     with _bad_input_exits():
-        result = fit_to_limits(
-            loaded.times_s,
-            loaded.poses_rad,
-            loaded.limits,
-            loaded.method,
-            loaded.loop,
-            loaded.period_s,
-            **loaded.options,
-        )
-    document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
-    document.pop("timing", None)
-    old = loaded.curve().duration_s
-    comments = [
-        f"Retimed by `motionkit retime` from {motion.name}: duration {old:g} s -> {result.duration_s:.6g} s",
-        f"(uniform scaling would give {result.uniform_duration_s:.6g} s; lower bound {result.lower_bound_s:.6g} s).",
-    ]
-    if result.timing is not None:  # the keyframes' own path, on the time-optimal timing found
-        t, path = result.timing
-        document["timing"] = {"t_s": t.tolist(), "path_s": path.tolist()}
-        reached = ", ".join(f"{v:.4g}" for v in result.times_s.tolist())
-        comments += [
-            "The keyframes are as they were: their t_s now only shape the path. [timing] says when the",
-            f"path is where (docs/formats.md); the keyframes are reached at {reached} s.",
-        ]
-        before: dict[int, str] = {}
-    else:
-        for table, t_new in zip(document["keyframe"], result.times_s.tolist(), strict=True):
-            table["t_s"] = t_new
-        if result.period_s is not None:
-            document["motion"]["period_s"] = result.period_s
-        comments.append("Keyframe times were moved so the exact limit check passes; poses and options are unchanged.")
-        before = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
-    if target is not None:  # the robot file, as seen from where the new file goes
-        document["motion"]["robot"] = os.path.relpath(resolve(loaded.robot.path), target.parent)
-    text = render_document(document, comments, before)
-    with _bad_input_exits():
-        if output is None:
-            load_any(loaded.path, text=text)  # what is printed loads, from where the motion is
-            typer.echo(text, nl=False)
+        if isinstance(loaded, Motion):
+            files = [retimed_motion(loaded, target or resolve(loaded.path), motion.name)]
         else:
-            write_motion(output, text)
-    typer.echo(
-        f"{motion}: {old:g} s -> {result.duration_s:.6g} s (uniform {result.uniform_duration_s:.6g} s, "
-        f"lower bound {result.lower_bound_s:.6g} s)" + (f"; wrote {output}" if output else ""),
-        err=True,
-    )
+            assert target is not None
+            files = retimed_sequence(loaded, target)
+        if target is None:
+            load_any(loaded.path, text=files[0].text)  # what is printed loads, from where the motion is
+            typer.echo(files[0].text, nl=False)
+        for file in files if target is not None else []:
+            written = write_motion(file.path, file.text)
+            result = file.result
+            detail = (
+                ""
+                if result is None
+                else (f" (uniform {result.uniform_duration_s:.6g} s, lower bound {result.lower_bound_s:.6g} s)")
+            )
+            typer.echo(f"wrote {file.path}: {file.before_s:g} s -> {written.duration_s:.6g} s{detail}", err=True)
+    if target is None and files[0].result is not None:
+        result = files[0].result
+        typer.echo(
+            f"{motion}: {files[0].before_s:g} s -> {result.duration_s:.6g} s "
+            f"(uniform {result.uniform_duration_s:.6g} s, lower bound {result.lower_bound_s:.6g} s)",
+            err=True,
+        )
 
 
 @app.command()

@@ -18,8 +18,9 @@ from motionkit.families.keyframes import Keyframes, make_keyframes
 from motionkit.limits import JointLimits, LimitReport, check_limits, expect_limits
 from motionkit.topp import retime_path
 
-# Scaling exactly onto a limit can land one rounding step above it; aim this far inside.
-_MARGIN = 1e-9
+# Aim this far inside the limits: rounding cannot then land above one, and a retimed motion
+# stays inside the move generator's own margin (1e-7), so it can be a part of a sequence.
+_MARGIN = 1e-6
 _MAX_ITERATIONS = 60
 # Options in units per second: a curve refitted at new times could not keep them as given
 # (retimed along its path, a zero stays zero and the rest scale with the path's speed).

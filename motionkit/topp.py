@@ -31,8 +31,9 @@ from motionkit.errors import LimitError
 from motionkit.families import interpolate
 from motionkit.limits import JointLimits, LimitReport, check_limits
 
-# Scaling exactly onto a limit can land one rounding step above it; aim this far inside.
-_MARGIN = 1e-9
+# Aim this far inside the limits: rounding cannot then land above one, and a retimed motion
+# stays inside the move generator's own margin (1e-7), so it can be a part of a sequence.
+_MARGIN = 1e-6
 _TIGHTEN_ROUNDS = 8
 _GRID_POINTS = 400
 _STILL = 1e-12  # |dq/ds| below this: the joint does not move along the path there
@@ -267,9 +268,8 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
         slow[1:] = np.maximum(slow[1:], slow[1:] * over)
     assert best is not None
     _, timed, found, factor = best
-    t = found.t
-    if factor > 1.0:  # what the rounds left: one uniform stretch, exact for any curve
-        t = t[0] + (t - t[0]) * factor * (1 + _MARGIN)
+    # what the rounds left, and the margin: one uniform stretch, exact for any curve
+    t = found.t[0] + (found.t - found.t[0]) * factor * (1 + _MARGIN)
     timing = path_time(t, found.s, curve.periodic)
     timed = compose(curve, timing, curve.periodic)  # built as a file's [timing] table rebuilds it
     report = check_limits(timed, limits)
