@@ -23,7 +23,8 @@ from motionkit.bus.dynamixel.protocol import AX_FIRMWARE, X_FIRMWARE
 
 if TYPE_CHECKING:
     from motionkit.player import PlayReport
-    from motionkit.profiles import AnyMotion, Robot
+    from motionkit.profiles import AnyMotion, Motion, Robot
+    from motionkit.retime import Retiming
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -260,13 +261,25 @@ def retime(
                 else (f" (uniform {result.uniform_duration_s:.6g} s, lower bound {result.lower_bound_s:.6g} s)")
             )
             typer.echo(f"wrote {file.path}: {file.before_s:g} s -> {written.duration_s:.6g} s{detail}", err=True)
-    if target is None and files[0].result is not None:
+            if isinstance(written, Motion) and result is not None:
+                _say_active(result, written)
+    if target is None and files[0].result is not None and isinstance(loaded, Motion):
         result = files[0].result
+        _say_active(result, loaded)
         typer.echo(
             f"{motion}: {files[0].before_s:g} s -> {result.duration_s:.6g} s "
             f"(uniform {result.uniform_duration_s:.6g} s, lower bound {result.lower_bound_s:.6g} s)",
             err=True,
         )
+
+
+def _say_active(result: Retiming, motion: Motion) -> None:
+    """Which limit bounds the pace between each pair of keyframes (one line)."""
+    from motionkit.retime import active_limits
+
+    units = {"velocity": "v", "acceleration": "a", "jerk": "j"}
+    words = [f"{a.segment}-{a.segment + 1} {units[a.quantity]} {a.joint}" for a in active_limits(result, motion.limits)]
+    typer.echo("limit reached, keyframe to keyframe: " + "; ".join(words), err=True)
 
 
 @app.command()

@@ -249,3 +249,42 @@ def fit_to_limits(
             "retimed along its path, which this method does not keep; scale it with curve.time_scaled(factor)"
         )
     return min(candidates, key=lambda r: r.duration_s)
+
+
+_POWER = {"velocity": 1, "acceleration": 2, "jerk": 3}
+
+
+@dataclass(frozen=True)
+class Active:
+    """The limit a retimed motion runs closest to between two keyframes: its quantity
+    (velocity, acceleration, jerk), the joint, and the fraction of the limit reached."""
+
+    segment: int
+    quantity: str
+    joint: str
+    fraction: float
+
+
+def active_limits(result: Retiming, limits: JointLimits) -> list[Active]:
+    """Per segment between keyframes, the limit that bounds ``result``'s pace there."""
+    curve, report = result.curve, result.report
+    v, a, j = report.segment_peaks
+    ratios = {"velocity": v / limits.max_velocity_rad_s, "acceleration": a / limits.max_acceleration_rad_s2}
+    if limits.max_jerk_rad_s3 is not None:
+        ratios["jerk"] = j / limits.max_jerk_rad_s3
+    reached = np.asarray(result.times_s, dtype=np.float64)
+    if curve.periodic:
+        reached = np.r_[reached, curve.end_s]
+    starts = curve.breakpoints_s[:-1]
+    segment = np.clip(np.searchsorted(reached, starts, side="right") - 1, 0, reached.size - 2)
+    names = limits.names or tuple(f"joint {k}" for k in range(limits.joints))
+    found: list[Active] = []
+    for k in range(reached.size - 1):
+        pieces = segment == k
+        if not pieces.any():
+            continue
+        # the one that would need the most stretch: v by its ratio, a by its root, j by its cube root
+        best = max(ratios, key=lambda q: float(ratios[q][pieces].max()) ** (1 / _POWER[q]))
+        joint = int(np.argmax(ratios[best][pieces].max(axis=0)))
+        found.append(Active(k, best, names[joint], float(ratios[best][pieces].max())))
+    return found

@@ -35,6 +35,7 @@ from motionkit.limits import JointLimits, LimitReport, check_limits
 # stays inside the move generator's own margin (1e-7), so it can be a part of a sequence.
 _MARGIN = 1e-6
 _TIGHTEN_ROUNDS = 8
+_SAMPLES = np.linspace(0.0, 1.0, 9)  # where the rounds look inside each segment
 _GRID_POINTS = 400
 _STILL = 1e-12  # |dq/ds| below this: the joint does not move along the path there
 
@@ -148,8 +149,7 @@ def profile(
         x = _forward(rows, _backward(rows, step, 0.0), step, 0.0)
     else:  # round the seam: the start's reach is the end's, and the start's speed the end's
         reach = _backward(rows, step, float(rows.cap[-1]))
-        for _ in range(3):
-            reach = _backward(rows, step, float(reach[0]))
+        reach = _backward(rows, step, float(reach[0]))
         start = float(reach[0])
         for _ in range(30):
             x = _forward(rows, reach, step, start)
@@ -234,30 +234,58 @@ def grid_size(curve: PiecewisePolynomial) -> int:
     return int(np.clip(_GRID_POINTS // max(curve.segments, 1), 4, 16))
 
 
+def _sampled_need(curve: PiecewisePolynomial, limits: JointLimits) -> FloatArray:
+    """:func:`_need` from samples (a few inside each segment, and its ends): what the rounds go
+    by, at a fraction of the exact check's cost; the exact check has the last word."""
+    b = curve.breakpoints_s
+    t = b[:-1, None] + np.diff(b)[:, None] * _SAMPLES[None, :]
+    order = min(curve.order, 3)
+    values = curve.evaluate(t.ravel(), tuple(range(1, order + 1)))
+    shape = (*t.shape, curve.joints)
+    need = np.abs(values[0]).reshape(shape) / limits.max_velocity_rad_s
+    if order >= 2:
+        need = np.maximum(need, np.sqrt(np.abs(values[1]).reshape(shape) / limits.max_acceleration_rad_s2))
+    if order >= 3 and limits.max_jerk_rad_s3 is not None:
+        need = np.maximum(need, np.cbrt(np.abs(values[2]).reshape(shape) / limits.max_jerk_rad_s3))
+    result: FloatArray = need.max(axis=(1, 2))
+    return result
+
+
+def _stretched(
+    curve: PiecewisePolynomial, found: Profile, factor: float
+) -> tuple[FloatArray, PiecewisePolynomial, PiecewisePolynomial]:
+    """The profile's times stretched by ``factor``, ``s(t)`` and the motion, built as a file's
+    [timing] table rebuilds them."""
+    t = found.t[0] + (found.t - found.t[0]) * factor
+    timing = path_time(t, found.s, curve.periodic)
+    return t, timing, compose(curve, timing, curve.periodic)
+
+
 def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: int | None = None) -> Retimed:
     """The fastest timing found of ``curve``'s path within ``limits``; it passes the exact check.
 
-    ``per_segment`` grid points a segment of ``curve`` (default :func:`grid_size`). Raises
-    LimitError when the path itself leaves a position limit (no timing cures that).
+    ``per_segment`` grid points a segment of ``curve`` (default :func:`grid_size`). The rounds
+    judge each timing by samples; the one kept is judged exactly, and stretched by what the
+    exact check finds over. Raises LimitError when the path itself leaves a position limit (no
+    timing cures that).
     """
     per = grid_size(curve) if per_segment is None else int(per_segment)
     s = grid_of(curve, per)
-    uniform = float(_need(check_limits(curve, limits), limits).max())
+    uniform = float(_sampled_need(curve, limits).max())
     if not uniform > 0:
         raise LimitError("no joint moves: there is nothing to time")
     rest_x = 1.0 / uniform**2  # pauses keep their length as uniform scaling would stretch it
     slow = np.ones(s.size)
-    best: tuple[float, PiecewisePolynomial, Profile, float] | None = None
+    best: tuple[float, Profile] | None = None
     rounds = stale = 0
     for rounds in range(1, _TIGHTEN_ROUNDS + 1):  # noqa: B007 - returned
         found = profile(curve, limits, s, slow, rest_x)
-        timing = path_time(found.t, found.s, curve.periodic)
-        timed = compose(curve, timing, curve.periodic)
-        need = _need(check_limits(timed, limits), limits)
+        timed = compose(curve, path_time(found.t, found.s, curve.periodic), curve.periodic)
+        need = _sampled_need(timed, limits)
         worst = max(float(need.max()), 1.0)
         duration = timed.duration_s * worst
         if best is None or duration < best[0]:
-            best, stale = (duration, timed, found, worst), 0
+            best, stale = (duration, found), 0
         else:
             stale += 1
         if worst <= 1.0 or stale >= 2:
@@ -267,11 +295,10 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
         slow[:-1] = np.maximum(slow[:-1], slow[:-1] * over)
         slow[1:] = np.maximum(slow[1:], slow[1:] * over)
     assert best is not None
-    _, timed, found, factor = best
-    # what the rounds left, and the margin: one uniform stretch, exact for any curve
-    t = found.t[0] + (found.t - found.t[0]) * factor * (1 + _MARGIN)
-    timing = path_time(t, found.s, curve.periodic)
-    timed = compose(curve, timing, curve.periodic)  # built as a file's [timing] table rebuilds it
+    found = best[1]
+    _, _, timed = _stretched(curve, found, 1.0)
+    factor = max(float(_need(check_limits(timed, limits), limits).max()), 1.0) * (1 + _MARGIN)
+    t, timing, timed = _stretched(curve, found, factor)  # what is left, and the margin: one uniform stretch
     report = check_limits(timed, limits)
     if not report.ok:
         raise LimitError(f"the path itself breaks a limit, which no timing cures: {report.violations[0]}")
