@@ -3,13 +3,20 @@ close to TOPP-RA's optimum of the same path (toppra, a test-only dependency)."""
 
 from __future__ import annotations
 
+import os
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import motionkit as mk
+from motionkit.profiles import Motion
 from motionkit.topp import compose, path_time, retime_path
+from tests.clirun import run
+from tests.paths import BIOLOID, PROFILES, SHARED_DATA
 from tests.strategies import Case, cases
 from tests.test_retime import limits_for
 
@@ -85,3 +92,89 @@ def test_the_retimed_path_is_within_1_15_of_toppra_on_the_same_clamped_path(seed
     assert result.report.ok
     assert result.curve.duration_s <= 1.15 * optimum, (result.curve.duration_s, optimum)
     assert result.curve.duration_s >= 0.98 * optimum  # not faster than the optimum (its grid aside)
+
+
+# ------------------------------------------------------------------ motion files and the CLI
+SHIPPED = sorted(p for p in PROFILES.glob("*/*.toml") if p.name != "robot.toml")
+
+
+@pytest.mark.parametrize("source", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_every_shipped_profile_retimes_to_a_file_that_passes_check(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, source: Path
+) -> None:
+    out = tmp_path / ("out.sequence.toml" if "[[sequence]]" in source.read_text(encoding="utf-8") else "out.toml")
+    code, _, err = run(capsys, "retime", str(source), "-o", str(out))
+    assert code == 0, err
+    assert "Traceback" not in err
+    code, _, err = run(capsys, "check", str(out))
+    assert code == 0, err
+    written, original = mk.load_motion(out), mk.load_motion(source)
+    assert (
+        written.duration_s <= original.duration_s * (1 + 1e-9)
+        or not mk.check_limits(original.curve(), original.limits).ok
+    )
+
+
+def test_a_timing_table_loads_back_to_the_same_curve(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    source = PROFILES / "arm" / "pick-and-place.toml"  # quintic keyframes with given velocities
+    motion = mk.load_motion(source)
+    assert isinstance(motion, Motion)
+    result = mk.fit_to_limits(motion.times_s, motion.poses_rad, motion.limits, motion.method, **motion.options)
+    assert result.timing is not None
+    out = tmp_path / "fast.toml"
+    assert run(capsys, "retime", str(source), "-o", str(out))[0] == 0
+    again = mk.load_motion(out)
+    assert isinstance(again, Motion) and again.timing is not None
+    assert np.array_equal(again.curve().coeffs, result.curve.coeffs)
+    assert np.array_equal(again.curve().breakpoints_s, result.curve.breakpoints_s)
+    assert np.allclose(again.reached_s, result.times_s, rtol=0, atol=0)
+    assert np.abs(again.curve()(again.reached_s) - motion.poses_rad).max() <= 1e-9
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("t_s = [0.0, 1.0, 2.0]\npath_s = [0.0, 10.5]", "t_s has 3 values and path_s 2"),
+        ("t_s = [0.0, 1.0]\npath_s = [0.0, 0.5]", "path_s must run from the first keyframe's t_s"),
+        ("t_s = [0.0, 0.0]\npath_s = [0.0, 10.5]", "t_s\\[1\\] is not 1e-06 s or more after t_s\\[0\\]"),
+        ("t_s = [0.0, nan]\npath_s = [0.0, 10.5]", "t_s is nan; numbers must be finite"),
+        ("t_s = 1.0\npath_s = [0.0, 10.5]", "t_s must be an array of at least 2 numbers"),
+        ("t_s = [0.0, 1.0]\npath_s = [0.0, 10.5]\nspeed = 2", "unknown key 'speed' in \\[timing\\]"),
+    ],
+)
+def test_a_malformed_timing_table_is_one_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, table: str, message: str
+) -> None:
+    source = PROFILES / "arm" / "pick-and-place.toml"
+    path = tmp_path / "timed.toml"
+    text = source.read_text(encoding="utf-8").replace('"robot.toml"', f'"{source.parent / "robot.toml"}"')
+    path.write_text(text + "\n[timing]\n" + table + "\n", encoding="utf-8")
+    code, _, err = run(capsys, "check", str(path))
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert re.search(message, err), err
+
+
+# Every broken motion is a run of about two minutes here; the suite takes every 5th keyframe
+# motion and every 12th sequence, MOTIONKIT_PREMIUM_ALL=1 all of them.
+EVERY = (1, 1) if os.environ.get("MOTIONKIT_PREMIUM_ALL") else (5, 12)
+
+
+@pytest.mark.skipif(not (SHARED_DATA / "mtn").is_dir(), reason="shared/data is not beside this checkout")
+def test_every_imported_premium_motion_that_breaks_its_limits_retimes_to_a_passing_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    source = SHARED_DATA / "mtn" / "bio_prm_humanoidtypea_en.mtn"
+    imported = tmp_path / "imported"
+    assert run(capsys, "import", "mtn", str(source), "--robot", str(BIOLOID), "--out", str(imported))[0] == 0
+    broken = {False: [], True: []}  # by whether it is a sequence
+    for path in sorted(imported.glob("*.toml")):
+        if run(capsys, "check", str(path))[0] == 1:
+            broken[path.name.endswith(".sequence.toml")].append(path)
+    assert len(broken[False]) + len(broken[True]) >= 300  # of 328, nearly all break the AX-12A's limits
+    chosen = broken[False][:: EVERY[0]] + broken[True][:: EVERY[1]]
+    for path in chosen:
+        out = tmp_path / "retimed" / path.name
+        out.parent.mkdir(exist_ok=True)
+        code, _, err = run(capsys, "retime", str(path), "-o", str(out))
+        assert code == 0, (path.name, err)
+        assert run(capsys, "check", str(out))[0] == 0, path.name
