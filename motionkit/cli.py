@@ -230,6 +230,9 @@ def export(
 def retime(
     motion: MotionArg,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Draw velocity and acceleration before and after (.png, .svg, .pdf).")
+    ] = None,
 ) -> None:
     """Fit a motion to its limits, as fast as they allow: the keyframes at new times, or their
     own path on its time-optimal timing (a [timing] table). A sequence: its parts, each retimed
@@ -240,6 +243,10 @@ def retime(
 
     with _bad_input_exits():
         target = output_target(output) if output is not None else None
+        if plot is not None:
+            from motionkit.plot import check_output
+
+            check_output(plot)
     loaded = _load(motion)
     if not isinstance(loaded, Motion) and target is None:
         _bad_input(f"{motion} is a sequence: its parts are written beside it, so give -o NEW.sequence.toml")
@@ -263,6 +270,13 @@ def retime(
             typer.echo(f"wrote {file.path}: {file.before_s:g} s -> {written.duration_s:.6g} s{detail}", err=True)
             if isinstance(written, Motion) and result is not None:
                 _say_active(result, written)
+    if plot is not None:
+        from motionkit.plot import plot_retiming
+
+        with _bad_input_exits():
+            after = written if target is not None else load_any(loaded.path, text=files[0].text)
+            plot_retiming(loaded, after, plot)
+        typer.echo(f"wrote {plot}", err=True)
     if target is None and files[0].result is not None and isinstance(loaded, Motion):
         result = files[0].result
         _say_active(result, loaded)
@@ -869,6 +883,35 @@ def bench_moves(
     rows = move_rows(limits, plans, seed)
     typer.echo(render_moves(rows, limits.joints))
     raise typer.Exit(0 if all(r.passed for r in rows) else 1)
+
+
+@bench_app.command("retime")
+def bench_retime(
+    motions: Annotated[int, typer.Option(min=1, max=1000, help="Random motions to retime.")] = 30,
+    seed: Annotated[int, typer.Option(help="Seed of the first random motion.")] = 1,
+    robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits the long motion keeps.")] = Path(
+        "profiles/hexapod/robot.toml"
+    ),
+) -> None:
+    """fit_to_limits beside uniform scaling, the lower bound and TOPP-RA's optimum of the same
+    path (with toppra installed), on the same random motions; and one retiming of 60 keyframes
+    x 18 joints, timed."""
+    from motionkit.bench_retime import TIME_TARGET_S, render_retime, retime_met, retime_rows, time_big
+    from motionkit.profiles import load_robot
+
+    typer.echo(f"retiming {motions} random motions (5-11 keyframes, 2-6 joints, clamped)...", err=True)
+    rows = retime_rows(motions, seed)
+    typer.echo(render_retime(rows))
+    with _bad_input_exits():
+        limits = load_robot(robot).limits()
+    ours, reference, duration = time_big(limits)
+    fast = ours <= TIME_TARGET_S
+    typer.echo(
+        f"60 keyframes x {limits.joints} joints ({robot}'s limits): retimed to {duration:.3f} s "
+        f"in {ours * 1e3:.0f} ms, {ours / reference:.1f} x the exact check of the result ({reference * 1e3:.0f} ms); "
+        f"target <= {TIME_TARGET_S * 1e3:.0f} ms: {'met' if fast else 'MISSED'}"
+    )
+    raise typer.Exit(0 if retime_met(rows) and fast else 1)
 
 
 @bench_app.command("live")

@@ -153,3 +153,39 @@ def plot_telemetry(csv_text: str, joints: Sequence[str], out: Path, size_px: tup
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
     _save(plt, fig, out, 100)
+
+
+def plot_retiming(before: AnyMotion, after: AnyMotion, out: Path, size_px: tuple[int, int] = (1600, 900)) -> list[str]:
+    """``motionkit retime --plot``: per joint, velocity and acceleration against their limits,
+    before the retiming (grey) and after it (blue), each on its own time axis from 0."""
+    plt = _pyplot()
+    chosen = list(after.joints[:MAX_DEFAULT_JOINTS])
+    limits = after.limits
+    fig, axes = plt.subplots(2, len(chosen), figsize=(size_px[0] / 100, size_px[1] / 100), dpi=100, squeeze=False)
+    caps = (np.degrees(limits.max_velocity_rad_s), np.degrees(limits.max_acceleration_rad_s2))
+    for motion, colour, label in ((before, "tab:gray", "before"), (after, "tab:blue", "after")):
+        curve = motion.curve()
+        t = np.linspace(curve.start_s, curve.end_s, max(2000, 40 * curve.segments))
+        values = np.degrees(curve.evaluate(t, (1, 2)))
+        for col, name in enumerate(chosen):
+            j = motion.joints.index(name)
+            for row in (0, 1):
+                axes[row][col].plot(t - t[0], values[row][:, j], color=colour, linewidth=1.1, label=label)
+    for col, name in enumerate(chosen):
+        j = after.joints.index(name)
+        for row, (quantity, unit) in enumerate((("velocity", "deg/s"), ("acceleration", "deg/s²"))):
+            ax = axes[row][col]
+            for sign in (-1, 1):
+                ax.axhline(sign * float(caps[row][j]), color="tab:red", linestyle="--", linewidth=0.9)
+            if col == 0:
+                ax.set_ylabel(f"{quantity} [{unit}]")
+            if row == 0:
+                ax.set_title(name, fontsize=10)
+            else:
+                ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(f"{after.name}: {before.duration_s:.3g} s -> {after.duration_s:.3g} s, limits dashed", fontsize=12)
+    fig.tight_layout()
+    _save(plt, fig, out, 100)
+    return chosen

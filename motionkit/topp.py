@@ -36,6 +36,7 @@ from motionkit.limits import JointLimits, LimitReport, check_limits
 _MARGIN = 1e-6
 _TIGHTEN_ROUNDS = 8
 _SAMPLES = np.linspace(0.0, 1.0, 9)  # where the rounds look inside each segment
+_SAMPLING_ALLOWANCE = 1e-3  # peaks between those samples: stretched for once, rather than checked twice
 _GRID_POINTS = 400
 _STILL = 1e-12  # |dq/ds| below this: the joint does not move along the path there
 
@@ -295,11 +296,16 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
         slow[:-1] = np.maximum(slow[:-1], slow[:-1] * over)
         slow[1:] = np.maximum(slow[1:], slow[1:] * over)
     assert best is not None
-    found = best[1]
-    _, _, timed = _stretched(curve, found, 1.0)
-    factor = max(float(_need(check_limits(timed, limits), limits).max()), 1.0) * (1 + _MARGIN)
-    t, timing, timed = _stretched(curve, found, factor)  # what is left, and the margin: one uniform stretch
-    report = check_limits(timed, limits)
-    if not report.ok:
-        raise LimitError(f"the path itself breaks a limit, which no timing cures: {report.violations[0]}")
-    return Retimed(timed, report, timing, t, found.s, t[::per], rounds)
+    duration, found = best
+    # what the rounds left (by samples, and a thousandth for what they may miss), and the
+    # margin: one uniform stretch, exact for any curve; judged exactly, once more if need be
+    factor = duration / float(found.t[-1] - found.t[0]) * (1 + _SAMPLING_ALLOWANCE) * (1 + _MARGIN)
+    for _ in range(3):
+        t, timing, timed = _stretched(curve, found, factor)
+        report = check_limits(timed, limits)
+        if report.ok:
+            return Retimed(timed, report, timing, t, found.s, t[::per], rounds)
+        factor *= float(_need(report, limits).max()) * (1 + _MARGIN)
+        if not np.isfinite(factor) or any(v.quantity == "position" for v in report.violations):
+            break
+    raise LimitError(f"the path itself breaks a limit, which no timing cures: {report.violations[0]}")

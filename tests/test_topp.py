@@ -178,3 +178,32 @@ def test_every_imported_premium_motion_that_breaks_its_limits_retimes_to_a_passi
         code, _, err = run(capsys, "retime", str(path), "-o", str(out))
         assert code == 0, (path.name, err)
         assert run(capsys, "check", str(out))[0] == 0, path.name
+
+
+def test_retime_plot_draws_before_and_after(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    image = tmp_path / "retimed.png"
+    code, _, err = run(
+        capsys,
+        "retime",
+        str(PROFILES / "pan-tilt" / "scan.toml"),
+        "-o",
+        str(tmp_path / "fast.toml"),
+        "--plot",
+        str(image),
+    )
+    assert code == 0, err
+    assert image.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "limit reached, keyframe to keyframe: 0-1 " in err
+    assert "is written as .png" in run(capsys, "retime", str(PROFILES / "pan-tilt" / "scan.toml"), "--plot", "x.txt")[2]
+
+
+def test_bench_retime_reports_the_ratio_to_toppra(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("toppra")
+    code, out, err = run(
+        capsys, "bench", "retime", "--motions", "3", "--robot", str(PROFILES / "hexapod" / "robot.toml")
+    )
+    assert code in (0, 1), err  # 1 only if a target is missed; the figures are what this test reads
+    assert "ours / TOPP-RA's optimum: median" in out and "60 keyframes x 18 joints" in out
+    ratios = [float(line.split()[6]) for line in out.splitlines()[1:4]]
+    assert all(0.98 <= r <= 1.15 for r in ratios), out
