@@ -61,7 +61,18 @@ class ProfileError(InputError):
 
 class LimitError(MotionkitError):
     """A motion that no timing can bring inside its joint limits, or a move that cannot stay
-    inside them."""
+    inside them.
+
+    ``violation`` (a :class:`~motionkit.limits.Violation`, when one limit is at fault) and
+    ``remedy`` (what would help) let a caller say it in its own units.
+    """
+
+    def __init__(self, message: str, violation: object = None, remedy: str = "") -> None:
+        super().__init__(message)
+        self.violation, self.remedy = violation, remedy
+
+    def __reduce__(self) -> tuple[type, tuple[str, object, str]]:  # whole across a process's pipe
+        return type(self), (str(self), self.violation, self.remedy)
 
 
 class BusError(MotionkitError):

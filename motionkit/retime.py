@@ -75,17 +75,20 @@ def _incurable(report: LimitReport, method: str) -> None:
     """Raise for violations that no timing can cure."""
     for v in report.violations:
         if v.quantity == "position":
+            remedy = (
+                "time cannot cure a position overshoot: use method 'monotone' (never overshoots) or move the keyframe"
+            )
             raise LimitError(
-                f"{v.joint} reaches {v.value:.4g} rad at t={v.t_s:.3f} s, beyond its limit "
-                f"{v.limit:.4g} rad; time cannot cure a position overshoot: use method 'monotone' "
-                "(never overshoots) or move the keyframe"
+                f"{v.joint} reaches {v.value:.4g} rad at t={v.t_s:.3f} s, beyond its limit {v.limit:.4g} rad; {remedy}",
+                v,
+                remedy,
             )
         if math.isinf(v.value):
             below = {"velocity": "position", "acceleration": "velocity", "jerk": "acceleration"}[v.quantity]
             need = {"velocity": "C0", "acceleration": "C1 (e.g. catmull-rom)", "jerk": "C2 (e.g. natural)"}
+            remedy = f"the {v.quantity} is unbounded whatever the timing; use a {need[v.quantity]} method"
             raise LimitError(
-                f"{v.joint}: with method {method!r} the {below} steps at t={v.t_s:.3f} s, so the "
-                f"{v.quantity} is unbounded whatever the timing; use a {need[v.quantity]} method"
+                f"{v.joint}: with method {method!r} the {below} steps at t={v.t_s:.3f} s, so {remedy}", v, remedy
             )
 
 

@@ -207,3 +207,20 @@ def test_bench_retime_reports_the_ratio_to_toppra(capsys: pytest.CaptureFixture[
     assert "ours / TOPP-RA's optimum: median" in out and "60 keyframes x 18 joints" in out
     ratios = [float(line.split()[6]) for line in out.splitlines()[1:4]]
     assert all(0.98 <= r <= 1.15 for r in ratios), out
+
+
+def test_retime_says_what_time_cannot_cure_in_degrees_and_the_files_keys(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    robot = PROFILES / "pan-tilt" / "robot.toml"
+    keys = "".join(f"[[keyframe]]\nt_s = {t}\npose_deg = [0.0, {p}]\n\n" for t, p in ((0, 0), (1, 44), (2, 44), (3, 0)))
+    path = tmp_path / "over.toml"
+    path.write_text(f'[motion]\nname = "over"\nrobot = "{robot}"\nmethod = "natural"\n\n{keys}', encoding="utf-8")
+    code, _, err = run(capsys, "retime", str(path), "-o", str(tmp_path / "out.toml"))
+    assert code == 1
+    assert err.strip().splitlines() == [
+        f"motionkit: {path}: joint tilt: position 50.6 deg at t=1.500 s, beyond its limit 45 deg (min_deg/max_deg "
+        "in robot.toml); time cannot cure a position overshoot: use method 'monotone' (never overshoots) or move "
+        "the keyframe"
+    ]
+    assert not (tmp_path / "out.toml").exists()

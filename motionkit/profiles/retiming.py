@@ -8,13 +8,16 @@ becomes its parts, each retimed and written beside it, and the sequence playing 
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from motionkit.errors import ProfileError
+from motionkit.errors import LimitError, ProfileError
 from motionkit.files import resolve
+from motionkit.limits import Violation
 from motionkit.profiles.motion import Motion
+from motionkit.profiles.report import UNITS
 from motionkit.profiles.sequence import SequenceMotion
 from motionkit.profiles.writer import SequenceText, render_document
 from motionkit.retime import Retiming, fit_to_limits
@@ -36,9 +39,34 @@ def _relative(robot: Path, folder: Path) -> str:
 
 def retimed_motion(loaded: Motion, target: Path, source_name: str) -> Retimed:
     """``loaded`` fitted to its limits, as the text of the motion file ``target``."""
-    result = fit_to_limits(
-        loaded.times_s, loaded.poses_rad, loaded.limits, loaded.method, loaded.loop, loaded.period_s, **loaded.options
-    )
+    try:
+        result = fit_to_limits(
+            loaded.times_s,
+            loaded.poses_rad,
+            loaded.limits,
+            loaded.method,
+            loaded.loop,
+            loaded.period_s,
+            **loaded.options,
+        )
+    except LimitError as err:  # said again in the file's degrees and keys
+        v = err.violation
+        if not isinstance(v, Violation):
+            raise
+        unit = UNITS[v.quantity]
+        value = "unbounded" if math.isinf(v.value) else f"{math.degrees(v.value):.4g} {unit}"
+        key = {
+            "position": "min_deg/max_deg",
+            "velocity": "max_velocity_deg_s",
+            "acceleration": "max_acceleration_deg_s2",
+            "jerk": "max_jerk_deg_s3",
+        }[v.quantity]
+        raise LimitError(
+            f"{loaded.path}: joint {v.joint}: {v.quantity} {value} at t={v.t_s:.3f} s, beyond its limit "
+            f"{math.degrees(v.limit):.4g} {unit} ({key} in {loaded.robot.path.name}); {err.remedy}",
+            v,
+            err.remedy,
+        ) from None
     document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
     document.pop("timing", None)
     before = loaded.curve().duration_s
