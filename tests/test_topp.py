@@ -166,9 +166,10 @@ def test_every_imported_premium_motion_that_breaks_its_limits_retimes_to_a_passi
     source = SHARED_DATA / "mtn" / "bio_prm_humanoidtypea_en.mtn"
     imported = tmp_path / "imported"
     assert run(capsys, "import", "mtn", str(source), "--robot", str(BIOLOID), "--out", str(imported))[0] == 0
-    broken = {False: [], True: []}  # by whether it is a sequence
+    broken: dict[bool, list[Path]] = {False: [], True: []}  # by whether it is a sequence
     for path in sorted(imported.glob("*.toml")):
-        if run(capsys, "check", str(path))[0] == 1:
+        motion = mk.load_motion(path)
+        if not mk.check_limits(motion.curve(), motion.limits).ok:
             broken[path.name.endswith(".sequence.toml")].append(path)
     assert len(broken[False]) + len(broken[True]) >= 300  # of 328, nearly all break the AX-12A's limits
     chosen = broken[False][:: EVERY[0]] + broken[True][:: EVERY[1]]
