@@ -1,0 +1,255 @@
+"""Robot descriptions (URDF) and forward kinematics over them, vectorised over time samples.
+
+A URDF is read with the standard library (``xml.etree``): its links, and its joints with their
+type (revolute, continuous, prismatic, fixed), parent and child links, origin (``xyz`` and
+``rpy``: roll about x, then pitch about y, then yaw about z, all about the parent's fixed axes),
+axis (made a unit vector: the format asks for one, and readers differ on others), limits and
+``mimic``. Anything else the format holds (inertia, visuals, collisions, meshes) is not needed
+to place the frames, and is not read.
+
+:func:`forward_kinematics` places every link frame: a link's frame is its parent's, moved by
+the joint's origin, then by the joint's motion about (or along) its axis. It takes one angle
+per joint, or arrays of samples (a whole sampled motion in one call), and gives each link's
+origin in the root link's frame.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motionkit.errors import InputError
+from motionkit.files import read_text
+
+FloatArray = NDArray[np.float64]
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One joint of a URDF: its kind, the links it joins, where its frame sits on the parent's
+    (``origin``, 4 x 4), its unit ``axis``, its limits where given (radians or metres, and per
+    second) and the joint it mimics (``multiplier * that + offset``)."""
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: FloatArray
+    axis: FloatArray
+    lower: float | None
+    upper: float | None
+    velocity: float | None
+    mimic: tuple[str, float, float] | None
+
+
+@dataclass(frozen=True)
+class Description:
+    """A parsed URDF: its name, its root link, and its joints in an order where each joint's
+    parent link is placed before it."""
+
+    name: str
+    root: str
+    links: tuple[str, ...]
+    joints: tuple[UrdfJoint, ...]
+    source: str
+
+    def joint(self, name: str) -> UrdfJoint:
+        """The joint called ``name``; InputError if there is none."""
+        for joint in self.joints:
+            if joint.name == name:
+                return joint
+        raise InputError(f"{self.source}: no joint {name!r}")
+
+    @property
+    def movable(self) -> tuple[UrdfJoint, ...]:
+        """The joints that move on their own (not fixed, not mimicking another)."""
+        return tuple(j for j in self.joints if j.kind != "fixed" and j.mimic is None)
+
+
+def _numbers(text: str | None, count: int, default: tuple[float, ...], where: str) -> tuple[float, ...]:
+    if text is None:
+        return default
+    try:
+        values = tuple(float(v) for v in text.split())
+    except ValueError:
+        raise InputError(f"{where}: {text[:40]!r} is not {count} numbers") from None
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{where}: {text[:40]!r} is not {count} finite numbers")
+    return values
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
+    """The rotation of a URDF ``rpy``: ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _optional(element: ElementTree.Element | None, key: str, where: str) -> float | None:
+    if element is None or element.get(key) is None:
+        return None
+    return _numbers(element.get(key), 1, (), f"{where}: {key}")[0]
+
+
+def _joint(element: ElementTree.Element, source: str) -> UrdfJoint:
+    name = element.get("name")
+    where = f"{source}: joint {name!r}" if name else f"{source}: a joint"
+    if not name:
+        raise InputError(f"{where} has no name")
+    kind = element.get("type", "")
+    if kind not in JOINT_TYPES:
+        raise InputError(f"{where}: type {kind!r} is not one of {', '.join(JOINT_TYPES)}")
+    links = []
+    for tag in ("parent", "child"):
+        node = element.find(tag)
+        if node is None or not node.get("link"):
+            raise InputError(f"{where} has no <{tag} link=...>")
+        links.append(str(node.get("link")))
+    origin_node = element.find("origin")
+    xyz = _numbers(origin_node.get("xyz") if origin_node is not None else None, 3, (0.0, 0.0, 0.0), f"{where}: xyz")
+    rpy = _numbers(origin_node.get("rpy") if origin_node is not None else None, 3, (0.0, 0.0, 0.0), f"{where}: rpy")
+    origin = np.eye(4)
+    origin[:3, :3] = rpy_matrix(*rpy)
+    origin[:3, 3] = xyz
+    axis_node = element.find("axis")
+    axis = np.array(_numbers(axis_node.get("xyz") if axis_node is not None else None, 3, (1.0, 0.0, 0.0), where))
+    if kind != "fixed":
+        norm = float(np.linalg.norm(axis))
+        if norm == 0:
+            raise InputError(f"{where}: its axis is zero")
+        axis = axis / norm
+    limit = element.find("limit")
+    mimic_node = element.find("mimic")
+    mimic = None
+    if mimic_node is not None:
+        if not mimic_node.get("joint"):
+            raise InputError(f"{where}: <mimic> names no joint")
+        factor = _optional(mimic_node, "multiplier", where)
+        offset = _optional(mimic_node, "offset", where)
+        mimic = (str(mimic_node.get("joint")), 1.0 if factor is None else factor, 0.0 if offset is None else offset)
+    return UrdfJoint(
+        name,
+        kind,
+        links[0],
+        links[1],
+        origin,
+        axis,
+        _optional(limit, "lower", where),
+        _optional(limit, "upper", where),
+        _optional(limit, "velocity", where),
+        mimic,
+    )
+
+
+def parse_urdf(text: str, source: str = "the URDF") -> Description:
+    """A URDF's text as a :class:`Description`; InputError (naming ``source``) if it is not one."""
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as err:
+        raise InputError(f"{source}: not valid XML: {err}") from None
+    if root.tag != "robot":
+        raise InputError(f"{source}: the root element is <{root.tag}>, not <robot>")
+    links = tuple(str(link.get("name")) for link in root.findall("link"))
+    if not links or not all(links):
+        raise InputError(f"{source}: a URDF needs <link name=...> elements")
+    joints = [_joint(element, source) for element in root.findall("joint")]
+    names = [j.name for j in joints]
+    if len(set(names)) != len(names):
+        raise InputError(f"{source}: joint {next(n for n in names if names.count(n) > 1)!r} is defined twice")
+    known = set(links)
+    parents: dict[str, str] = {}
+    for j in joints:
+        for link in (j.parent, j.child):
+            if link not in known:
+                raise InputError(f"{source}: joint {j.name!r} names link {link!r}, which the URDF does not define")
+        if j.child in parents:
+            raise InputError(f"{source}: link {j.child!r} is the child of two joints")
+        parents[j.child] = j.name
+        if j.mimic is not None and j.mimic[0] not in names:
+            raise InputError(f"{source}: joint {j.name!r} mimics {j.mimic[0]!r}, which the URDF does not define")
+    roots = [link for link in links if link not in parents]
+    if len(roots) != 1:
+        raise InputError(f"{source}: the links form {'no tree' if not roots else 'more than one tree'} ({roots[:3]})")
+    children: dict[str, list[UrdfJoint]] = {}
+    for j in joints:
+        children.setdefault(j.parent, []).append(j)
+    ordered: list[UrdfJoint] = []
+    frontier = [roots[0]]
+    while frontier:  # breadth first from the root: each joint after its parent link is placed
+        link = frontier.pop(0)
+        for j in children.get(link, []):
+            ordered.append(j)
+            frontier.append(j.child)
+    if len(ordered) != len(joints):  # every link has one parent, so the rest are loops
+        stray = next(j for j in joints if j not in ordered)
+        raise InputError(f"{source}: the joints form a loop (through {stray.name!r})")
+    return Description(root.get("name", ""), roots[0], links, tuple(ordered), source)
+
+
+def load_urdf(path: Path) -> Description:
+    """A URDF file, parsed (see :func:`parse_urdf`)."""
+    return parse_urdf(read_text(Path(path), "URDF"), str(path))
+
+
+def _motion(joint: UrdfJoint, q: FloatArray) -> FloatArray:
+    """The joint's own motion for values ``q`` (samples,): 4 x 4 transforms (samples, 4, 4)."""
+    moved = np.broadcast_to(np.eye(4), (q.size, 4, 4)).copy()
+    if joint.kind == "prismatic":
+        moved[:, :3, 3] = q[:, None] * joint.axis[None, :]
+    elif joint.kind in ("revolute", "continuous"):
+        x, y, z = joint.axis
+        k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+        s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
+        moved[:, :3, :3] = np.eye(3)[None] + s * k[None] + (1.0 - c) * (k @ k)[None]  # Rodrigues
+    return moved
+
+
+def forward_kinematics(urdf: str | Path | Description, positions_rad: Mapping[str, ArrayLike]) -> dict[str, FloatArray]:
+    """Every link frame's origin in the root link's frame.
+
+    ``urdf`` is a path or a parsed :class:`Description`; ``positions_rad`` maps joint names to
+    angles (radians; metres for prismatic joints), each a float or an array of samples. Joints
+    not given stand at 0; a mimic joint follows its joint. The result maps each link name to an
+    ``(3,)`` array, or ``(samples, 3)`` when samples were given.
+    """
+    description = urdf if isinstance(urdf, Description) else load_urdf(Path(urdf))
+    values: dict[str, FloatArray] = {}
+    for name, value in positions_rad.items():
+        description.joint(name)  # a joint the URDF lacks is an input error
+        array = np.asarray(value, dtype=np.float64)
+        if array.ndim > 1 or not np.all(np.isfinite(array)):
+            raise InputError(f"positions_rad[{name!r}] must be finite, a number or a 1-D array of samples")
+        values[name] = array
+    sizes = {v.size for v in values.values() if v.ndim == 1}
+    if len(sizes) > 1:
+        raise InputError(f"positions_rad holds arrays of different lengths: {sorted(sizes)}")
+    samples = sizes.pop() if sizes else 1
+    frames = {description.root: np.broadcast_to(np.eye(4), (samples, 4, 4))}
+    for joint in description.joints:
+        if joint.mimic is not None:
+            master, factor, offset = joint.mimic
+            q = factor * np.broadcast_to(values.get(master, np.zeros(samples)), (samples,)) + offset
+        else:
+            q = np.broadcast_to(values.get(joint.name, np.zeros(samples)), (samples,)).astype(np.float64)
+        frames[joint.child] = frames[joint.parent] @ joint.origin @ _motion(joint, q)
+    single = not any(v.ndim == 1 for v in values.values())
+    return {link: (frame[0, :3, 3].copy() if single else frame[:, :3, 3].copy()) for link, frame in frames.items()}
