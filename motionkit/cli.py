@@ -391,6 +391,79 @@ def import_csv(
     typer.echo(f"wrote {output}: {len(columns.times_s)} keyframes of {len(columns.joints)} joints")
 
 
+@import_app.command("urdf")
+def import_urdf(
+    source: Annotated[Path, typer.Argument(help="The robot's URDF.", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", help="The robot.toml to write.", show_default=False)],
+    model: Annotated[str, typer.Option(help="Servo model of every joint (motionkit info lists a robot's).")],
+    motor_map: Annotated[
+        Path | None, typer.Option("--motor-map", help="Motor map XML: URDF joint -> servo id, swap, offset.")
+    ] = None,
+    ids: Annotated[str | None, typer.Option(help="Servo ids in the URDF's joint order, comma-separated.")] = None,
+    id_offset: Annotated[int, typer.Option(min=-252, max=252, help="Added to every id of the motor map.")] = 0,
+    protocol: Annotated[
+        int | None, typer.Option(min=1, max=2, help="Dynamixel protocol (default: the model's).")
+    ] = None,
+    baud: Annotated[int, typer.Option(min=1, help="Baud rate of the bus.")] = 1_000_000,
+    max_velocity_deg_s: Annotated[
+        float | None,
+        typer.Option(
+            parser=Number(1e-3, 1e6, "deg/s"), help="Velocity limit cap (default: 85 % of the model's no-load speed)."
+        ),
+    ] = None,
+    max_acceleration_deg_s2: Annotated[
+        float, typer.Option(parser=Number(1e-3, 1e8, "deg/s^2"), help="Every joint's acceleration limit.")
+    ] = 3000.0,
+) -> None:
+    """A robot.toml from a URDF: joint names, position and velocity limits from the URDF, ids,
+    directions and offsets from a motor map (or --ids); it keeps the URDF's path for kinematics."""
+    from motionkit.bus.physics import MOTORS
+    from motionkit.files import output_target
+    from motionkit.kinematics import load_urdf
+    from motionkit.profiles import write_robot
+    from motionkit.profiles.urdf_import import motors_from_ids, read_motor_map, robot_text
+    from motionkit.servo_models import lookup
+
+    if (motor_map is None) == (ids is None):
+        _bad_input("give one of --motor-map FILE.xml or --ids 1,2,3 (one servo id a URDF joint)")
+    with _bad_input_exits():
+        target = output_target(out)
+        servo = lookup(model)
+        description = load_urdf(source)
+        if motor_map is not None:
+            motors = read_motor_map(motor_map, id_offset)
+        else:
+            assert ids is not None
+            try:
+                numbers = [int(v) for v in ids.split(",")]
+            except ValueError:
+                _bad_input(f"--ids must be whole numbers separated by commas, got {ids[:40]!r}")
+                return
+            motors = motors_from_ids(description, numbers)
+        known = MOTORS.get(servo.name)  # datasheet no-load speeds of the models the servo model knows
+        speed = math.inf if known is None else math.degrees(known.no_load_speed_rad_s) * 0.85
+        cap = max_velocity_deg_s if max_velocity_deg_s is not None else speed
+        if not math.isfinite(cap):
+            _bad_input(f"no no-load speed is known for {servo.name}: give --max-velocity-deg-s")
+        names = [source.name, *([motor_map.name] if motor_map is not None else [])]
+        text = robot_text(
+            description,
+            source,
+            target,
+            motors,
+            servo,
+            protocol or servo.protocol,
+            baud,
+            cap,
+            max_acceleration_deg_s2,
+            names,
+        )
+        robot = write_robot(out, text)
+    typer.echo(
+        f"wrote {out}: {len(robot.joints)} joints of {robot.name!r}, {servo.name}, ids {[j.id for j in robot.joints]}"
+    )
+
+
 def _hardware_error(text: str) -> tuple[int, int, float]:
     """``ID:BITS@SECONDS``, e.g. ``5:0x20@2.0``: servo 5 reports an overload 2 s in."""
     try:

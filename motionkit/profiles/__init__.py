@@ -35,6 +35,14 @@ def load_motion(path: str | Path) -> AnyMotion:
     return load_any(Path(path))
 
 
+def write_robot(path: Path, text: str) -> Robot:
+    """Write a robot file only once its text loads, as the file it becomes."""
+    target = output_target(path)
+    loaded = load_robot(target, text=text)
+    write_text(target, text)
+    return loaded
+
+
 def write_motion(path: Path, text: str) -> AnyMotion:
     """Write a motion file only once its text loads, as the file it becomes (its robot found
     from there): nothing unproven is written. The motion as loaded; ProfileError if it does not
@@ -57,4 +65,5 @@ __all__ = [
     "load_robot",
     "read_toml",
     "write_motion",
+    "write_robot",
 ]

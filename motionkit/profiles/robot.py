@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -14,8 +15,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from motionkit.curve import FloatArray
 from motionkit.errors import InputError
+from motionkit.files import resolve
 from motionkit.limits import JointLimits
-from motionkit.profiles.schema import Section, read_toml, suggest
+from motionkit.profiles.schema import Section, parse_toml, read_toml, suggest
 from motionkit.servo_models import ServoModel, lookup
 
 JOINT_KEYS = (
@@ -160,6 +162,7 @@ class Robot:
     protocol: int
     baud: int
     joints: tuple[Joint, ...]
+    urdf: Path | None = None  # the robot's description ([robot] urdf, relative to the file), for kinematics
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -245,12 +248,19 @@ def _joint(section: Section, protocol: int) -> Joint:
     return joint
 
 
-def load_robot(path: str | Path) -> Robot:
-    """Read and validate a ``robot.toml``; raises ProfileError naming the file and joint."""
+def load_robot(path: str | Path, text: str | None = None) -> Robot:
+    """Read and validate a ``robot.toml``; raises ProfileError naming the file and joint. With
+    ``text``, that text is read as though it were the file at ``path`` (which need not exist)."""
     path = Path(path)
     file = str(path)
-    top = Section(read_toml(path, "robot file"), file, "the robot file", ("robot", "bus", "joint"))
-    robot = Section(top.raw("robot"), file, "[robot]", ("name",))
+    data = read_toml(path, "robot file") if text is None else parse_toml(text, file)
+    top = Section(data, file, "the robot file", ("robot", "bus", "joint"))
+    robot = Section(top.raw("robot"), file, "[robot]", ("name", "urdf"))
+    urdf = None
+    if robot.has("urdf"):
+        urdf = resolve(path.parent / robot.string("urdf"))
+        if not os.path.lexists(urdf):
+            robot.fail(f"urdf {robot.string('urdf')!r} not found (looked for {urdf})")
     bus = Section(top.raw("bus"), file, "[bus]", ("protocol", "baud"))
     protocol = bus.integer("protocol")
     if protocol not in (1, 2):
@@ -271,4 +281,4 @@ def load_robot(path: str | Path) -> Robot:
             if other.id == joint.id:
                 top.fail(f"servo id {joint.id} is used by {other.name!r} and {joint.name!r}", joint=joint.name)
         joints.append(joint)
-    return Robot(robot.string("name"), path, protocol, baud, tuple(joints))
+    return Robot(robot.string("name"), path, protocol, baud, tuple(joints), urdf)
