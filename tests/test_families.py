@@ -94,8 +94,11 @@ def test_loops_are_seamless(method: str, case: Case) -> None:
     assert report.periodic and curve.periodic
     seam = report.classes[-1]
     assert np.all(seam >= GUARANTEED[method])
-    # one period later the curve is where it was, derivatives included
-    t = np.linspace(case.times_s[0], case.times_s[0] + 0.999 * curve.duration_s, 50)
+    # one period later the curve is where it was, derivatives included: at the middle of every
+    # segment (at a knot a C1 curve's acceleration has two values, and which one a time one
+    # period on lands on is a matter of rounding)
+    b = curve.breakpoints_s
+    t = (b[:-1] + b[1:]) / 2
     for d in range(3):
         assert np.allclose(curve(t, d), curve(t + curve.duration_s, d), rtol=1e-9, atol=1e-9)
 
