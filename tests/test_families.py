@@ -100,7 +100,9 @@ def test_loops_are_seamless(method: str, case: Case) -> None:
     b = curve.breakpoints_s
     t = (b[:-1] + b[1:]) / 2
     for d in range(3):
-        assert np.allclose(curve(t, d), curve(t + curve.duration_s, d), rtol=1e-9, atol=1e-9)
+        here, later = curve(t, d), curve(t + curve.duration_s, d)
+        scale = max(1.0, float(np.abs(here).max()))  # rounding is relative to the curve's own size
+        assert np.allclose(here, later, rtol=1e-9, atol=1e-9 * scale)
 
 
 # Generic random data: methods below C2 are measured at their true class, not above it.
