@@ -339,9 +339,17 @@ def import_mtn(
     ],
     out: Annotated[Path, typer.Option("--out", help="Folder for the motion files.", show_default=False)],
     method: Annotated[str, typer.Option(help="Interpolation method of the motions.")] = "monotone",
+    skip_id: Annotated[
+        list[int] | None,
+        typer.Option(
+            min=0, max=252, help="A servo id the file enables but the robot lacks: leave it out (repeatable)."
+        ),
+    ] = None,
 ) -> None:
     """One motion file per non-empty page (ticks to degrees through the robot's offsets and
     directions); pages that repeat or link on with NEXT also get a .sequence.toml."""
+    from dataclasses import replace
+
     from motionkit.families import METHODS
     from motionkit.profiles import load_robot
     from motionkit.profiles.mtn import import_mtn as run
@@ -350,7 +358,13 @@ def import_mtn(
     if method not in METHODS:
         _bad_input(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
     with _bad_input_exits():
-        report = run(parse_mtn(source), load_robot(robot), out, method)
+        mtn = parse_mtn(source)
+        if skip_id:
+            unknown = sorted(set(skip_id) - set(mtn.enabled))
+            if unknown:
+                _bad_input(f"--skip-id {unknown[0]}: {source.name} does not enable that id")
+            mtn = replace(mtn, enabled=tuple(i for i in mtn.enabled if i not in skip_id))
+        report = run(mtn, load_robot(robot), out, method)
     if not report.motions:
         for line in report.skipped:
             typer.echo(f"skipped {line}", err=True)

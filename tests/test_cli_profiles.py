@@ -242,8 +242,8 @@ def test_import_mtn_reports_what_it_wrote(tmp_path: Path) -> None:
     robot = ROOT / "profiles" / "bioloid" / "robot.toml"
     result = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(robot), "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    assert "225 motions and 103 sequences written" in result.stdout
-    assert "skipped the sequence of page 5 (Rap chest)" in result.stderr
+    assert "225 motions and 104 sequences written" in result.stdout
+    assert "skipped" not in result.stderr
     assert runner.invoke(app, ["check", str(tmp_path / "025-sit-down.toml")]).exit_code == 0
     two_joints = MALFORMED / "robot.toml"  # ids 1 and 2 only
     wrong = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(two_joints), "--out", str(tmp_path / "x")])

@@ -66,11 +66,7 @@ def test_import_writes_loadable_motions_whose_ticks_round_trip_exactly(tmp_path:
     mtn = parse_mtn(PREMIUM)
     report = import_mtn(mtn, robot, tmp_path)
     assert len(report.motions) == sum(1 for p in mtn.pages if p.steps) == 225
-    # one chain cannot be joined: page 5 ends moving at 817 deg/s towards r_shoulder_roll's limit
-    assert report.skipped == (
-        "the sequence of page 5 (Rap chest): sequence entry 1: no move to this target keeps joint "
-        "r_shoulder_roll inside its position limits -150.0..149.7 deg",
-    )
+    assert not report.skipped  # every page, and every chain of pages, loads
     for path in report.sequences:  # every sequence written loads
         assert isinstance(load_motion(path), SequenceMotion)
     for path in report.motions:

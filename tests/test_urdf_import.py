@@ -36,7 +36,8 @@ def test_the_gp_urdf_and_motor_map_give_the_maps_joints_ids_directions_and_offse
     for joint, motor in zip(robot.joints, motors, strict=True):
         assert joint.id == int(motor.get("id", "")) + 1
         assert joint.direction == (-1 if motor.get("swap") == "1" else 1)
-        assert joint.offset_rad == pytest.approx(float(motor.get("offset", "0")), abs=1e-12)
+        # the map's joint is direction * servo + offset: with the servo at its centre, the joint is at offset
+        assert float(joint.servo_rad(float(motor.get("offset", "0")))) == pytest.approx(0.0, abs=1e-12)
         assert joint.model.name == "AX-12A"
         # the URDF's +-2.1 rad, brought in only where the servo cannot reach it
         ends = (joint.model.min_rad, joint.model.max_rad)

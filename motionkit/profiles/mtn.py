@@ -201,7 +201,10 @@ def import_mtn(mtn: MtnFile, robot: Robot, out: Path, method: str = "monotone") 
 
     missing = [i for i in mtn.enabled if i not in {j.id for j in robot.joints}]
     if missing:
-        raise ProfileError(str(robot.path), f"has no joint for servo id(s) {missing}, which {mtn.path.name} uses")
+        raise ProfileError(
+            str(robot.path),
+            f"has no joint for servo id(s) {missing}, which {mtn.path.name} uses (--skip-id leaves an id out)",
+        )
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:

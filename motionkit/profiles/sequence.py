@@ -67,12 +67,18 @@ def _transition(
         push = np.maximum(np.abs(before.accelerations_rad_s2), np.abs(after.accelerations_rad_s2))
         if np.all(speed <= limits.max_velocity_rad_s) and np.all(push <= limits.max_acceleration_rad_s2):
             raise  # both states are within the limits: the limits themselves leave no way
-        widened = replace(
-            limits,
-            max_velocity_rad_s=np.maximum(limits.max_velocity_rad_s, 1.25 * speed),
-            max_acceleration_rad_s2=np.maximum(limits.max_acceleration_rad_s2, 1.25 * push),
-        )
-        return MoveGenerator(widened).move(before, after, duration_s)
+        failed = LimitError("no move reaches both states")
+        for margin in (1.25, 2.0, 4.0):  # as little as lets the move generator reach both states
+            widened = replace(
+                limits,
+                max_velocity_rad_s=np.maximum(limits.max_velocity_rad_s, margin * speed),
+                max_acceleration_rad_s2=np.maximum(limits.max_acceleration_rad_s2, margin * push),
+            )
+            try:
+                return MoveGenerator(widened).move(before, after, duration_s)
+            except LimitError as err:
+                failed = err
+        raise failed from None
 
 
 def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: JointLimits) -> PiecewisePolynomial:

@@ -3,8 +3,9 @@
 The URDF gives the joints' names, position limits (``lower``/``upper``, radians) and velocity
 limits (``velocity``, where given). Which servo drives which joint comes from a motor map (the
 format of the Bioloid GP's ``BioloidGPMotorMap.xml``: ``<motor id=".." name="<URDF joint>"
-swap="1" offset="<radians>"/>``, ``swap`` a servo turning the other way, ``offset`` where the
-joint's zero sits on the servo) or from ids given in the URDF's joint order. The robot.toml keeps
+swap="1" offset="<radians>"/>``, ``swap`` a servo turning the other way, ``offset`` the
+joint's angle with the servo at its centre: the joint is ``±servo + offset``, as the map's own
+reader in the GP's simulator takes it) or from ids given in the URDF's joint order. The robot.toml keeps
 ``urdf = "..."``, relative to itself, so kinematics and previews find the description.
 
 A joint's position limits are kept where its servo can reach them: a limit beyond the servo's
@@ -58,7 +59,10 @@ def read_motor_map(path: Path, id_offset: int = 0) -> list[Motor]:
             raise InputError(f"{where} ({name}): id, swap and offset must be numbers") from None
         if swap not in (0, 1) or not math.isfinite(offset) or abs(offset) > 2 * math.pi:
             raise InputError(f"{where} ({name}): swap is 0 or 1 and offset a number of radians within ±2π")
-        motors.append(Motor(name, servo_id, -1 if swap else 1, offset))
+        direction = -1 if swap else 1
+        # the map's joint angle is direction * servo + offset (the joint's angle with the servo
+        # at its centre); robot.toml's servo is offset_deg + direction * joint
+        motors.append(Motor(name, servo_id, direction, -direction * offset))
     if not motors:
         raise InputError(f"{source}: no <motor> elements")
     return motors
