@@ -329,6 +329,33 @@ def plot(
     typer.echo(f"wrote {output}: {len(drawn)} joints{hint}", err=True)
 
 
+@app.command()
+def preview(
+    motion: MotionArg,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="FILE.gif (every frame) or FILE.png (six frames).")
+    ] = Path("preview.gif"),
+    view: Annotated[str, typer.Option(help="front, side, top or iso.")] = "iso",
+    fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
+    loops: Annotated[int, typer.Option(min=1, max=100, help="Periods of a looping motion.")] = 1,
+) -> None:
+    """The robot as a stick figure moving through the motion, from its robot.toml's URDF: links
+    between joint frames, joints as dots (red at a limit), the tips' last second traced."""
+    import time
+
+    from motionkit.preview import render
+
+    loaded = _load(motion)
+    started = time.perf_counter()
+    with _bad_input_exits():
+        drawn = render(loaded, output, view, fps, loops)
+    typer.echo(
+        f"wrote {output}: {drawn.times_s.size} frames at {fps:g} fps, {view} view, "
+        f"in {time.perf_counter() - started:.1f} s",
+        err=True,
+    )
+
+
 @import_app.command("mtn")
 def import_mtn(
     source: Annotated[

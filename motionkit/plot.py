@@ -52,7 +52,8 @@ def _save(plt: Any, fig: Any, out: Path, dpi: int) -> None:
         plt.close(fig)
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """matplotlib's pyplot on the Agg backend (files, no window); PlotUnavailable without matplotlib."""
     try:
         import matplotlib
 
@@ -69,7 +70,7 @@ def plot_motion(
     motion: AnyMotion, out: Path, joints: Sequence[str] | None = None, size_px: tuple[int, int] = (1600, 1000)
 ) -> list[str]:
     """Draw the motion to ``out`` (PNG, SVG or PDF by suffix); returns the joints drawn."""
-    plt = _pyplot()
+    plt = pyplot()
     chosen = list(joints) if joints else list(motion.joints[:MAX_DEFAULT_JOINTS])
     curve = motion.curve()
     limits = motion.limits
@@ -133,7 +134,7 @@ def _mark_keyframes(ax, motion: Motion, joint: int) -> None:  # type: ignore[no-
 
 def plot_telemetry(csv_text: str, joints: Sequence[str], out: Path, size_px: tuple[int, int] = (1600, 900)) -> None:
     """Commanded against measured position, and the tracking error, from a player's log."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = [line.split(",") for line in csv_text.splitlines() if line and not line.startswith("#")]
     header, data = rows[0], np.array(rows[1:], dtype=np.float64)
     t = data[:, header.index("scheduled_s")]
@@ -158,7 +159,7 @@ def plot_telemetry(csv_text: str, joints: Sequence[str], out: Path, size_px: tup
 def plot_retiming(before: AnyMotion, after: AnyMotion, out: Path, size_px: tuple[int, int] = (1600, 900)) -> list[str]:
     """``motionkit retime --plot``: per joint, velocity and acceleration against their limits,
     before the retiming (grey) and after it (blue), each on its own time axis from 0."""
-    plt = _pyplot()
+    plt = pyplot()
     chosen = list(after.joints[:MAX_DEFAULT_JOINTS])
     limits = after.limits
     fig, axes = plt.subplots(2, len(chosen), figsize=(size_px[0] / 100, size_px[1] / 100), dpi=100, squeeze=False)

@@ -1,0 +1,51 @@
+"""``motionkit preview``: frames read back from the GIF, the tips drawn where kinematics puts them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motionkit.profiles import load_motion
+from tests.clirun import run
+from tests.paths import PROFILES
+
+pytest.importorskip("matplotlib")
+Image = pytest.importorskip("PIL.Image")
+
+BOW = PROFILES / "bioloid-gp" / "056-bow.toml"
+TIP = np.array([0x2C, 0xA0, 0x2C])  # the tips' green
+
+
+def test_a_preview_has_duration_times_fps_frames_and_draws_each_tip_where_it_is(tmp_path: Path) -> None:
+    from motionkit.preview import render
+
+    motion = load_motion(BOW)
+    out = tmp_path / "bow.gif"
+    drawn = render(motion, out, "side", fps=20.0)
+    image = Image.open(out)
+    assert image.n_frames == drawn.times_s.size == round(motion.duration_s * 20.0)
+    assert len(drawn.tips) == 4  # two hands, two feet
+    for k in (0, image.n_frames // 2, image.n_frames - 1):
+        image.seek(k)
+        pixels = np.asarray(image.convert("RGB")).astype(int)
+        for x, y in drawn.tip_pixels[k]:
+            near = pixels[int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].reshape(-1, 3)
+            assert (np.abs(near - TIP).sum(axis=1) < 60).any(), (k, x, y)
+    # the tips move as the motion moves them: the hands' pixels in the first and middle frames differ
+    assert np.abs(drawn.tip_pixels[0] - drawn.tip_pixels[len(drawn.tip_pixels) // 2]).max() > 5
+
+
+def test_preview_on_the_command_line_and_its_refusals(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.png"), "--fps", "10")
+    assert code == 0, err
+    assert Image.open(tmp_path / "bow.png").size == (6 * 640, 640)  # six frames side by side
+    no_urdf = PROFILES / "pan-tilt" / "scan.toml"
+    code, _, err = run(capsys, "preview", str(no_urdf), "-o", str(tmp_path / "scan.gif"))
+    if not (PROFILES / "pan-tilt" / "robot.toml").read_text(encoding="utf-8").count("urdf ="):
+        assert code == 2 and "the robot has no urdf" in err
+    code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.mp3"))
+    assert code == 2 and "a preview is written as .gif or .png" in err
+    code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.gif"), "--view", "below")
+    assert code == 2 and "--view must be one of front, side, top, iso" in err
