@@ -41,11 +41,25 @@ def test_preview_on_the_command_line_and_its_refusals(capsys: pytest.CaptureFixt
     code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.png"), "--fps", "10")
     assert code == 0, err
     assert Image.open(tmp_path / "bow.png").size == (6 * 640, 640)  # six frames side by side
-    no_urdf = PROFILES / "pan-tilt" / "scan.toml"
-    code, _, err = run(capsys, "preview", str(no_urdf), "-o", str(tmp_path / "scan.gif"))
-    if not (PROFILES / "pan-tilt" / "robot.toml").read_text(encoding="utf-8").count("urdf ="):
-        assert code == 2 and "the robot has no urdf" in err
+    no_urdf = PROFILES / "bioloid" / "025-sit-down.toml"  # the Premium humanoid has no URDF
+    code, _, err = run(capsys, "preview", str(no_urdf), "-o", str(tmp_path / "sit.gif"))
+    assert code == 2 and "the robot has no urdf" in err
+    assert not (tmp_path / "sit.gif").exists()
     code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.mp3"))
     assert code == 2 and "a preview is written as .gif or .png" in err
     code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.gif"), "--view", "below")
     assert code == 2 and "--view must be one of front, side, top, iso" in err
+
+
+SHIPPED = sorted(p for p in PROFILES.glob("*/*.toml") if p.name != "robot.toml" and p.parent.name != "bioloid")
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_every_shipped_motion_with_a_urdf_previews(tmp_path: Path, path: Path) -> None:
+    from motionkit.preview import render
+
+    motion = load_motion(path)
+    assert motion.robot.urdf is not None  # every shipped robot but the Premium humanoid has one
+    out = tmp_path / "preview.gif"
+    drawn = render(motion, out, "iso", fps=2.0, size_px=(200, 200))
+    assert Image.open(out).n_frames == drawn.times_s.size == max(round(motion.duration_s * 2.0), 1)
