@@ -231,8 +231,14 @@ def fit_to_limits(
                 iterations,
             )
         )
+    path = None
     if method in PATH_METHODS:
-        path = retime_path(original.curve, limits)
+        try:
+            path = retime_path(original.curve, limits)
+        except LimitError:  # s(t) strays outside a piece of the path and leaves a limit: none
+            if not candidates:
+                raise
+    if path is not None:
         candidates.append(
             Retiming(
                 path.breakpoint_times_s[: given.size],

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -256,11 +255,9 @@ def load_robot(path: str | Path, text: str | None = None) -> Robot:
     data = read_toml(path, "robot file") if text is None else parse_toml(text, file)
     top = Section(data, file, "the robot file", ("robot", "bus", "joint"))
     robot = Section(top.raw("robot"), file, "[robot]", ("name", "urdf"))
-    urdf = None
-    if robot.has("urdf"):
-        urdf = resolve(path.parent / robot.string("urdf"))
-        if not os.path.lexists(urdf):
-            robot.fail(f"urdf {robot.string('urdf')!r} not found (looked for {urdf})")
+    # the description is read only where it is needed (previews, kinematics): a robot file
+    # copied without its URDF still drives its servos
+    urdf = resolve(path.parent / robot.string("urdf")) if robot.has("urdf") else None
     bus = Section(top.raw("bus"), file, "[bus]", ("protocol", "baud"))
     protocol = bus.integer("protocol")
     if protocol not in (1, 2):
