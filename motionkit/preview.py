@@ -67,7 +67,7 @@ def _at_limits(motion: AnyMotion, times: FloatArray) -> NDArray[np.bool_]:
     """Per frame and joint: whether the joint is at or beyond a limit then, (frames, joints) bools."""
     curve, limits = motion.curve(), motion.limits
     p, v, a = curve.evaluate(times, (0, 1, 2))
-    tolerance = 1e-9
+    tolerance = 1e-3  # within a thousandth of a limit is at it (a retimed motion runs 1e-6 inside)
     result: NDArray[np.bool_] = (
         (p <= limits.min_rad + tolerance)
         | (p >= limits.max_rad - tolerance)
@@ -119,33 +119,48 @@ def render(
     preview = Preview(times, tips)
     trace_frames = max(round(TRACE_S * fps), 1)
 
+    # the artists, made once and moved each frame
+    bone_lines = [ax.plot([], [], color="#555555", linewidth=2.0, zorder=1)[0] for _ in bones]
+    dots = {
+        red: ax.plot(
+            [], [], "o", linestyle="none", color=LIMIT_COLOUR if red else JOINT_COLOUR, markersize=5, zorder=3
+        )[0]
+        for red in (False, True)
+    }
+    traces = [ax.plot([], [], color=TIP_COLOUR, linewidth=1.0, alpha=0.7, zorder=2)[0] for _ in tips]
+    tip_dots = ax.plot([], [], "o", linestyle="none", color=TIP_COLOUR, markersize=6, zorder=4)[0]
+    title = fig.suptitle("", fontsize=11)
+    height = fig.canvas.get_width_height()[1]
+
     def draw(k: int) -> None:
-        for artist in list(ax.lines) + list(ax.collections):
-            artist.remove()
-        for parent, child, j in bones:
-            red = j is not None and bool(at_limit[k, j])
+        places: dict[bool, list[FloatArray]] = {False: [screen[description.root][k]], True: []}
+        for line, (parent, child, j) in zip(bone_lines, bones, strict=True):
             a, b = screen[parent][k], screen[child][k]
-            ax.plot([a[0], b[0]], [a[1], b[1]], color="#555555", linewidth=2.0, zorder=1)
-            ax.plot([a[0]], [a[1]], "o", color=LIMIT_COLOUR if red else JOINT_COLOUR, markersize=5, zorder=3)
-        for tip in tips:
+            line.set_data([a[0], b[0]], [a[1], b[1]])
+            places[j is not None and bool(at_limit[k, j])].append(b)  # the joint sits at its child's frame
+        for red, artist in dots.items():
+            points = np.array(places[red]).reshape(-1, 2)
+            artist.set_data(points[:, 0], points[:, 1])
+        for line, tip in zip(traces, tips, strict=True):
             path = screen[tip][max(0, k - trace_frames) : k + 1]
-            ax.plot(path[:, 0], path[:, 1], color=TIP_COLOUR, linewidth=1.0, alpha=0.7, zorder=2)
-            ax.plot([path[-1, 0]], [path[-1, 1]], "o", color=TIP_COLOUR, markersize=6, zorder=4)
+            line.set_data(path[:, 0], path[:, 1])
+        now = np.array([screen[t][k] for t in tips]).reshape(-1, 2)
+        tip_dots.set_data(now[:, 0], now[:, 1])
         loop = int((times[k] - curve.start_s) // curve.duration_s) + 1 if curve.periodic else 1
-        title = f"{motion.name}   t = {times[k] - curve.start_s:6.2f} s" + (f"   loop {loop}" if curve.periodic else "")
-        fig.suptitle(title, fontsize=11)
+        title.set_text(
+            f"{motion.name}   t = {times[k] - curve.start_s:6.2f} s" + (f"   loop {loop}" if curve.periodic else "")
+        )
         fig.canvas.draw()
-        height = fig.canvas.get_width_height()[1]
-        pixels = ax.transData.transform(np.array([screen[t][k] for t in tips])) if tips else np.zeros((0, 2))
+        pixels = ax.transData.transform(now) if tips else np.zeros((0, 2))
         pixels[:, 1] = height - pixels[:, 1]
         preview.tip_pixels.append(pixels)
 
     try:
         if out.suffix.lower() == ".gif":
-            images = []
+            images: list[Any] = []
             for k in range(frames):
                 draw(k)
-                images.append(_image(fig))
+                images.append(_image(fig, images[0] if images else None))
             with replace(out) as temporary:
                 images[0].save(
                     temporary,
@@ -173,9 +188,27 @@ def render(
     return preview
 
 
-def _image(fig: Any) -> Any:
-    """The figure as a Pillow image."""
+def _image(fig: Any, palette: Any = None) -> Any:
+    """The figure as a Pillow image of few colours: ``palette``'s (each pixel mapped to the
+    nearest of them, several times faster than finding colours a frame), or without one its own
+    64 chosen with every colour a preview uses in the mix, red among them, so that a limit's red
+    in a later frame keeps its colour."""
     from PIL import Image
 
-    rgba = np.asarray(fig.canvas.buffer_rgba())
-    return Image.fromarray(rgba).convert("RGB").quantize(colors=64, dither=Image.Dither.NONE)
+    rgb = Image.fromarray(np.asarray(fig.canvas.buffer_rgba())).convert("RGB")
+    if palette is not None:
+        return rgb.quantize(palette=palette, dither=Image.Dither.NONE)
+    inks = [LIMIT_COLOUR, JOINT_COLOUR, TIP_COLOUR, "#555555", "#000000"]
+    shades = [
+        tuple(round(w * int(ink[i : i + 2], 16) + (1 - w) * 255) for i in (1, 3, 5))
+        for ink in inks
+        for w in (1.0, 0.75, 0.5, 0.25)
+    ]
+    swatch = Image.new("RGB", (rgb.width, 8 * len(shades)), "white")
+    for k, shade in enumerate(shades):
+        swatch.paste(shade, (0, 8 * k, rgb.width, 8 * k + 8))
+    both = Image.new("RGB", (rgb.width, rgb.height + swatch.height))
+    both.paste(rgb, (0, 0))
+    both.paste(swatch, (0, rgb.height))
+    chosen = both.quantize(colors=64, dither=Image.Dither.NONE)
+    return rgb.quantize(palette=chosen, dither=Image.Dither.NONE)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -63,3 +64,30 @@ def test_every_shipped_motion_with_a_urdf_previews(tmp_path: Path, path: Path) -
     out = tmp_path / "preview.gif"
     drawn = render(motion, out, "iso", fps=2.0, size_px=(200, 200))
     assert Image.open(out).n_frames == drawn.times_s.size == max(round(motion.duration_s * 2.0), 1)
+
+
+def test_a_joint_beyond_a_limit_is_drawn_red_at_those_moments(tmp_path: Path) -> None:
+    from motionkit.preview import LIMIT_COLOUR, _at_limits, render
+
+    scan = (PROFILES / "pan-tilt" / "scan.toml").read_text(encoding="utf-8")
+    fast = tmp_path / "fast.toml"  # the scan in a fifth of its time: beyond the limits at moments
+    text = scan.replace('robot = "robot.toml"', f'robot = "{PROFILES / "pan-tilt" / "robot.toml"}"')
+    text = re.sub(
+        r"t_s = ([0-9.]+)", lambda m: f"t_s = {float(m.group(1)) / 5}", text.replace("period_s = 8.0", "period_s = 1.6")
+    )
+    fast.write_text(text, encoding="utf-8")
+    motion = load_motion(fast)
+    out = tmp_path / "fast.gif"
+    drawn = render(motion, out, "iso", fps=20.0, size_px=(300, 300))
+    red = np.array([int(LIMIT_COLOUR[i : i + 2], 16) for i in (1, 3, 5)])
+    image = Image.open(out)
+    reds = []
+    for k in range(image.n_frames):
+        image.seek(k)
+        pixels = np.asarray(image.convert("RGB")).astype(int).reshape(-1, 3)
+        reds.append(int((np.abs(pixels - red).sum(axis=1) < 40).sum()))
+    over = _at_limits(motion, drawn.times_s).any(axis=1)
+    assert over.any() and not over.all()  # the case has both kinds of frame
+    assert len(reds) == drawn.times_s.size
+    for k, count in enumerate(reds):  # red exactly while a joint is at or over a limit
+        assert (count > 0) == bool(over[k]), k
