@@ -182,7 +182,6 @@ def render(
             with replace(out) as temporary:
                 Image.fromarray(np.concatenate(strip, axis=1)).save(temporary, format="PNG")
             preview.times_s = times[picks]
-            preview.tip_pixels = [preview.tip_pixels[i] for i in range(len(preview.tip_pixels))][-len(picks) :]
     finally:
         plt.close(fig)
     return preview

@@ -207,12 +207,12 @@ def compose(curve: PiecewisePolynomial, timing: PiecewisePolynomial, periodic: b
 
 @dataclass(frozen=True, eq=False)
 class Retimed:
-    """A path's retiming: the motion, its exact check, ``s(t)``, and the times at which the
-    path's own breakpoints (its keyframes) are reached."""
+    """A path's retiming: the motion, its exact check, ``s(t)`` as the table
+    :func:`path_time` builds it from, and the times at which the path's own breakpoints (its
+    keyframes) are reached."""
 
     curve: PiecewisePolynomial
     report: LimitReport
-    path_time: PiecewisePolynomial
     table_t_s: FloatArray  # s(t) as path_time(table_t_s, table_path_s) builds it: a file's [timing]
     table_path_s: FloatArray
     breakpoint_times_s: FloatArray
@@ -252,14 +252,11 @@ def _sampled_need(curve: PiecewisePolynomial, limits: JointLimits) -> FloatArray
     return result
 
 
-def _stretched(
-    curve: PiecewisePolynomial, found: Profile, factor: float
-) -> tuple[FloatArray, PiecewisePolynomial, PiecewisePolynomial]:
-    """The profile's times stretched by ``factor``, ``s(t)`` and the motion, built as a file's
-    [timing] table rebuilds them."""
+def _stretched(curve: PiecewisePolynomial, found: Profile, factor: float) -> tuple[FloatArray, PiecewisePolynomial]:
+    """The profile's times stretched by ``factor``, and the motion on them, built as a file's
+    [timing] table rebuilds it."""
     t = found.t[0] + (found.t - found.t[0]) * factor
-    timing = path_time(t, found.s, curve.periodic)
-    return t, timing, compose(curve, timing, curve.periodic)
+    return t, compose(curve, path_time(t, found.s, curve.periodic), curve.periodic)
 
 
 def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: int | None = None) -> Retimed:
@@ -301,10 +298,10 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
     # margin: one uniform stretch, exact for any curve; judged exactly, once more if need be
     factor = duration / float(found.t[-1] - found.t[0]) * (1 + _SAMPLING_ALLOWANCE) * (1 + _MARGIN)
     for _ in range(3):
-        t, timing, timed = _stretched(curve, found, factor)
+        t, timed = _stretched(curve, found, factor)
         report = check_limits(timed, limits)
         if report.ok:
-            return Retimed(timed, report, timing, t, found.s, t[::per], rounds)
+            return Retimed(timed, report, t, found.s, t[::per], rounds)
         factor *= float(_need(report, limits).max()) * (1 + _MARGIN)
         if not np.isfinite(factor) or any(v.quantity == "position" for v in report.violations):
             break
