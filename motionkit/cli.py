@@ -333,19 +333,32 @@ def plot(
 def preview(
     motion: MotionArg,
     output: Annotated[
-        Path, typer.Option("-o", "--output", help="FILE.gif (every frame) or FILE.png (six frames).")
+        Path,
+        typer.Option(
+            "-o", "--output", help="FILE.gif or FILE.mp4 (every frame; .mp4 needs the video extra), FILE.png (six)."
+        ),
     ] = Path("preview.gif"),
+    show: Annotated[
+        bool, typer.Option("--show", help="Play it in a window, in real time, until the window is closed.")
+    ] = False,
     view: Annotated[str, typer.Option(help="front, side, top or iso.")] = "iso",
     fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
     loops: Annotated[int, typer.Option(min=1, max=100, help="Periods of a looping motion.")] = 1,
 ) -> None:
     """The robot as a stick figure moving through the motion, from its robot.toml's URDF: links
-    between joint frames, joints as dots (red at a limit), the tips' last second traced."""
+    between joint frames, joints as dots (red while at or beyond a limit), the tips' last second
+    traced."""
     import time
 
     from motionkit.preview import render
+    from motionkit.preview import show as play_in_window
 
     loaded = _load(motion)
+    if show:
+        with _bad_input_exits():
+            frames = play_in_window(loaded, view, fps, loops)
+        typer.echo(f"window closed after {frames} frames", err=True)
+        return
     started = time.perf_counter()
     with _bad_input_exits():
         drawn = render(loaded, output, view, fps, loops)

@@ -225,6 +225,17 @@ class PiecewisePolynomial:
         scale = factor ** -np.arange(self.order + 1, dtype=np.float64)
         return PiecewisePolynomial(self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic)
 
+    def refined(self, times_s: ArrayLike) -> PiecewisePolynomial:
+        """The same curve with a breakpoint added at each of ``times_s`` inside its span, each
+        new piece the old one re-expanded about its new start (its Taylor coefficients there)."""
+        t = np.atleast_1d(float_array(times_s, "times_s")).ravel()
+        breaks = np.union1d(self.breakpoints_s, t[(t > self.start_s) & (t < self.end_s)])
+        if breaks.size == self.breakpoints_s.size:
+            return self
+        taylor = self.evaluate(breaks[:-1], range(self.order + 1))  # q^(k) at each new start
+        factorials = np.cumprod(np.concatenate(([1.0], np.arange(1.0, self.order + 1))))
+        return PiecewisePolynomial(breaks, taylor / factorials[:, None, None], self.periodic)
+
     def unrolled(self, loops: int) -> PiecewisePolynomial:
         """``loops`` periods of a periodic curve as one open curve."""
         if not self.periodic:

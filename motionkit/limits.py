@@ -222,16 +222,23 @@ def _overall(values: FloatArray, times: FloatArray, better: Callable[..., Any]) 
     return values[seg, cols], times[seg, cols]
 
 
-def position_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Exact lowest and highest position per joint, and when: ``(min_rad, min_t_s, max_rad,
-    max_t_s)``, each (joints,). The position half of :func:`check_limits`, for callers (the move
-    generator) that need only it."""
+def segment_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Exact lowest and highest position on every segment, and when: ``(low_rad, low_t_s,
+    high_rad, high_t_s)``, each (segments, joints)."""
     where, values = _candidates(curve, 0)
     starts, h = curve.breakpoints_s[:-1, None], np.diff(curve.breakpoints_s)[:, None]
     low, low_at = _select(where, values, np.less)
     high, high_at = _select(where, values, np.greater)
-    min_pos, min_t = _overall(low, starts + h * low_at, np.less)
-    max_pos, max_t = _overall(high, starts + h * high_at, np.greater)
+    return low, starts + h * low_at, high, starts + h * high_at
+
+
+def position_range(curve: PiecewisePolynomial) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Exact lowest and highest position per joint, and when: ``(min_rad, min_t_s, max_rad,
+    max_t_s)``, each (joints,). The position half of :func:`check_limits`, for callers (the move
+    generator) that need only it."""
+    low, low_t, high, high_t = segment_range(curve)
+    min_pos, min_t = _overall(low, low_t, np.less)
+    max_pos, max_t = _overall(high, high_t, np.greater)
     return min_pos, min_t, max_pos, max_t
 
 

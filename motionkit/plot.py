@@ -6,6 +6,8 @@ matplotlib is the optional ``plot`` extra; it is imported only here, only when p
 from __future__ import annotations
 
 import math
+import os
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -62,6 +64,25 @@ def pyplot() -> Any:
     except ImportError:
         raise PlotUnavailable(
             "plotting needs matplotlib, the 'plot' extra: pip install 'motionkit[plot]' (or pip install matplotlib)"
+        ) from None
+    return plt
+
+
+def window_pyplot() -> Any:
+    """matplotlib's pyplot on a backend that opens windows (the platform's own, else Tk);
+    PlotUnavailable without matplotlib, without a display, or without a window toolkit."""
+    plt = pyplot()
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise PlotUnavailable(
+            "--show opens a window, and there is no display here (DISPLAY is not set); "
+            "write the preview to a file instead: -o preview.gif"
+        )
+    backend = {"darwin": "macosx"}.get(sys.platform, "TkAgg")
+    try:
+        plt.switch_backend(backend)
+    except (ImportError, RuntimeError) as err:
+        raise PlotUnavailable(
+            f"--show found no window toolkit for matplotlib ({backend}: {err}); write the preview to a file with -o"
         ) from None
     return plt
 

@@ -87,3 +87,19 @@ def test_curves_are_immutable() -> None:
     curve = simple()
     with pytest.raises(ValueError, match="read-only"):
         curve.coeffs[0, 0, 0] = 1.0
+
+
+@given(case=cases(max_knots=12))
+def test_a_refined_curve_is_the_same_function_with_more_breakpoints(case: Case) -> None:
+    curve = mk.interpolate(case.times_s, case.poses_rad, "quintic", **case.kwargs)
+    rng = np.random.default_rng(1)
+    cuts = rng.uniform(curve.start_s - 1.0, curve.end_s + 1.0, 25)  # some outside the span: ignored
+    finer = curve.refined(np.concatenate([cuts, curve.breakpoints_s[1:2]]))  # a knot again: not doubled
+    inside = cuts[(cuts > curve.start_s) & (cuts < curve.end_s)]
+    assert finer.segments == curve.segments + np.unique(inside).size
+    assert finer.periodic == curve.periodic and finer.order == curve.order
+    assert set(curve.breakpoints_s) <= set(finer.breakpoints_s)
+    t = np.concatenate([rng.uniform(curve.start_s, curve.end_s, 400), finer.breakpoints_s])
+    scale = 1.0 + np.abs(curve.evaluate(t, (0, 1, 2, 3))).max()
+    assert np.allclose(finer.evaluate(t, (0, 1, 2, 3)), curve.evaluate(t, (0, 1, 2, 3)), rtol=0, atol=1e-9 * scale)
+    assert curve.refined([curve.start_s, curve.end_s]) is curve  # nothing inside: the curve itself

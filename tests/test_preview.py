@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from motionkit.profiles import load_motion
 from tests.clirun import run
@@ -47,7 +52,7 @@ def test_preview_on_the_command_line_and_its_refusals(capsys: pytest.CaptureFixt
     assert code == 2 and "the robot has no urdf" in err
     assert not (tmp_path / "sit.gif").exists()
     code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.mp3"))
-    assert code == 2 and "a preview is written as .gif or .png" in err
+    assert code == 2 and "a preview is written as .gif, .mp4 or .png" in err
     code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.gif"), "--view", "below")
     assert code == 2 and "--view must be one of front, side, top, iso" in err
 
@@ -66,8 +71,22 @@ def test_every_shipped_motion_with_a_urdf_previews(tmp_path: Path, path: Path) -
     assert Image.open(out).n_frames == drawn.times_s.size == max(round(motion.duration_s * 2.0), 1)
 
 
+RED = np.array([0xD6, 0x27, 0x28])  # LIMIT_COLOUR
+
+
+def _red_pixels(image: object) -> list[int]:
+    """How many pixels of each frame of a GIF are the limit's red."""
+    counts = []
+    for k in range(image.n_frames):  # type: ignore[attr-defined]
+        image.seek(k)  # type: ignore[attr-defined]
+        pixels = np.asarray(image.convert("RGB")).astype(int).reshape(-1, 3)  # type: ignore[attr-defined]
+        counts.append(int((np.abs(pixels - RED).sum(axis=1) < 40).sum()))
+    return counts
+
+
 def test_a_joint_beyond_a_limit_is_drawn_red_at_those_moments(tmp_path: Path) -> None:
-    from motionkit.preview import LIMIT_COLOUR, _at_limits, render
+    from motionkit.limits import check_limits
+    from motionkit.preview import render
 
     scan = (PROFILES / "pan-tilt" / "scan.toml").read_text(encoding="utf-8")
     fast = tmp_path / "fast.toml"  # the scan in a fifth of its time: beyond the limits at moments
@@ -77,17 +96,137 @@ def test_a_joint_beyond_a_limit_is_drawn_red_at_those_moments(tmp_path: Path) ->
     )
     fast.write_text(text, encoding="utf-8")
     motion = load_motion(fast)
-    out = tmp_path / "fast.gif"
-    drawn = render(motion, out, "iso", fps=20.0, size_px=(300, 300))
-    red = np.array([int(LIMIT_COLOUR[i : i + 2], 16) for i in (1, 3, 5)])
-    image = Image.open(out)
-    reds = []
-    for k in range(image.n_frames):
-        image.seek(k)
-        pixels = np.asarray(image.convert("RGB")).astype(int).reshape(-1, 3)
-        reds.append(int((np.abs(pixels - red).sum(axis=1) < 40).sum()))
-    over = _at_limits(motion, drawn.times_s).any(axis=1)
-    assert over.any() and not over.all()  # the case has both kinds of frame
+    drawn = render(motion, tmp_path / "fast.gif", "iso", fps=20.0, size_px=(300, 300))
+    over = [bool(row.any()) for row in drawn.at_limit]
+    assert any(over) and not all(over)  # the case has both kinds of frame
+    # every violation the exact check reports is in a red frame: the one whose time holds it
+    for violation in check_limits(motion.curve(), motion.limits).violations:
+        k = round((violation.t_s - motion.curve().start_s) * 20.0) % drawn.times_s.size
+        assert drawn.at_limit[k, motion.joints.index(violation.joint)], violation
+    reds = _red_pixels(Image.open(tmp_path / "fast.gif"))
     assert len(reds) == drawn.times_s.size
     for k, count in enumerate(reds):  # red exactly while a joint is at or over a limit
-        assert (count > 0) == bool(over[k]), k
+        assert (count > 0) == over[k], k
+
+
+def test_a_limit_broken_only_between_two_frame_instants_is_red_in_the_frame_that_holds_it(tmp_path: Path) -> None:
+    """The pan moves 20 deg between 0.3 s and 0.4 s (far beyond its 300 deg/s and 1500 deg/s^2)
+    and stands still at every frame instant of a 2 fps preview (0, 0.5, 1.0, 1.5 s): sampling at
+    the frames sees nothing, the frame whose time (0.25..0.75 s) holds the move is red."""
+    from motionkit.preview import render
+
+    spike = tmp_path / "spike.toml"
+    keys = [(0.0, 0.0), (0.3, 0.0), (0.4, 20.0), (2.0, 20.0)]
+    spike.write_text(
+        '[motion]\nname = "spike"\n'
+        f'robot = "{PROFILES / "pan-tilt" / "robot.toml"}"\nmethod = "monotone"\njoints = ["pan", "tilt"]\n'
+        + "".join(f"\n[[keyframe]]\nt_s = {t}\npose_deg = [{pan}, 0.0]\n" for t, pan in keys),
+        encoding="utf-8",
+    )
+    motion = load_motion(spike)
+    curve, limits = motion.curve(), motion.limits
+    drawn = render(motion, tmp_path / "spike.gif", "front", fps=2.0, size_px=(200, 200))
+    assert drawn.times_s.tolist() == [0.0, 0.5, 1.0, 1.5]
+    p, v, a = curve.evaluate(drawn.times_s, (0, 1, 2))  # at the instants: standing, inside every limit
+    assert (np.abs(v) < 1e-9).all() and (np.abs(a) < 1e-9).all()
+    assert ((p > limits.min_rad) & (p < limits.max_rad)).all()
+    assert drawn.at_limit.tolist() == [[False, False], [True, False], [False, False], [False, False]]
+    assert [count > 0 for count in _red_pixels(Image.open(tmp_path / "spike.gif"))] == [False, True, False, False]
+
+
+def test_an_mp4_preview_holds_every_frame_and_draws_the_tips_where_they_are(tmp_path: Path) -> None:
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    from motionkit.preview import render
+
+    motion = load_motion(BOW)
+    out = tmp_path / "bow.mp4"
+    drawn = render(motion, out, "side", fps=20.0, size_px=(320, 320))
+    reader = imageio_ffmpeg.read_frames(str(out))
+    meta = reader.__next__()
+    assert meta["size"] == (320, 320) and meta["fps"] == 20.0 and meta["codec"] == "h264"
+    frames = [np.frombuffer(f, np.uint8).reshape(320, 320, 3).astype(int) for f in reader]
+    assert len(frames) == drawn.times_s.size == round(motion.duration_s * 20.0)
+    for k in (0, len(frames) // 2, len(frames) - 1):
+        for x, y in drawn.tip_pixels[k]:  # lossy video: the nearest pixels are close to the tips' green
+            near = frames[k][int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].reshape(-1, 3)
+            assert (np.abs(near - TIP).sum(axis=1) < 90).any(), (k, x, y)
+    assert not list(tmp_path.glob(".*part"))  # the temporary file became bow.mp4
+
+
+def test_show_without_a_display_is_one_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    code, out, err = run(capsys, "preview", str(BOW), "--show")
+    assert code == 2 and out == ""
+    assert err.strip().count("\n") == 0 and "there is no display here (DISPLAY is not set)" in err
+
+
+@pytest.mark.realtime
+def test_show_plays_in_a_window_until_it_is_closed(tmp_path: Path) -> None:
+    """A real window on a virtual X screen (Xvfb): it appears with the motion's name, what it
+    shows moves, and pressing q (matplotlib's close key) ends the command with exit 0."""
+    import shutil
+    import subprocess
+    import sys
+    import time
+
+    if not (shutil.which("Xvfb") and shutil.which("xdotool")):
+        pytest.skip("needs Xvfb and xdotool (.ci/run installs them)")
+    grab = pytest.importorskip("PIL.ImageGrab")
+    with contextlib.ExitStack() as running:  # whatever was started is stopped, however the test ends
+        screen = running.enter_context(
+            subprocess.Popen(
+                ["Xvfb", "-displayfd", "1", "-screen", "0", "800x700x24", "-nolisten", "tcp"],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
+            )
+        )
+        running.callback(screen.kill)
+        assert screen.stdout is not None
+        display = f":{screen.stdout.readline().strip()}"
+        env = {**os.environ, "DISPLAY": display}
+        shown = running.enter_context(
+            subprocess.Popen(
+                [sys.executable, "-m", "motionkit", "preview", str(PROFILES / "hexapod" / "tripod.toml"), "--show"],
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+        )
+        running.callback(shown.kill)
+
+        def until(what: str, ready: Callable[[], Any], seconds: float = 60.0) -> Any:
+            deadline = time.monotonic() + seconds
+            while time.monotonic() < deadline:
+                value = ready()
+                if value is not None:
+                    return value
+                assert shown.poll() is None, shown.communicate()
+                time.sleep(0.1)
+            raise AssertionError(f"no {what} within {seconds} s")
+
+        def window() -> str | None:
+            found = subprocess.run(
+                ["xdotool", "search", "--name", "motionkit preview: tripod"], env=env, capture_output=True, text=True
+            )
+            return found.stdout.split()[0] if found.stdout.strip() else None
+
+        def picture() -> NDArray[np.int_]:
+            return np.asarray(grab.grab(xdisplay=display).convert("RGB")).astype(int)
+
+        wid = str(until("window", window))
+
+        def drawn() -> NDArray[np.int_] | None:  # the window is mapped before it is first drawn
+            seen = picture()
+            return seen if (np.abs(seen - TIP).sum(axis=2) < 60).any() else None  # the feet's green
+
+        first = until("feet drawn", drawn)
+        until("movement", lambda: np.abs(picture() - first).max() > 0 or None)
+        subprocess.run(["xdotool", "windowfocus", "--sync", wid, "key", "q"], env=env, check=True)
+        _, err = shown.communicate(timeout=60)
+        assert shown.returncode == 0, err
+        assert re.fullmatch(r"window closed after \d+ frames\n", err), err
