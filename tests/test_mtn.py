@@ -113,6 +113,36 @@ def test_a_bom_and_a_korean_page_name_import(tmp_path: Path) -> None:
     assert isinstance(sequence, SequenceMotion) and sequence.parts[0].loops == 2
 
 
+def test_a_page_beyond_a_joints_limits_is_skipped_naming_its_step_and_joint(tmp_path: Path) -> None:
+    pose = " ".join(["512"] * 26)
+    good = (
+        "page_begin\nname=fine\ncompliance="
+        + " ".join(["5"] * 26)
+        + f"\nplay_param=0 0 1 1.0 32\nstep={pose} 0.0 0.5\n"
+    )
+    bad = " ".join(["512"] * 5 + ["0"] + ["512"] * 20)  # id 5 (r_elbow) at tick 0: -150 deg
+    text = (
+        "type=motion\nversion=1.00\nenable=0" + " 1" * 18 + " 0" * 7 + "\nmotor_type=" + " ".join(["0"] * 26) + "\n"
+        f"{good}step={pose} 0.0 1.0\npage_end\n"
+        "page_begin\nname=reach\ncompliance=" + " ".join(["5"] * 26) + "\nplay_param=0 0 1 1.0 32\n"
+        f"step={pose} 0.0 0.5\nstep={bad} 0.0 0.5\npage_end\n"
+    )
+    source = tmp_path / "reach.mtn"
+    source.write_text(text, encoding="utf-8")
+    robot = tmp_path / "robot.toml"  # the Premium with its right arm (ids 1, 3, 5) kept to +-100 deg
+    robot.write_text(
+        ROBOT.read_text(encoding="utf-8").replace(
+            "min_deg = -150.0\nmax_deg = 149.70703125", "min_deg = -100.0\nmax_deg = 100.0", 3
+        ),
+        encoding="utf-8",
+    )
+    report = import_mtn(parse_mtn(source), load_robot(robot), tmp_path / "out")
+    assert [p.name for p in report.motions] == ["001-fine.toml"]
+    assert report.skipped == (
+        "page 2 (reach): step 2, joint r_elbow: pose -150 deg is outside the joint's limits -100..100 deg",
+    )
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [

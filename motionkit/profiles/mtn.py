@@ -193,6 +193,16 @@ class ImportReport:
     skipped: tuple[str, ...]  # one line per page that could not become a motion
 
 
+def _where(err: ProfileError, notes: list[str]) -> str:
+    """The page's step and the joint an error in its motion file names, in the page's terms."""
+    where = []
+    if err.keyframe is not None and err.keyframe < len(notes):
+        where.append(notes[err.keyframe].split(":")[0])  # "step 3", or "a one-pose page"
+    if err.joint is not None:
+        where.append(f"joint {err.joint}")
+    return ", ".join(where) + ": " if where else ""
+
+
 def import_mtn(mtn: MtnFile, robot: Robot, out: Path, method: str = "monotone") -> ImportReport:
     """Write one motion file per non-empty page, and sequence files for REPEAT and NEXT, each
     only once it loads (:func:`motionkit.profiles.write_motion`); a page or a sequence that does
@@ -240,7 +250,7 @@ def import_mtn(mtn: MtnFile, robot: Robot, out: Path, method: str = "monotone") 
         try:
             write_motion(path, text.render())
         except ProfileError as err:
-            skipped.append(f"page {page.number} ({page.name or 'unnamed'}): {err.message}")
+            skipped.append(f"page {page.number} ({page.name or 'unnamed'}): {_where(err, notes)}{err.message}")
             continue
         written[page.number] = path
     sequences: list[Path] = []
