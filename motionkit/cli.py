@@ -1041,6 +1041,25 @@ def bench_retime(
     raise typer.Exit(0 if retime_met(rows) and fast else 1)
 
 
+@bench_app.command("preview")
+def bench_preview(
+    motion: Annotated[Path, typer.Argument(help="The motion to render.")] = Path("profiles/hexapod/walk.toml"),
+    fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
+) -> None:
+    """How long `motionkit preview` takes to render a motion (GIF, and MP4 with the video extra),
+    beside matplotlib's FuncAnimation + PillowWriter drawing the same figure, in the same run."""
+    from motionkit.bench_preview import REAL_TIME_TARGET, preview_met, preview_rows, render_preview
+
+    loaded = _load(motion)
+    typer.echo(f"rendering {motion} three ways at {fps:g} fps...", err=True)
+    with _bad_input_exits():
+        rows = preview_rows(loaded, fps)
+    typer.echo(render_preview(rows, loaded))
+    met = preview_met(rows, loaded)
+    typer.echo(f"target: our GIF in <= {REAL_TIME_TARGET:g} x the motion's duration: {'met' if met else 'MISSED'}")
+    raise typer.Exit(0 if met else 1)
+
+
 @bench_app.command("live")
 def bench_live(
     seconds: Annotated[

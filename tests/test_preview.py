@@ -230,3 +230,13 @@ def test_show_plays_in_a_window_until_it_is_closed(tmp_path: Path) -> None:
         _, err = shown.communicate(timeout=60)
         assert shown.returncode == 0, err
         assert re.fullmatch(r"window closed after \d+ frames\n", err), err
+
+
+def test_bench_preview_renders_the_same_frames_three_ways(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("imageio_ffmpeg")
+    code, out, err = run(capsys, "bench", "preview", str(PROFILES / "pan-tilt" / "scan.toml"), "--fps", "5")
+    assert code in (0, 1), err  # 1 only if the render was slower than the motion: not asserted here
+    assert "scan: 8.00 s, 2 joints, 40 frames" in out
+    rows = [line for line in out.splitlines() if line.startswith(("motionkit preview", "matplotlib"))]
+    assert [row.split(",")[1].split()[0] for row in rows] == ["GIF", "GIF", "MP4"]
+    assert re.search(r"target: our GIF in <= 1 x the motion's duration: (met|MISSED)", out)
