@@ -218,7 +218,7 @@ def test_the_cli_plays_the_same_motion_twice_in_a_row_on_one_chain() -> None:
     scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
     with Emulator(ROOT / "profiles" / "pan-tilt" / "robot.toml") as emu:
         for _ in range(2):
-            done = run_play("--port", emu.port, motion=scan)
+            done = run_play("--port", emu.port, "--speed", "4", motion=scan)  # 2 s a play, inside the limits
             assert done.returncode == 0, done.stderr
             assert "completed: the motion ran to its end" in done.stderr
 
