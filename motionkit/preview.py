@@ -30,13 +30,15 @@ from motionkit.limits import check_limits, segment_range
 from motionkit.plot import pyplot, window_pyplot
 from motionkit.profiles import AnyMotion
 
-# Screen x and y of each view, as rows over world x, y, z, in REP 103's axes (x forward, y left,
-# z up). A URDF drawn in other axes (the Bioloid GP's has x to its side) shows its front in "side".
+# Screen x (to the right) and y (up) of each view, as rows over world x, y, z in REP 103's axes
+# (x forward, y left, z up). Their cross product points at the viewer: in front (+x), at the
+# robot's right side (-y), above (+z), and, for iso, in front, to the right and above. A URDF
+# drawn in other axes (the Bioloid GP's has x to its side) shows its front in "side".
 VIEWS = {
-    "front": np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]),
+    "front": np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
     "side": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
     "top": np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]),
-    "iso": np.array([[math.sqrt(0.5), -math.sqrt(0.5), 0.0], [-0.40824829, -0.40824829, 0.81649658]]),
+    "iso": np.array([[math.sqrt(0.5), math.sqrt(0.5), 0.0], [-1 / math.sqrt(6), 1 / math.sqrt(6), math.sqrt(2 / 3)]]),
 }
 FORMATS = (".gif", ".mp4", ".png")
 TRACE_S = 1.0

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from motionkit.profiles import load_motion
 from tests.clirun import run
-from tests.paths import PROFILES
+from tests.paths import BIOLOID, PROFILES, SHARED_DATA
 
 pytest.importorskip("matplotlib")
 Image = pytest.importorskip("PIL.Image")
@@ -47,7 +47,13 @@ def test_preview_on_the_command_line_and_its_refusals(capsys: pytest.CaptureFixt
     code, _, err = run(capsys, "preview", str(BOW), "-o", str(tmp_path / "bow.png"), "--fps", "10")
     assert code == 0, err
     assert Image.open(tmp_path / "bow.png").size == (6 * 640, 640)  # six frames side by side
-    no_urdf = PROFILES / "bioloid" / "025-sit-down.toml"  # the Premium humanoid has no URDF
+    robot = tmp_path / "robot.toml"  # the Premium's robot.toml without its urdf = "..."
+    robot.write_text(
+        "".join(line for line in BIOLOID.read_text(encoding="utf-8").splitlines(True) if not line.startswith("urdf")),
+        encoding="utf-8",
+    )
+    no_urdf = tmp_path / "sit.toml"
+    no_urdf.write_text((PROFILES / "bioloid" / "025-sit-down.toml").read_text(encoding="utf-8"), encoding="utf-8")
     code, _, err = run(capsys, "preview", str(no_urdf), "-o", str(tmp_path / "sit.gif"))
     assert code == 2 and "the robot has no urdf" in err
     assert not (tmp_path / "sit.gif").exists()
@@ -57,7 +63,7 @@ def test_preview_on_the_command_line_and_its_refusals(capsys: pytest.CaptureFixt
     assert code == 2 and "--view must be one of front, side, top, iso" in err
 
 
-SHIPPED = sorted(p for p in PROFILES.glob("*/*.toml") if p.name != "robot.toml" and p.parent.name != "bioloid")
+SHIPPED = sorted(p for p in PROFILES.glob("*/*.toml") if p.name != "robot.toml")
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.stem}")
@@ -65,7 +71,7 @@ def test_every_shipped_motion_with_a_urdf_previews(tmp_path: Path, path: Path) -
     from motionkit.preview import render
 
     motion = load_motion(path)
-    assert motion.robot.urdf is not None  # every shipped robot but the Premium humanoid has one
+    assert motion.robot.urdf is not None  # every shipped robot has one
     out = tmp_path / "preview.gif"
     drawn = render(motion, out, "iso", fps=2.0, size_px=(200, 200))
     assert Image.open(out).n_frames == drawn.times_s.size == max(round(motion.duration_s * 2.0), 1)
@@ -240,3 +246,71 @@ def test_bench_preview_renders_the_same_frames_three_ways(capsys: pytest.Capture
     rows = [line for line in out.splitlines() if line.startswith(("motionkit preview", "matplotlib"))]
     assert [row.split(",")[1].split()[0] for row in rows] == ["GIF", "GIF", "MP4"]
     assert re.search(r"target: our GIF in <= 1 x the motion's duration: (met|MISSED)", out)
+
+
+def test_each_view_looks_from_the_side_it_is_named_for_and_is_not_mirrored() -> None:
+    from motionkit.preview import VIEWS
+
+    towards_viewer = {
+        "front": [1.0, 0, 0],
+        "side": [0, -1.0, 0],
+        "top": [0, 0, 1.0],
+        "iso": [3**-0.5, -(3**-0.5), 3**-0.5],
+    }
+    for name, axes in VIEWS.items():
+        assert np.allclose(axes @ axes.T, np.eye(2))  # screen x and y: unit and square to each other
+        assert np.allclose(np.cross(axes[0], axes[1]), towards_viewer[name]), name  # right-handed, from there
+
+
+PREMIUM_MTN = SHARED_DATA / "mtn" / "bio_prm_humanoidtypea_en.mtn"
+needs_premium = pytest.mark.skipif(
+    not PREMIUM_MTN.exists() and not os.environ.get("CI"), reason="shared/data is not beside this checkout"
+)
+
+
+def premium_pose(page: str, step: int) -> dict[str, NDArray[np.float64]]:
+    """Where every link of the Premium's URDF is in one step of a stock page of its RoboPlus
+    file (read by the importer's own reader), torso frame, metres."""
+    from motionkit.kinematics import forward_kinematics
+    from motionkit.profiles import load_robot
+    from motionkit.profiles.mtn import keyframes, parse_mtn
+
+    robot, mtn = load_robot(BIOLOID), parse_mtn(PREMIUM_MTN)
+    _, poses, _ = keyframes(next(p for p in mtn.pages if p.name == page), robot, mtn.enabled)
+    names = {j.id: j.name for j in robot.joints}
+    assert robot.urdf is not None
+    return forward_kinematics(robot.urdf, {names[i]: np.radians(poses[step][k]) for k, i in enumerate(mtn.enabled)})
+
+
+@needs_premium
+def test_the_premiums_urdf_stands_its_stock_walk_ready_pose_on_two_level_soles() -> None:
+    """The facts the Premium's URDF was drawn to (its comment says so), checked on the stock poses."""
+    from motionkit.preview import VIEWS
+
+    at = premium_pose("Walk Ready", 0)
+    soles, toes = (at["r_sole"], at["l_sole"]), (at["r_toe"], at["l_toe"])
+    assert abs(soles[0][2] - soles[1][2]) < 1e-3  # both feet at one height
+    for sole, toe in zip(soles, toes, strict=True):
+        assert np.degrees(np.arctan2(toe[2] - sole[2], toe[0] - sole[0])) == pytest.approx(10.0, abs=0.5)
+        assert sole[2] < at["r_pelvis"][2] - 0.1  # under the hips, the knees bent
+    for side in "rl":  # arms hang: hands below the shoulders, a little ahead of them
+        assert at[f"{side}_hand"][2] < at[f"{side}_shoulder"][2] - 0.1
+        assert at[f"{side}_hand"][0] > at[f"{side}_shoulder"][0]
+    front = {side: float(at[f"{side}_hand"] @ VIEWS["front"][0]) for side in "rl"}
+    assert front["r"] < front["l"]  # from the front, its right hand is on the viewer's left
+
+
+@needs_premium
+def test_the_premiums_urdf_does_what_the_stock_pages_are_named_for() -> None:
+    scratch = premium_pose("Scratch head", 1)
+    assert scratch["r_hand"][2] > scratch["head"][2] > scratch["l_hand"][2]  # the right hand up at the head
+    apart, clap = premium_pose("Clapping", 0), premium_pose("Clapping", 1)
+    assert np.linalg.norm(apart["r_hand"] - apart["l_hand"]) > 0.15  # hands apart, then together
+    assert np.linalg.norm(clap["r_hand"] - clap["l_hand"]) < 0.02
+    ready, shift, kick = premium_pose("Walk Ready", 0), premium_pose("L kick", 0), premium_pose("L kick", 2)
+    assert abs(shift["r_sole"][1]) < abs(ready["r_sole"][1]) - 0.01  # the body over the right foot first
+    assert abs(shift["r_sole"][2] - shift["l_sole"][2]) < 0.005  # both feet still down
+    assert kick["l_sole"][2] > kick["r_sole"][2] + 0.1  # then the left foot up
+    plank = premium_pose("Push up", 5)  # the push-up's last pose: legs straight
+    thigh, shin = plank["r_shin"] - plank["r_thigh"], plank["r_ankle"] - plank["r_shin"]
+    assert np.degrees(np.arccos(thigh @ shin / np.linalg.norm(thigh) / np.linalg.norm(shin))) < 10
