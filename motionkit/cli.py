@@ -344,6 +344,10 @@ def preview(
     view: Annotated[str, typer.Option(help="front, side, top or iso.")] = "iso",
     fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
     loops: Annotated[int, typer.Option(min=1, max=100, help="Periods of a looping motion.")] = 1,
+    anchor: Annotated[
+        str | None,
+        typer.Option(help="A URDF link to hold still (a humanoid's foot, say); default the URDF's root."),
+    ] = None,
 ) -> None:
     """The robot as a stick figure moving through the motion, from its robot.toml's URDF: links
     between joint frames, joints as dots (red while at or beyond a limit), the tips' last second
@@ -356,12 +360,12 @@ def preview(
     loaded = _load(motion)
     if show:
         with _bad_input_exits():
-            frames = play_in_window(loaded, view, fps, loops)
+            frames = play_in_window(loaded, view, fps, loops, anchor=anchor)
         typer.echo(f"window closed after {frames} frames", err=True)
         return
     started = time.perf_counter()
     with _bad_input_exits():
-        drawn = render(loaded, output, view, fps, loops)
+        drawn = render(loaded, output, view, fps, loops, anchor=anchor)
     typer.echo(
         f"wrote {output}: {drawn.times_s.size} frames at {fps:g} fps, {view} view, "
         f"in {time.perf_counter() - started:.1f} s",

@@ -231,6 +231,14 @@ def forward_kinematics(urdf: str | Path | Description, positions_rad: Mapping[st
     not given stand at 0; a mimic joint follows its joint. The result maps each link name to an
     ``(3,)`` array, or ``(samples, 3)`` when samples were given.
     """
+    frames = link_frames(urdf, positions_rad)
+    single = not any(np.ndim(v) == 1 for v in positions_rad.values())
+    return {link: (frame[0, :3, 3].copy() if single else frame[:, :3, 3].copy()) for link, frame in frames.items()}
+
+
+def link_frames(urdf: str | Path | Description, positions_rad: Mapping[str, ArrayLike]) -> dict[str, FloatArray]:
+    """Every link frame in the root link's frame, as ``(samples, 4, 4)`` homogeneous transforms
+    (one sample for angles given as floats); arguments as :func:`forward_kinematics`."""
     description = urdf if isinstance(urdf, Description) else load_urdf(Path(urdf))
     values: dict[str, FloatArray] = {}
     for name, value in positions_rad.items():
@@ -251,5 +259,4 @@ def forward_kinematics(urdf: str | Path | Description, positions_rad: Mapping[st
         else:
             q = np.broadcast_to(values.get(joint.name, np.zeros(samples)), (samples,)).astype(np.float64)
         frames[joint.child] = frames[joint.parent] @ joint.origin @ _motion(joint, q)
-    single = not any(v.ndim == 1 for v in values.values())
-    return {link: (frame[0, :3, 3].copy() if single else frame[:, :3, 3].copy()) for link, frame in frames.items()}
+    return frames

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import InputError, PlotUnavailable
 from motionkit.files import output_target, replace
-from motionkit.kinematics import Description, forward_kinematics, load_urdf
+from motionkit.kinematics import Description, link_frames, load_urdf
 from motionkit.limits import check_limits, segment_range
 from motionkit.plot import pyplot, window_pyplot
 from motionkit.profiles import AnyMotion
@@ -128,12 +128,20 @@ class Stage:
         fps: float,
         loops: int,
         size_px: tuple[int, int],
+        anchor: str | None = None,
     ) -> None:
         self.motion, self.curve, self.root = motion, motion.curve(), description.root
         self.times = frame_times(motion, fps, loops)
         angles = self.curve(self.times)
-        positions = forward_kinematics(description, {name: angles[:, j] for j, name in enumerate(motion.joints)})
-        self.screen = {link: xyz @ VIEWS[view].T for link, xyz in positions.items()}  # (frames, 2)
+        frames = link_frames(description, {name: angles[:, j] for j, name in enumerate(motion.joints)})
+        if anchor is not None:  # every frame moved so that the anchor stays where it is in the first
+            if anchor not in frames:
+                raise InputError(
+                    f"--anchor: the URDF has no link {anchor!r}; its links: {', '.join(description.links)}"
+                )
+            held = frames[anchor]
+            frames = {link: held[0] @ np.linalg.inv(held) @ frame for link, frame in frames.items()}
+        self.screen = {link: frame[:, :3, 3] @ VIEWS[view].T for link, frame in frames.items()}  # (frames, 2)
         self.at_limit = at_limits(motion, fps, loops)
         joint_index = {name: j for j, name in enumerate(motion.joints)}
         self.bones = [(j.parent, j.child, joint_index.get(j.name)) for j in description.joints]
@@ -205,9 +213,11 @@ def render(
     fps: float = 30.0,
     loops: int = 1,
     size_px: tuple[int, int] = (640, 640),
+    anchor: str | None = None,
 ) -> Preview:
     """Draw ``motion`` to ``out`` at ``fps`` frames a second, from ``view``: .gif and .mp4 hold
-    every frame, .png one frame every sixth of the motion, side by side."""
+    every frame, .png one frame every sixth of the motion, side by side. The URDF's root link
+    stays still, or ``anchor``, a link (a humanoid's foot) that then holds its first frame's place."""
     suffix = out.suffix.lower()
     if suffix not in FORMATS:
         raise InputError(
@@ -218,7 +228,7 @@ def render(
     description = description_of(motion)
     write_frames = _mp4_writer() if suffix == ".mp4" else None  # before any drawing: a missing extra says so first
     plt = pyplot()
-    stage = Stage(plt, motion, description, view, fps, loops, size_px)
+    stage = Stage(plt, motion, description, view, fps, loops, size_px, anchor)
     preview = Preview(stage.times, stage.tips, at_limit=stage.at_limit)
     try:
         if suffix == ".gif":
@@ -289,7 +299,12 @@ def _write_mp4(write_frames: Any, path: Path, stage: Stage, preview: Preview, fp
 
 
 def show(
-    motion: AnyMotion, view: str = "iso", fps: float = 30.0, loops: int = 1, size_px: tuple[int, int] = (640, 640)
+    motion: AnyMotion,
+    view: str = "iso",
+    fps: float = 30.0,
+    loops: int = 1,
+    size_px: tuple[int, int] = (640, 640),
+    anchor: str | None = None,
 ) -> int:
     """Play ``motion`` in a window, in real time and over and over, until the window is closed;
     returns how many frames were drawn. Each tick draws the frame of the time that has passed,
@@ -297,7 +312,7 @@ def show(
     _expect_view(view)
     description = description_of(motion)
     plt = window_pyplot()
-    stage = Stage(plt, motion, description, view, fps, loops, size_px)
+    stage = Stage(plt, motion, description, view, fps, loops, size_px, anchor)
     stage.fig.canvas.manager.set_window_title(f"motionkit preview: {motion.name}")
     frames, drawn, started = stage.times.size, 0, time.perf_counter()
 

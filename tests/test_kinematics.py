@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from motionkit.errors import InputError
-from motionkit.kinematics import Description, forward_kinematics, load_urdf, parse_urdf
+from motionkit.kinematics import Description, forward_kinematics, link_frames, load_urdf, parse_urdf
 from tests.paths import SHARED_DATA
 
 GP = SHARED_DATA / "bioloidgp" / "BioloidGP.URDF"
@@ -53,7 +53,7 @@ def reference(path: Path, angles: dict[str, float], root: str) -> dict[str, np.n
         load_collision_meshes=False,
     )
     model.update_cfg(angles)
-    return {link: model.get_transform(frame_to=link, frame_from=root)[:3, 3] for link in model.link_map}
+    return {link: model.get_transform(frame_to=link, frame_from=root) for link in model.link_map}
 
 
 def urdfs(tmp_path: Path) -> list[Path]:
@@ -64,7 +64,7 @@ def urdfs(tmp_path: Path) -> list[Path]:
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_link_positions_match_yourdfpy_to_1e_9_on_random_angles(tmp_path: Path, seed: int) -> None:
+def test_link_positions_and_frames_match_yourdfpy_to_1e_9_on_random_angles(tmp_path: Path, seed: int) -> None:
     rng = np.random.default_rng(seed)
     for path in urdfs(tmp_path):
         description = load_urdf(path)
@@ -74,11 +74,13 @@ def test_link_positions_match_yourdfpy_to_1e_9_on_random_angles(tmp_path: Path, 
             )
             for j in description.movable
         }
-        ours = forward_kinematics(description, angles)
+        ours, frames = forward_kinematics(description, angles), link_frames(description, angles)
         theirs = reference(path, angles, description.root)
-        assert set(ours) == set(theirs)
+        assert set(ours) == set(theirs) == set(frames)
         for link, position in ours.items():
-            assert np.abs(position - theirs[link]).max() <= 1e-9, (path.name, link)
+            assert np.abs(position - theirs[link][:3, 3]).max() <= 1e-9, (path.name, link)
+            assert frames[link].shape == (1, 4, 4)  # and the whole frame, orientation too
+            assert np.abs(frames[link][0] - theirs[link]).max() <= 1e-9, (path.name, link)
 
 
 def test_samples_in_one_call_are_the_single_calls_stacked(tmp_path: Path) -> None:

@@ -314,3 +314,25 @@ def test_the_premiums_urdf_does_what_the_stock_pages_are_named_for() -> None:
     plank = premium_pose("Push up", 5)  # the push-up's last pose: legs straight
     thigh, shin = plank["r_shin"] - plank["r_thigh"], plank["r_ankle"] - plank["r_shin"]
     assert np.degrees(np.arccos(thigh @ shin / np.linalg.norm(thigh) / np.linalg.norm(shin))) < 10
+
+
+def test_an_anchored_link_stays_put_and_the_rest_moves_around_it(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """The Premium's Bow with its right toe held still: the torso bends down over the feet
+    (the head drops), where with the torso held still (the default) the head never moves."""
+    from motionkit.preview import render
+
+    bow = load_motion(PROFILES / "bioloid" / "001-bow-retimed.toml")
+    held = render(bow, tmp_path / "held.gif", "side", fps=10.0, anchor="r_toe")
+    free = render(bow, tmp_path / "free.gif", "side", fps=10.0)
+    toe, head = held.tips.index("r_toe"), held.tips.index("head")
+    toes = np.array([frame[toe] for frame in held.tip_pixels])
+    assert np.abs(toes - toes[0]).max() < 0.5  # the anchor holds its first frame's pixel
+    heads = np.array([frame[head] for frame in held.tip_pixels])
+    assert heads[:, 1].max() > heads[0, 1] + 100  # the head goes down (pixels from the top) in the bow
+    still = np.array([frame[head] for frame in free.tip_pixels])
+    assert np.abs(still - still[0]).max() < 0.5
+    code, _, err = run(capsys, "preview", str(BOW), "--anchor", "foot", "-o", str(tmp_path / "x.gif"))
+    assert code == 2 and "--anchor: the URDF has no link 'foot'; its links: torso" in err
+    assert not (tmp_path / "x.gif").exists()
