@@ -236,6 +236,22 @@ class PiecewisePolynomial:
         factorials = np.cumprod(np.concatenate(([1.0], np.arange(1.0, self.order + 1))))
         return PiecewisePolynomial(breaks, taylor / factorials[:, None, None], self.periodic)
 
+    def reversed(self) -> PiecewisePolynomial:
+        """The curve played backwards on the same span: ``q_new(t) = q(start + end - t)``.
+
+        Positions and accelerations are the same at mirrored times; velocities change sign.
+        """
+        c = self.coeffs
+        h = np.diff(self.breakpoints_s)[:, None]
+        # each piece about its far end: q(h - w) = sum_i c_i (h - w)^i, expanded in w
+        flipped = np.zeros_like(c)
+        for i in range(c.shape[0]):
+            for k in range(i + 1):
+                flipped[k] += c[i] * (math.comb(i, k) * (-1.0) ** k) * h ** (i - k)
+        breaks = self.start_s + self.end_s - self.breakpoints_s[::-1]
+        breaks[[0, -1]] = self.start_s, self.end_s  # the same span, to the last bit
+        return PiecewisePolynomial(breaks, flipped[:, ::-1], self.periodic)
+
     def unrolled(self, loops: int) -> PiecewisePolynomial:
         """``loops`` periods of a periodic curve as one open curve."""
         if not self.periodic:

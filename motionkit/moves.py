@@ -53,6 +53,15 @@ _NEAR = np.array([1e-9, 1e-7, 1e-5])
 # Phase boundaries of different joints closer than this (s) become one breakpoint.
 _MERGE_S = 1e-13
 _POSITION_SLACK = 1e-9  # rad: the exact range, to rounding
+# A timed move longer than this (s) is not planned by Ruckig in one piece: its time-synchronised
+# profiles round by more than 1e-9 rad beyond about 1,000 s, fail to synchronise beyond about
+# 3,000 s, and are refused beyond 7,600 s (its ErrorTrajectoryDuration). It is made of three
+# pieces, each exact at any length: the time-optimal stop, a rest-to-rest quintic, and the
+# time-optimal start into the target (a stop from the target, played backwards).
+_LONG_MOVE_S = 100.0
+# The rest-to-rest quintic 10s^3 - 15s^4 + 6s^5 (s = t/T) over a distance d: its peak velocity,
+# acceleration and jerk are these times d/T, d/T^2 and d/T^3.
+_QUINTIC_PEAKS = (1.875, 10.0 / math.sqrt(3.0), 60.0)
 _JERK_RETRIES = 3
 
 
@@ -259,6 +268,10 @@ class MoveGenerator:
         self._check_target(target)
         if start.same_as(target):
             return None
+        if duration_s is not None and duration_s > _LONG_MOVE_S:
+            long = self._long_move(start, target, duration_s)
+            if long is not None:
+                return long
         try:
             direct = self._plan(start, target, duration_s)
         except LimitError:
@@ -321,6 +334,33 @@ class MoveGenerator:
         )
 
     # --------------------------------------------------------------------------- private
+    def _long_move(self, start: JointState, target: JointState, duration_s: float) -> PiecewisePolynomial | None:
+        """A timed move longer than ``_LONG_MOVE_S``: stop, glide at rest-to-rest, start into
+        ``target``; None where the stop and the start leave less than half the time, or the
+        glide would break a limit (Ruckig plans it then, as any move)."""
+        brake = self.stop(start)
+        backwards = JointState(target.positions_rad, -target.velocities_rad_s, target.accelerations_rad_s2)
+        try:
+            arrival = self.stop(backwards)
+        except LimitError:
+            return None  # no way into the target from rest within the limits: Ruckig says why
+        arrival = None if arrival is None else arrival.reversed()
+        here = start.positions_rad if brake is None else brake(brake.end_s)[0]
+        there = target.positions_rad if arrival is None else arrival(arrival.start_s)[0]
+        glide_s = duration_s - sum(c.duration_s for c in (brake, arrival) if c is not None)
+        if glide_s < duration_s / 2:
+            return None
+        d = there - here
+        peaks = [k * np.abs(d) / glide_s ** (n + 1) for n, k in enumerate(_QUINTIC_PEAKS)]
+        bounds = [self.limits.max_velocity_rad_s, self.limits.max_acceleration_rad_s2, self.max_jerk_rad_s3]
+        if any(np.any(p > b * (1 - _MARGIN)) for p, b in zip(peaks, bounds, strict=True)):
+            return None
+        coeffs = np.zeros((6, 1, d.size))
+        coeffs[0, 0] = here
+        coeffs[3:, 0] = np.outer([10.0, -15.0, 6.0], d) / glide_s ** np.arange(3, 6)[:, None]
+        glide = PiecewisePolynomial(np.array([0.0, glide_s]), coeffs)
+        return join([c for c in (brake, glide, arrival) if c is not None])
+
     def _load(self, start: JointState) -> None:
         if start.joints != self.limits.joints:
             raise InputError(f"the state has {start.joints} joints, the limits {self.limits.joints}")
@@ -360,6 +400,11 @@ class MoveGenerator:
     def _calculate(self, what: str) -> None:
         try:
             result = self._otg.calculate(self.ruckig_input, self.ruckig_trajectory)
+        except ValueError as err:  # a result its Python enum lacks: -101, longer than it plans
+            raise LimitError(
+                f"no {what} within the limits from this state: it would take longer than the 7,600 s "
+                f"the move generator plans (its result {str(err).split()[0]})"
+            ) from None
         except RuckigError as err:  # a state Ruckig refuses outright, e.g. beyond a velocity limit
             reason = " ".join(str(err).replace("[ruckig]", "").split(" input:")[0].split())  # not its input dump
             raise LimitError(f"no {what} within the limits from this state: {reason}") from None

@@ -90,6 +90,21 @@ def test_curves_are_immutable() -> None:
 
 
 @given(case=cases(max_knots=12))
+def test_a_reversed_curve_is_the_same_path_backwards_and_twice_is_the_curve(case: Case) -> None:
+    curve = mk.interpolate(case.times_s, case.poses_rad, "quintic", **case.kwargs)
+    back = curve.reversed()
+    assert back.start_s == curve.start_s and back.end_s == curve.end_s
+    t = np.random.default_rng(2).uniform(curve.start_s, curve.end_s, 200)
+    mirrored = curve.start_s + curve.end_s - t
+    scale = 1.0 + np.abs(curve.evaluate(t, (0, 1, 2, 3))).max()
+    signs = np.array([1.0, -1.0, 1.0, -1.0])[:, None, None]  # odd derivatives change sign
+    expected = signs * curve.evaluate(mirrored, (0, 1, 2, 3))
+    assert np.allclose(back.evaluate(t, (0, 1, 2, 3)), expected, rtol=0, atol=1e-9 * scale)
+    again = back.reversed()
+    assert np.allclose(again.evaluate(t, (0, 1, 2)), curve.evaluate(t, (0, 1, 2)), rtol=0, atol=1e-9 * scale)
+
+
+@given(case=cases(max_knots=12))
 def test_a_refined_curve_is_the_same_function_with_more_breakpoints(case: Case) -> None:
     curve = mk.interpolate(case.times_s, case.poses_rad, "quintic", **case.kwargs)
     rng = np.random.default_rng(1)

@@ -664,3 +664,25 @@ def test_a_small_plot_says_nothing_of_matplotlibs_layout(tmp_path: Path, capsys:
     assert "Warning" not in err and err.splitlines() == [
         "wrote " + str(out) + ": 6 joints (12 more; choose with --joints)"
     ]
+
+
+@pytest.mark.parametrize("transition_s", [150.0, 1000.0, 2000.0, 5000.0, 1e4])
+def test_a_transition_of_any_allowed_length_gives_one_answer(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], transition_s: float
+) -> None:
+    """Transitions of 1,000 s passed and of 2,000 s failed (a step found at the join), 3,000 s was
+    exit 2 and 9,999 s exit 70: every length the format allows now takes its time, C2."""
+    for name in ("robot.toml", "stand-up.toml", "tripod.toml", "sit-down.toml"):
+        (tmp_path / name).write_text((PROFILES / "hexapod" / name).read_text())
+    parts = "".join(
+        f'[[sequence]]\nmotion = "{name}"\ntransition_s = {transition_s}\n\n'
+        for name in ("stand-up.toml", "tripod.toml", "sit-down.toml")
+    )
+    path = tmp_path / "slow.toml"
+    path.write_text(f'[motion]\nname = "slow"\nrobot = "robot.toml"\n\n{parts}')
+    code, out, err = run(capsys, "check", str(path))
+    assert code == 0 and err == "", err
+    assert re.search(r"continuity: C2 at all \d+ knots", out), out
+    motion = load_motion(path)
+    alone = sum(load_motion(tmp_path / n).curve().duration_s for n in ("stand-up.toml", "tripod.toml", "sit-down.toml"))
+    assert motion.curve().duration_s == pytest.approx(alone + 2 * transition_s, rel=1e-9)

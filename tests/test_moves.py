@@ -168,6 +168,34 @@ def test_a_timed_move_takes_its_time_where_the_limits_allow_and_longer_where_not
     assert hurried is not None and hurried.duration_s == pytest.approx(fastest.duration_s)
 
 
+@pytest.mark.parametrize("duration_s", [90.0, 101.0, 1000.0, 2000.0, 3000.0, 7600.0, 1e4])
+@pytest.mark.parametrize("kind", ["rest", "moving"])
+def test_a_long_timed_move_takes_exactly_its_time_at_any_length(duration_s: float, kind: str) -> None:
+    # Ruckig's time-synchronised profiles round beyond 1e-9 rad at about 1,000 s, fail to
+    # synchronise at 3,000 s and are refused past 7,600 s: one answer at every length
+    limits = limits_for(3, 5, jerk=True)
+    rng = np.random.default_rng(6)
+    start = state_on_a_move(MoveGenerator(limits), rng)
+    target = target_for(limits, rng, kind)
+    curve = mk.moves.move(start, target, limits, duration_s=duration_s)
+    assert curve is not None and curve.duration_s == pytest.approx(duration_s, rel=1e-12)
+    assert_move(curve, start, target, limits)
+    jerk = np.abs(curve.evaluate(np.linspace(curve.start_s, curve.end_s, 20001), (3,))[0]).max(axis=0)
+    assert np.all(jerk <= limits.max_jerk_rad_s3 * (1 + 1e-6))
+
+
+def test_a_move_longer_than_ruckig_plans_is_a_limit_error_not_a_crash() -> None:
+    # the time-optimal move itself would take longer than 7,600 s: Ruckig's -101
+    limits = mk.JointLimits(
+        min_rad=np.array([-3.0, -3.0]),
+        max_rad=np.array([3.0, 3.0]),
+        max_velocity_rad_s=np.array([1e-4, 1.0]),
+        max_acceleration_rad_s2=np.array([1.0, 1.0]),
+    )
+    with pytest.raises(mk.LimitError, match="longer than the 7,600 s the move generator plans"):
+        mk.moves.move(JointState.at_rest([-2.0, 0.0]), JointState.at_rest([2.0, 1.0]), limits)
+
+
 @pytest.mark.parametrize("name", ROOT_PROFILES)
 def test_every_state_of_the_shipped_motions_stops_and_moves_home(name: str) -> None:
     motion = mk.load_motion(f"profiles/{name}.toml")
