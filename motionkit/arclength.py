@@ -11,6 +11,8 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import KeyframeError
 from motionkit.families.keyframes import Keyframes
 from motionkit.families.quintic import quintic_segments
+from motionkit.limits import LIMIT_RANGES
+from motionkit.numbers import real
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
@@ -19,6 +21,7 @@ _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 _MAX_TURN_PER_PIECE_RAD = math.radians(2.0)
 _PROBES_PER_SEGMENT = 64
 _MAX_REFINEMENTS = 12
+_MAX_KNOTS_PER_SEGMENT = 1000
 
 
 def _arc_grid(curve: PiecewisePolynomial, knots_per_segment: int) -> FloatArray:
@@ -95,11 +98,17 @@ def by_arc_length(
     more than ``tolerance`` (relative) from ``speed_rad_s`` are halved until none does. A path
     that stops and turns back on itself has no constant-speed form: that is refused.
     """
-    speed = float(speed_rad_s)
-    if not (math.isfinite(speed) and speed > 0):
-        raise KeyframeError(f"speed_rad_s must be finite and > 0, got {speed_rad_s!r}")
-    if knots_per_segment < 1:
-        raise KeyframeError(f"knots_per_segment must be >= 1, got {knots_per_segment}")
+    speed = real(speed_rad_s, "speed_rad_s", KeyframeError)
+    low, high = LIMIT_RANGES["max_velocity_rad_s"]  # a speed some joint limit could allow
+    if not low <= speed <= high:
+        raise KeyframeError(f"speed_rad_s is {speed:g}; allowed {low:g}..{high:g}")
+    if not (isinstance(knots_per_segment, int) and 1 <= knots_per_segment <= _MAX_KNOTS_PER_SEGMENT):
+        raise KeyframeError(
+            f"knots_per_segment must be a whole number 1..{_MAX_KNOTS_PER_SEGMENT}, got {knots_per_segment!r}"
+        )
+    tolerance = real(tolerance, "tolerance", KeyframeError)
+    if not 1e-9 <= tolerance <= 0.5:
+        raise KeyframeError(f"tolerance is {tolerance:g}; allowed 1e-09..0.5 (relative)")
     grid = _arc_grid(curve, knots_per_segment)
     for _ in range(_MAX_REFINEMENTS):
         arc, kept = _arc_curve(curve, grid, speed)

@@ -222,8 +222,18 @@ class PiecewisePolynomial:
         factor = real(factor, "time scale factor")
         if not (math.isfinite(factor) and factor > 0):
             raise InputError(f"time scale factor must be finite and > 0, got {factor!r}")
-        scale = factor ** -np.arange(self.order + 1, dtype=np.float64)
-        return PiecewisePolynomial(self.breakpoints_s * factor, self.coeffs * scale[:, None, None], self.periodic)
+        with np.errstate(over="ignore", under="ignore"):
+            scale = factor ** -np.arange(self.order + 1, dtype=np.float64)
+            coeffs = self.coeffs * scale[:, None, None]
+            breaks = self.breakpoints_s * factor
+        lost = (coeffs == 0) & (self.coeffs != 0)  # a coefficient rounded away to nothing
+        if (
+            not (np.all(np.isfinite(coeffs)) and np.all(np.isfinite(breaks)))
+            or lost.any()
+            or np.any(np.diff(breaks) <= 0)
+        ):
+            raise InputError(f"time scale factor {factor:g} takes this curve beyond what floats hold")
+        return PiecewisePolynomial(breaks, coeffs, self.periodic)
 
     def refined(self, times_s: ArrayLike) -> PiecewisePolynomial:
         """The same curve with a breakpoint added at each of ``times_s`` inside its span, each

@@ -25,6 +25,15 @@ from motionkit.numbers import float_array
 QUANTITIES = ("position", "velocity", "acceleration", "jerk")
 # Rounding allowance when comparing an extreme with its limit.
 _LIMIT_SLACK = 1e-12
+# The limits a JointLimits holds, inclusive: a little beyond what robot.toml may hold (its
+# "Ranges" in docs/formats.md, in degrees), so the exact check's ratios, the retiming's factors
+# and the move generator's times stay finite. Positions are bounded in size.
+LIMIT_RANGES: dict[str, tuple[float, float]] = {
+    "max_velocity_rad_s": (1e-5, 2e4),
+    "max_acceleration_rad_s2": (1e-5, 2e6),
+    "max_jerk_rad_s3": (1e-5, 2e8),
+}
+MAX_POSITION_RAD = 2e3
 
 
 def _as_joint_array(values: ArrayLike, name: str, joints: int | None) -> FloatArray:
@@ -66,8 +75,14 @@ class JointLimits:
             for j, value in enumerate(array):
                 if not math.isfinite(value):
                     raise InputError(f"{key} of {names[j]} is {float(value)!r}; limits must be finite")
-                if key.startswith("max_") and key != "max_rad" and value <= 0:
-                    raise InputError(f"{key} of {names[j]} is {value:g}; it must be > 0")
+                if key in LIMIT_RANGES:
+                    low, high = LIMIT_RANGES[key]
+                    if not low <= value <= high:
+                        raise InputError(f"{key} of {names[j]} is {value:g}; allowed {low:g}..{high:g}")
+                elif abs(value) > MAX_POSITION_RAD:
+                    raise InputError(
+                        f"{key} of {names[j]} is {value:g}; allowed -{MAX_POSITION_RAD:g}..{MAX_POSITION_RAD:g}"
+                    )
             array.setflags(write=False)
             object.__setattr__(self, key, array)
         for j in range(joints):
@@ -220,7 +235,13 @@ def _candidates(curve: PiecewisePolynomial, derivative: int) -> tuple[FloatArray
     """
     coeffs = curve.derivative(derivative).coeffs  # (K, S, J)
     h = np.diff(curve.breakpoints_s)
-    unit = coeffs * (h[None, :, None] ** np.arange(coeffs.shape[0])[:, None, None])
+    with np.errstate(over="ignore", invalid="ignore"):
+        unit: FloatArray = np.where(
+            coeffs == 0, 0.0, coeffs * (h[None, :, None] ** np.arange(coeffs.shape[0])[:, None, None])
+        )
+    if not np.all(np.isfinite(unit)):
+        k = int(np.flatnonzero(~np.isfinite(unit).all(axis=(0, 2)))[0])
+        raise InputError(f"segment {k} of the curve ({h[k]:g} s long) reaches values beyond what floats hold")
     ends = np.broadcast_to(np.array([0.0, 1.0]), (*unit.shape[1:], 2))
     if unit.shape[0] > 1:
         slope = unit[1:] * np.arange(1, unit.shape[0])[:, None, None]

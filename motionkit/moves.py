@@ -42,6 +42,7 @@ from motionkit.numbers import real
 # A robot.toml without jerk limits still gets jerk-limited moves (so acceleration is continuous,
 # also across a retarget): each joint may go from no acceleration to its limit in this long.
 DEFAULT_JERK_TIME_S = 0.05
+_JERK_TIME_RANGE_S = (1e-4, 1e2)
 # Ruckig is given limits this much (relative) inside ours, so its rounding never reaches them.
 _MARGIN = 1e-7
 # Two states this close (rad, rad/s, rad/s^2) are the same: there is nothing to move.
@@ -233,8 +234,9 @@ class MoveGenerator:
     def __init__(self, limits: JointLimits, jerk_time_s: float = DEFAULT_JERK_TIME_S) -> None:
         expect_limits(limits)
         jerk_time_s = real(jerk_time_s, "jerk_time_s")
-        if not (math.isfinite(jerk_time_s) and jerk_time_s > 0):
-            raise InputError(f"jerk_time_s must be finite and > 0, got {jerk_time_s!r}")
+        if not _JERK_TIME_RANGE_S[0] <= jerk_time_s <= _JERK_TIME_RANGE_S[1]:
+            low, high = _JERK_TIME_RANGE_S
+            raise InputError(f"jerk_time_s is {jerk_time_s!r}; allowed {low:g}..{high:g} s")
         self.limits = limits
         joints = limits.joints
         jerk = limits.max_jerk_rad_s3

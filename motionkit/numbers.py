@@ -15,6 +15,8 @@ def float_array(values: Any, name: str, error: type[InputError] = InputError) ->
     """``values`` as a float64 array; ``error`` naming ``name`` when they are not numbers."""
     try:
         return np.asarray(values, dtype=np.float64)
+    except OverflowError:  # an int beyond any float: 10**400
+        raise error(f"{name} must be numbers a float can hold, got {_brief(values)}") from None
     except (TypeError, ValueError) as err:
         raise error(f"{name} must be numbers (an array of them), got {_brief(values)}: {err}") from None
 
@@ -25,6 +27,8 @@ def real(value: Any, name: str, error: type[InputError] = InputError) -> float:
         raise error(f"{name} must be a number, got {value!r}")
     try:
         return float(value)
+    except OverflowError:
+        raise error(f"{name} must be a number a float can hold, got {_brief(value)}") from None
     except (TypeError, ValueError):
         raise error(f"{name} must be a number, got {_brief(value)}") from None
 

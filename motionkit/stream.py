@@ -19,6 +19,8 @@ from motionkit.errors import InputError
 from motionkit.numbers import real
 
 CHUNK = 512
+# Setpoint rates, inclusive: one every eleven days to a million a second.
+RATE_RANGE_HZ = (1e-6, 1e6)
 
 # sample() holds every setpoint at once: position, velocity and acceleration of every joint, 8 bytes
 # each; this many values of each (2.4 GB for the three) at most. stream() has no bound.
@@ -51,14 +53,14 @@ class Samples:
 def _count(curve: PiecewisePolynomial, rate_hz: float, loops: int | None) -> int | None:
     """Number of setpoints, end included: ``floor(duration * rate) + 1`` (None = forever)."""
     rate_hz = real(rate_hz, "rate_hz")
-    if not (math.isfinite(rate_hz) and rate_hz > 0):
-        raise InputError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
+    if not RATE_RANGE_HZ[0] <= rate_hz <= RATE_RANGE_HZ[1]:
+        raise InputError(f"rate_hz is {rate_hz:g}; allowed {RATE_RANGE_HZ[0]:g}..{RATE_RANGE_HZ[1]:g} Hz")
     if loops is None:
         if not curve.periodic:
             raise InputError("loops=None (forever) needs a periodic curve")
         return None
-    if loops < 1:
-        raise InputError(f"loops must be >= 1, got {loops}")
+    if isinstance(loops, bool) or not isinstance(loops, int | np.integer) or loops < 1:
+        raise InputError(f"loops must be a whole number >= 1 (or None: forever), got {loops!r}")
     if loops > 1 and not curve.periodic:
         raise InputError(f"loops={loops} needs a periodic curve; this one is open")
     # the small slack keeps an end that is a whole number of periods from rounding away
@@ -72,6 +74,7 @@ def stream(curve: PiecewisePolynomial, rate_hz: float, loops: int | None = 1) ->
     the grid). A periodic curve streams ``loops`` periods (``None``: forever).
     """
     total = _count(curve, rate_hz, loops)
+    rate_hz = float(rate_hz)
     start = curve.start_s
     ks: Iterator[int] = itertools.count(0, CHUNK) if total is None else iter(range(0, total, CHUNK))
     for first in ks:
@@ -86,11 +89,14 @@ def stream(curve: PiecewisePolynomial, rate_hz: float, loops: int | None = 1) ->
 
 def sample(curve: PiecewisePolynomial, rate_hz: float, loops: int = 1) -> Samples:
     """Every setpoint of :func:`stream` as arrays, for export and plots."""
+    if loops is None:
+        raise InputError("sample() needs a number of loops (it holds every setpoint); stream() plays forever")
     total = _count(curve, rate_hz, loops)
-    assert total is not None
+    assert total is not None  # loops is a number
     if total * curve.joints > MAX_SAMPLE_VALUES:
+        count = f"{total:,}" if total < 10**15 else f"{float(total):.3g}"
         raise InputError(
-            f"sampling {curve.duration_s * loops:g} s at {rate_hz:g} Hz would hold {total:,} setpoints of "
+            f"sampling {curve.duration_s * loops:g} s at {rate_hz:g} Hz would hold {count} setpoints of "
             f"{curve.joints} joints in memory at once, more than {MAX_SAMPLE_VALUES:,} values; lower the rate, "
             "or stream() them one by one"
         )

@@ -143,7 +143,8 @@ NOT_NUMBERS = [
     ("rate_hz must be a number, got 'fast'", lambda: list(mk.stream(CURVE, "fast"))),  # type: ignore[arg-type]
     ("t_s must be numbers", lambda: CURVE("x")),  # type: ignore[arg-type]
     ("time scale factor must be a number", lambda: CURVE.time_scaled("x")),  # type: ignore[arg-type]
-    ("would hold 1,000,000,000,002 setpoints of 1 joints", lambda: mk.sample(CURVE, 1e12)),
+    ("would hold 1,000,000,001 setpoints of 1 joints", lambda: mk.sample(CURVE.time_scaled(1e3), 1e6)),
+    ("rate_hz is 1e+12; allowed 1e-06..1e+06 Hz", lambda: mk.sample(CURVE, 1e12)),
 ]
 
 

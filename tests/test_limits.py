@@ -11,13 +11,15 @@ from tests.strategies import Case, cases
 
 
 def wide_limits(joints: int, jerk: bool = True) -> mk.JointLimits:
+    """The widest limits a JointLimits holds."""
     ones = np.ones(joints)
+    highest = {key: high * ones for key, (_, high) in mk.limits.LIMIT_RANGES.items()}
     return mk.JointLimits(
-        min_rad=-1e6 * ones,
-        max_rad=1e6 * ones,
-        max_velocity_rad_s=1e9 * ones,
-        max_acceleration_rad_s2=1e12 * ones,
-        max_jerk_rad_s3=1e15 * ones if jerk else None,
+        min_rad=-mk.limits.MAX_POSITION_RAD * ones,
+        max_rad=mk.limits.MAX_POSITION_RAD * ones,
+        max_velocity_rad_s=highest["max_velocity_rad_s"],
+        max_acceleration_rad_s2=highest["max_acceleration_rad_s2"],
+        max_jerk_rad_s3=highest["max_jerk_rad_s3"] if jerk else None,
     )
 
 
@@ -135,8 +137,12 @@ def test_limits_are_validated_with_the_joint_named() -> None:
     }
     with pytest.raises(ValueError, match=r"min_rad of femur \(2\) is not below max_rad \(1\)"):
         mk.JointLimits(**{**good, "min_rad": [-1.0, 2.0]}, names=("coxa", "femur"))
-    with pytest.raises(ValueError, match="max_velocity_rad_s of joint 0 is 0; it must be > 0"):
+    with pytest.raises(ValueError, match=r"max_velocity_rad_s of joint 0 is 0; allowed 1e-05..20000"):
         mk.JointLimits(**{**good, "max_velocity_rad_s": [0.0, 1.0]})
+    with pytest.raises(ValueError, match=r"max_jerk_rad_s3 of joint 1 is 1e\+300; allowed 1e-05..2e\+08"):
+        mk.JointLimits(**{**good, "max_jerk_rad_s3": [1.0, 1e300]})
+    with pytest.raises(ValueError, match=r"max_rad of joint 0 is 10000; allowed -2000..2000"):
+        mk.JointLimits(**{**good, "max_rad": [1e4, 1.0]})
     with pytest.raises(ValueError, match="max_rad must have one value per joint"):
         mk.JointLimits(**{**good, "max_rad": [1.0]})
     with pytest.raises(ValueError, match="limits must be finite"):

@@ -66,5 +66,5 @@ def test_an_open_curve_streams_once_from_its_start() -> None:
         list(mk.stream(curve, 10.0, loops=3))
     with pytest.raises(ValueError, match="forever\\) needs a periodic curve"):
         list(mk.stream(curve, 10.0, loops=None))
-    with pytest.raises(ValueError, match="rate_hz must be finite and > 0"):
+    with pytest.raises(ValueError, match=r"rate_hz is 0; allowed 1e-06..1e\+06 Hz"):
         list(mk.stream(curve, 0.0))

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from motionkit.curve import FloatArray
 from motionkit.errors import KeyframeError
-from motionkit.numbers import float_array
+from motionkit.numbers import float_array, real
 
 # A loop given without period_s must repeat its first pose; this much difference is rounding.
 _SEAM_TOLERANCE_RAD = 1e-12
@@ -168,11 +168,13 @@ def make_keyframes(
         poses = poses.copy()
         poses[-1] = poses[0]
         return Keyframes(times, poses, periodic=True)
-    period = float(period_s)
+    period = real(period_s, "period_s", KeyframeError)
     span = float(times[-1] - times[0])
     if not (math.isfinite(period) and period - span >= MIN_SPACING_S):
         raise KeyframeError(
             f"period_s ({period:g}) must be longer than the time from the first to the last keyframe ({span:g} s), "
             f"by {MIN_SPACING_S:g} s at least"
         )
+    if abs(times[0] + period) > MAX_TIME_S:
+        raise KeyframeError(f"period_s ({period:g}) ends the loop beyond {MAX_TIME_S:g} s")
     return Keyframes(np.r_[times, times[0] + period], np.vstack([poses, poses[:1]]), periodic=True)
