@@ -686,3 +686,42 @@ def test_a_transition_of_any_allowed_length_gives_one_answer(
     motion = load_motion(path)
     alone = sum(load_motion(tmp_path / n).curve().duration_s for n in ("stand-up.toml", "tripod.toml", "sit-down.toml"))
     assert motion.curve().duration_s == pytest.approx(alone + 2 * transition_s, rel=1e-9)
+
+
+ROBOT_EXTREMES = [
+    ("min_deg = -90.0", "min_deg = -1e5"),
+    ("max_deg = 90.0", "max_deg = 1e5"),
+    ("max_velocity_deg_s = 300.0", "max_velocity_deg_s = 1e-3"),
+    ("max_velocity_deg_s = 300.0", "max_velocity_deg_s = 1e6"),
+    ("max_acceleration_deg_s2 = 1500.0", "max_acceleration_deg_s2 = 1e-3"),
+    ("max_acceleration_deg_s2 = 1500.0", "max_acceleration_deg_s2 = 1e8\nmax_jerk_deg_s3 = 1e10"),
+    ("max_acceleration_deg_s2 = 1500.0", "max_acceleration_deg_s2 = 1500.0\nmax_jerk_deg_s3 = 1e-3"),
+    ('model = "XL330-M288"', 'model = "XL330-M288"\noffset_deg = 1e5'),
+]
+
+
+@pytest.mark.parametrize(("line", "extreme"), ROBOT_EXTREMES, ids=[e.split("\n")[-1] for _, e in ROBOT_EXTREMES])
+def test_a_robot_at_the_ends_of_its_ranges_is_an_answer_never_a_crash(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], line: str, extreme: str
+) -> None:
+    """Numbers robot.toml allows must not overflow later, in any command: each run is an
+    answer (0, 1 for a limit broken, 2 with one line), and what it writes loads back."""
+    robot = (PAN_TILT.read_text()).replace(line, extreme, 1)
+    assert robot != PAN_TILT.read_text()
+    (tmp_path / "robot.toml").write_text(robot)
+    motion = tmp_path / "scan.toml"
+    motion.write_text(SCAN.read_text())
+    for args in (
+        ["check", str(motion)],
+        ["check", "--json", str(motion)],
+        ["retime", str(motion), "-o", str(tmp_path / "out.toml")],
+        ["export", str(motion), "--rate", "50", "-o", str(tmp_path / "out.csv")],
+        ["simulate", str(motion), "--loops", "1"],
+        ["info", str(tmp_path / "robot.toml")],
+    ):
+        code, _, err = run(capsys, *args)
+        assert code in (0, 1, 2), (args, err)
+        if code == 2:
+            assert len(err.splitlines()) == 1 and err.startswith("motionkit: "), err
+    if (tmp_path / "out.toml").exists():
+        load_motion(tmp_path / "out.toml")
