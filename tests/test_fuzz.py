@@ -344,3 +344,209 @@ def test_a_mutated_csv_imports_a_motion_that_loads_or_is_one_input_error(
         return
     assert code == 0, err
     load_motion(out)
+
+
+# ------------------------------------------------ outputs that name inputs, and links
+PAN_TILT_FILES = ("robot.toml", "scan.toml", "pan-tilt.urdf")
+# each command with the output option it is given (the other outputs, if any, are fresh names)
+WRITERS = {
+    "retime -o": lambda m, out, fresh: ["retime", m, "-o", out],
+    "retime --plot": lambda m, out, fresh: ["retime", m, "-o", fresh + ".toml", "--plot", out],
+    "export -o": lambda m, out, fresh: ["export", m, "--rate", "20", "-o", out],
+    "plot -o": lambda m, out, fresh: ["plot", m, "-o", out],
+    "play --log": lambda m, out, fresh: ["play", m, "--loops", "1", "--log", out],
+    "simulate --plot": lambda m, out, fresh: ["simulate", m, "--loops", "1", "--plot", out],
+}
+
+
+def pan_tilt_in(folder: Path) -> dict[str, bytes]:
+    """The pan-tilt's robot, scan and URDF in ``folder``; their bytes by name."""
+    for name in PAN_TILT_FILES:
+        copy_into(folder, PROFILES / "pan-tilt" / name)
+    return {name: (folder / name).read_bytes() for name in PAN_TILT_FILES}
+
+
+def another_name(folder: Path, victim: Path, how: str, hops: int) -> str:
+    """A path that is ``victim`` under another name: the same, through ``..``, a hard link, or
+    a chain of ``hops`` symbolic links (relative or absolute)."""
+    if how == "same":
+        return str(victim)
+    if how == "dotdot":
+        (folder / "sub").mkdir(exist_ok=True)
+        return str(folder / "sub" / ".." / victim.name)
+    if how == "hardlink":
+        os.link(victim, folder / f"hard{victim.suffix}")
+        return str(folder / f"hard{victim.suffix}")
+    target: Path = victim
+    for k in range(hops):
+        link = folder / f"link{k}{victim.suffix}"
+        link.symlink_to(target.name if how == "relative link" else target)
+        target = link
+    return str(target)
+
+
+@FUZZ
+@given(
+    command=st.sampled_from(sorted(WRITERS)),
+    victim=st.sampled_from(["robot.toml", "scan.toml"]),
+    how=st.sampled_from(["same", "dotdot", "hardlink", "relative link", "absolute link"]),
+    hops=st.integers(1, 4),
+)
+def test_an_output_naming_an_input_in_any_way_is_refused_and_nothing_changes(
+    tmp_path_factory: pytest.TempPathFactory,
+    capsys: pytest.CaptureFixture[str],
+    command: str,
+    victim: str,
+    how: str,
+    hops: int,
+) -> None:
+    folder = tmp_path_factory.mktemp("overwrite")
+    before = pan_tilt_in(folder)
+    out = another_name(folder, folder / victim, how, hops)
+    names_before = {p.name for p in folder.iterdir()}
+    with bounded():
+        code, _, err = run(capsys, *WRITERS[command](str(folder / "scan.toml"), out, str(folder / "fresh")))
+    assert_one_line_exit_2(code, err)
+    if command in ("retime -o", "play --log"):  # a .toml is their kind of output: refused as an input
+        assert "is a file this command reads" in err, err
+    assert {name: (folder / name).read_bytes() for name in PAN_TILT_FILES} == before
+    assert {p.name for p in folder.iterdir()} == names_before  # nothing new written
+
+
+@FUZZ
+@given(
+    source=st.sampled_from(["chain", "dangling", "loop", "folder"]),
+    hops=st.integers(1, 4),
+    output=st.sampled_from(["plain", "link to a new file", "dangling into a missing folder", "loop", "folder"]),
+)
+def test_inputs_and_outputs_through_links_load_back_or_are_one_line(
+    tmp_path_factory: pytest.TempPathFactory, capsys: pytest.CaptureFixture[str], source: str, hops: int, output: str
+) -> None:
+    """A motion reached through links reads its robot beside the real file; an output through a
+    link is written where the link leads and loads back through the link; a link that leads
+    nowhere, round in a loop or to a folder is one line."""
+    real = tmp_path_factory.mktemp("real")
+    pan_tilt_in(real)
+    work = tmp_path_factory.mktemp("work")
+    target = {
+        "chain": real / "scan.toml",
+        "dangling": real / "gone.toml",
+        "loop": work / f"in{hops - 1}",
+        "folder": real,
+    }
+    link = target[source]
+    for k in range(hops):
+        here = work / f"in{k}"
+        here.symlink_to(link)
+        link = here
+    elsewhere = tmp_path_factory.mktemp("elsewhere")
+    out = work / "out.toml"
+    if output == "link to a new file":
+        out.symlink_to(elsewhere / "new.toml")
+    elif output == "dangling into a missing folder":
+        out.symlink_to(elsewhere / "missing" / "new.toml")
+    elif output == "loop":
+        out.symlink_to(work / "out2.toml")
+        (work / "out2.toml").symlink_to(out)
+    elif output == "folder":
+        out.symlink_to(elsewhere)
+    with bounded():
+        code, _, err = run(capsys, "retime", str(link), "-o", str(out))
+    if source == "chain" and output in ("plain", "link to a new file"):
+        assert code == 0, err
+        load_motion(out)  # through the link, as it will be read
+        return
+    assert_one_line_exit_2(code, err)
+    assert not (elsewhere / "new.toml").exists() and not (elsewhere / "missing").exists()
+
+
+# ------------------------------------------------------------------ nested sequences
+@st.composite
+def sequence_graphs(draw: st.DrawFn) -> list[list[int] | None]:
+    """Files 0..n-1: None is a motion (a leaf), a list the files a sequence names, in order
+    (any file, itself and those that name it included: cycles happen)."""
+    n = draw(st.integers(2, 7))
+    files: list[list[int] | None] = [None if draw(st.booleans()) else [] for _ in range(n)]
+    files[0] = files[0] if files[0] is not None else []
+    for k, entry in enumerate(files):
+        if entry is not None:
+            entry += draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=4))
+        files[k] = entry
+    return files
+
+
+def reaches_a_cycle(files: list[list[int] | None], start: int) -> bool:
+    """Whether a chain of references from ``start`` comes back to a file already on it."""
+
+    def walk(node: int, chain: tuple[int, ...]) -> bool:
+        children = files[node] or []
+        return any(child in chain or walk(child, (*chain, child)) for child in children)
+
+    return walk(start, (start,))
+
+
+@FUZZ
+@given(files=sequence_graphs(), loops=st.integers(1, 4), transition=st.one_of(st.none(), st.floats(1e-3, 1e4)))
+def test_sequences_of_sequences_in_any_shape_load_or_name_the_cycle_in_one_line(
+    tmp_path_factory: pytest.TempPathFactory,
+    capsys: pytest.CaptureFixture[str],
+    files: list[list[int] | None],
+    loops: int,
+    transition: float | None,
+) -> None:
+    folder = tmp_path_factory.mktemp("nested")
+    copy_into(folder, PROFILES / "pan-tilt" / "robot.toml")
+    scan = (PROFILES / "pan-tilt" / "scan.toml").read_text(encoding="utf-8")
+    for k, entry in enumerate(files):
+        if entry is None:
+            (folder / f"f{k}.toml").write_text(scan, encoding="utf-8")
+            continue
+        timing = "" if transition is None else f"transition_s = {transition!r}\n"
+        parts = "".join(f'[[sequence]]\nmotion = "f{c}.toml"\nloops = {loops}\n{timing}\n' for c in entry)
+        (folder / f"f{k}.toml").write_text(f'[motion]\nname = "f{k}"\nrobot = "robot.toml"\n\n{parts}')
+    with bounded():
+        code, _, err = run(capsys, "check", str(folder / "f0.toml"))
+    assert_fine_or_refused(code, err)
+    if reaches_a_cycle(files, 0):
+        assert code == 2 and "the sequence refers to itself" in err, err
+    else:
+        assert code == 0 or "curve segments long" in err, err
+
+
+# ---------------------------------------------------------------------- URDF numbers
+urdf_numbers = st.one_of(
+    st.sampled_from(["1e400", "-1e400", "nan", "inf", "-inf", "1e308", "-1e308", "5e-324", "1e-300", "0", "-0"]),
+    st.sampled_from(["", "abc", "1,2", "0x10", "1" * 400, "1e6", "-1e6", "1e7"]),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+)
+
+
+@FUZZ
+@given(data=st.data())
+def test_a_urdf_with_hostile_numbers_imports_and_previews_or_is_one_line(
+    tmp_path_factory: pytest.TempPathFactory, capsys: pytest.CaptureFixture[str], data: st.DataObject
+) -> None:
+    import re
+
+    folder = tmp_path_factory.mktemp("urdf")
+    for name in ("robot.toml", "pick-and-place.toml"):
+        copy_into(folder, PROFILES / "arm" / name)
+    text = (PROFILES / "arm" / "arm.urdf").read_text(encoding="utf-8")
+    numbers = list(re.finditer(r'(?:xyz|rpy|lower|upper|velocity|effort)="([^"]*)"', text))
+    for _ in range(data.draw(st.integers(1, 3))):
+        place = data.draw(st.sampled_from(numbers))
+        fields = place.group(1).split() or [""]
+        k = data.draw(st.integers(0, len(fields) - 1))
+        fields[k] = data.draw(urdf_numbers)
+        start, end = place.span(1)
+        text = text[:start] + " ".join(fields) + text[end:]
+        numbers = list(re.finditer(r'(?:xyz|rpy|lower|upper|velocity|effort)="([^"]*)"', text))
+    (folder / "arm.urdf").write_text(text, encoding="utf-8")
+    with bounded():
+        out = folder / "imported.toml"
+        args = ["--model", "XL330-M288", "--ids", "1,2,3,4,5,6"]
+        code, _, err = run(capsys, "import", "urdf", str(folder / "arm.urdf"), "--out", str(out), *args)
+        assert_fine_or_refused(code, err)
+        assert (code == 0) == out.exists(), err
+        code, _, err = run(capsys, "preview", str(folder / "pick-and-place.toml"), "-o", str(folder / "p.png"))
+        assert_fine_or_refused(code, err)

@@ -725,3 +725,23 @@ def test_a_robot_at_the_ends_of_its_ranges_is_an_answer_never_a_crash(
             assert len(err.splitlines()) == 1 and err.startswith("motionkit: "), err
     if (tmp_path / "out.toml").exists():
         load_motion(tmp_path / "out.toml")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["bench", "moves", "--robot", "nope.toml"],
+        ["bench", "preview", "nope.toml"],
+        ["scan", "--port", "/dev/null"],
+        ["emulate", "--robot", str(PAN_TILT), "--start-deg", "500,0"],
+        ["import", "urdf", str(ROOT / "profiles" / "arm" / "arm.urdf"), "--out", "r.toml", "--ids", "1"],
+        ["play", str(SCAN), "--port", "/dev/nonexistent-port"],
+    ],
+    ids=lambda a: " ".join(a[:2]),
+)
+def test_commands_that_print_progress_say_nothing_but_the_error_when_they_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: list[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    refused(capsys, *args)
+    assert list(tmp_path.iterdir()) == []
