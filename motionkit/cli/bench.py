@@ -1,0 +1,342 @@
+"""``motionkit bench``: each benchmark against a reference measured in the same run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from motionkit.cli.app import (
+    RATE,
+    SECONDS,
+    Number,
+    bad_input,
+    bad_input_exits,
+    bench_app,
+    load,
+    say,
+)
+
+if TYPE_CHECKING:
+    from motionkit.profiles import AnyMotion
+
+
+@bench_app.command("engine")
+def bench_engine(
+    repeat: Annotated[int, typer.Option(min=1, help="Timed runs per workload (the median is reported).")] = 7,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
+) -> None:
+    """Fit and sample a 60 s, 18-joint periodic gait; stream it; check 1,000 segments exactly."""
+    from motionkit.bench import engine_rows, render
+
+    if not as_json:
+        typer.echo("measuring (each workload runs against its reference in this same process)...", err=True)
+    rows = engine_rows(repeat=repeat)
+    if as_json:
+        typer.echo(
+            json.dumps(
+                [
+                    {
+                        "workload": r.name,
+                        "ours_s": r.ours_s,
+                        "reference": r.reference_name,
+                        "reference_s": r.reference_s,
+                        "ratio": r.ratio,
+                        "target": r.target,
+                        "met": r.passed,
+                    }
+                    for r in rows
+                ],
+                indent=2,
+            )
+        )
+    else:
+        typer.echo(render(rows))
+    raise typer.Exit(1 if any(r.passed is False for r in rows) else 0)
+
+
+@bench_app.command("bus")
+def bench_bus(
+    robot: Annotated[Path, typer.Option("--robot", help="Robot whose chain to emulate.")] = Path(
+        "profiles/hexapod/robot.toml"
+    ),
+    seconds: Annotated[
+        float, typer.Option(parser=Number(0.2, 3600, "s"), help="Seconds of cycles per measurement.")
+    ] = 2.0,
+    baud: Annotated[list[int] | None, typer.Option(min=1, help="Baud rates to measure (repeatable).")] = None,
+    split: Annotated[
+        bool, typer.Option(help="Also the robot's servos on two buses against one, driven in lockstep.")
+    ] = True,
+) -> None:
+    """Sync write, and sync write + fast sync read, on the emulated chain, beside the wire ceiling;
+    the host's own work per cycle; one bus of all the servos against two buses of half each."""
+    import tempfile
+
+    from motionkit.bench import (
+        SPLIT_TARGET,
+        bus_rows,
+        host_cycle_us,
+        render_bus,
+        render_split,
+        split_met,
+        split_robot,
+        split_rows,
+    )
+    from motionkit.profiles import load_robot
+
+    with bad_input_exits():
+        rows = bus_rows(str(robot), tuple(baud or (1_000_000, 4_000_000)), seconds)
+        host = host_cycle_us(str(robot))
+    typer.echo(render_bus(rows))
+    met = host <= 250
+    typer.echo(
+        f"host work per write + fast sync read cycle, the port answering at once: {host:.0f} us "
+        f"(target <= 250 us: {'met' if met else 'MISSED'})"
+    )
+    if split:
+        typer.echo("\ntwo buses against one ...", err=True)
+        with bad_input_exits(), tempfile.TemporaryDirectory() as folder:
+            whole = load_robot(robot)
+            halves = split_robot(whole, Path(folder))
+            table = split_rows(whole, halves, seconds)
+        typer.echo(render_split(table))
+        ok = split_met(table)
+        typer.echo(f"two buses on the wire model: target >= {SPLIT_TARGET:g} x one bus: {'met' if ok else 'MISSED'}")
+        met = met and ok
+    raise typer.Exit(0 if met else 1)
+
+
+@bench_app.command("moves")
+def bench_moves(
+    robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits to plan within.")] = Path(
+        "profiles/hexapod/robot.toml"
+    ),
+    plans: Annotated[int, typer.Option(min=10, max=1_000_000, help="Plans of each kind of move.")] = 500,
+    seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
+) -> None:
+    """The move generator beside Ruckig alone: plan time and move duration for the same random states."""
+    from motionkit.bench_moves import move_rows, render_moves
+    from motionkit.profiles import load_robot
+
+    with bad_input_exits():
+        limits = load_robot(robot).limits()
+    typer.echo(f"planning {plans} moves of each kind for {robot} ({limits.joints} joints)...", err=True)
+    rows = move_rows(limits, plans, seed)
+    typer.echo(render_moves(rows, limits.joints))
+    raise typer.Exit(0 if all(r.passed for r in rows) else 1)
+
+
+@bench_app.command("retime")
+def bench_retime(
+    motions: Annotated[int, typer.Option(min=1, max=1000, help="Random motions to retime.")] = 30,
+    seed: Annotated[int, typer.Option(help="Seed of the first random motion.")] = 1,
+    robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits the long motion keeps.")] = Path(
+        "profiles/hexapod/robot.toml"
+    ),
+) -> None:
+    """fit_to_limits beside uniform scaling, the lower bound and TOPP-RA's optimum of the same
+    path (with toppra installed), on the same random motions; and one retiming of 60 keyframes
+    x 18 joints, timed."""
+    from motionkit.bench_retime import TIME_TARGET_S, render_retime, retime_met, retime_rows, time_big
+    from motionkit.profiles import load_robot
+
+    typer.echo(f"retiming {motions} random motions (5-11 keyframes, 2-6 joints, clamped)...", err=True)
+    rows = retime_rows(motions, seed)
+    typer.echo(render_retime(rows))
+    with bad_input_exits():
+        limits = load_robot(robot).limits()
+    ours, reference, duration = time_big(limits)
+    fast = ours <= TIME_TARGET_S
+    typer.echo(
+        f"60 keyframes x {limits.joints} joints ({robot}'s limits): retimed to {duration:.3f} s "
+        f"in {ours * 1e3:.0f} ms, {ours / reference:.1f} x the exact check of the result ({reference * 1e3:.0f} ms); "
+        f"target <= {TIME_TARGET_S * 1e3:.0f} ms: {'met' if fast else 'MISSED'}"
+    )
+    raise typer.Exit(0 if retime_met(rows) and fast else 1)
+
+
+@bench_app.command("preview")
+def bench_preview(
+    motion: Annotated[Path, typer.Argument(help="The motion to render.")] = Path("profiles/hexapod/walk.toml"),
+    fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
+) -> None:
+    """How long `motionkit preview` takes to render a motion (GIF, and MP4 with the video extra),
+    beside matplotlib's FuncAnimation + PillowWriter drawing the same figure, in the same run."""
+    from motionkit.bench_preview import REAL_TIME_TARGET, preview_met, preview_rows, render_preview
+
+    loaded = load(motion)
+    typer.echo(f"rendering {motion} three ways at {fps:g} fps...", err=True)
+    with bad_input_exits():
+        rows = preview_rows(loaded, fps)
+    typer.echo(render_preview(rows, loaded))
+    met = preview_met(rows, loaded)
+    typer.echo(f"target: our GIF in <= {REAL_TIME_TARGET:g} x the motion's duration: {'met' if met else 'MISSED'}")
+    raise typer.Exit(0 if met else 1)
+
+
+@bench_app.command("live")
+def bench_live(
+    seconds: Annotated[
+        float, typer.Option(parser=Number(1, 3600, "s"), help="Seconds the script's thread is busy (or idle).")
+    ] = 10.0,
+    rate: Annotated[float, typer.Option(parser=Number(1, 10_000, "Hz"), help="The loop's rate, Hz.")] = 200.0,
+    scenarios: Annotated[
+        bool, typer.Option(help="Also the faults: a replace while fast, a burst, a stall, a choke.")
+    ] = True,
+    soak: Annotated[
+        float, typer.Option(parser=Number(0, 86_400, "s"), help="Then a soak this long: memory over time (0: none).")
+    ] = 0.0,
+) -> None:
+    """The live robot's loop (tripod, emulated hexapod) with the script idle, with its thread
+    spinning, sending 1,000 commands a second, and the same player in a thread of the script
+    beside it; then the fault scenarios on an emulated pan-tilt, and a soak if asked."""
+    from motionkit.bench_live import (
+        TRIPOD,
+        in_thread_row,
+        live_row,
+        render_live,
+        render_scenarios,
+        scenario_rows,
+        soak_row,
+    )
+
+    typer.echo(f"four runs of {seconds:g} s at {rate:g} Hz on the emulated hexapod...", err=True)
+    rows = [
+        live_row(TRIPOD, busy=False, seconds=seconds, rate_hz=rate),
+        live_row(TRIPOD, busy=True, seconds=seconds, rate_hz=rate),
+        live_row(TRIPOD, busy="commands", seconds=seconds, rate_hz=rate),
+        in_thread_row(TRIPOD, seconds=seconds, rate_hz=rate),
+    ]
+    typer.echo(render_live(rows))
+    typer.echo(
+        "timing is each tick's start after its deadline over the whole run (the first second, the blend in, "
+        "included); work is each cycle's own, from its start to its sleep; the live robot's loop runs in a "
+        "process of its own and plans the script's commands beside its cycle"
+    )
+    if scenarios:
+        typer.echo("the fault scenarios, on an emulated pan-tilt at 100 Hz...", err=True)
+        typer.echo(render_scenarios(scenario_rows()))
+        typer.echo(
+            "a 2 s linear move, 0.8 s in: late is when it ended against its own time (the stall's should be about "
+            "its 0.3 s); worst a is the largest acceleration its goals imply between gaps, of the limit (at most "
+            "100 %); the choke ends in a fault that says the host cannot keep the rate"
+        )
+    if soak > 0:
+        typer.echo(f"a soak of {soak:g} s: the tripod forever and a target every 20 ms...", err=True)
+        row = soak_row(soak)
+        met = max(row.loop_mb_per_hour, row.script_mb_per_hour) <= 1.0
+        typer.echo(
+            f"soak {row.seconds:.0f} s: loop {row.loop_mb:.1f} MB ({row.loop_mb_per_hour:+.2f} MB/h), "
+            f"script {row.script_mb:.1f} MB ({row.script_mb_per_hour:+.2f} MB/h) over the second half; "
+            f"target <= 1 MB/h: {'met' if met else 'MISSED'}"
+        )
+
+
+@bench_app.command("emulator")
+def bench_emulator(
+    reads: Annotated[int, typer.Option(min=10, max=1_000_000, help="Back-to-back reads of the moving servo.")] = 2000,
+    quiet_s: Annotated[
+        float, typer.Option(parser=Number(0, 60, "s"), help="Seconds of silence before each read after quiet.")
+    ] = 0.5,
+) -> None:
+    """How promptly the emulator answers the real SDK: polled back to back, after quiet spells,
+    and a fast sync read of 18 servos, beside the wire time of the same exchanges."""
+    from motionkit.bench_emulator import latency_rows, render_latency
+
+    typer.echo("three workloads, each on a fresh emulated hexapod...", err=True)
+    typer.echo(render_latency(latency_rows(reads=reads, quiet_s=quiet_s)))
+
+
+@bench_app.command("play")
+def bench_play(
+    motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),
+    seconds: Annotated[
+        float, typer.Option(parser=Number(0.5, 3600, "s"), help="Seconds at each rate of the table.")
+    ] = 10.0,
+    rate: Annotated[list[float] | None, typer.Option(parser=RATE, help="Rates of the table, Hz (repeatable).")] = None,
+    target_seconds: Annotated[
+        float, typer.Option(parser=SECONDS, help="Seconds of the 200 Hz target run (0: skip it).")
+    ] = 60.0,
+    trial_seconds: Annotated[
+        float, typer.Option(parser=SECONDS, help="Seconds of each trial of the highest-rate search (0: skip it).")
+    ] = 5.0,
+) -> None:
+    """The player's tick lateness (jitter) and missed deadlines: at each rate on the emulated
+    chain and on SimBus, beside the clock alone (the machine's floor, measured in the same run);
+    the 200 Hz targets over a minute; and the highest rate kept, beside the bus's ceiling."""
+    from motionkit.errors import BenchError
+
+    rates = tuple(rate or (100.0, 200.0, 500.0))
+    loaded = load(motion)
+    if not loaded.curve().periodic:
+        bad_input(f"{motion}: bench play needs a looping motion")
+    try:
+        met = _bench_play(loaded, rates, seconds, target_seconds, trial_seconds)
+    except BenchError as err:
+        say(f"benchmark run failed: {err}")
+        raise typer.Exit(1) from None
+    raise typer.Exit(0 if met else 1)
+
+
+def _bench_play(
+    loaded: AnyMotion, rates: tuple[float, ...], seconds: float, target_seconds: float, trials: float
+) -> bool:
+    """The benchmark's output; whether every target it ran was met."""
+    from motionkit.bench import (
+        clock_alone,
+        emulated_row,
+        flat_out_cycle_s,
+        play_rows,
+        render_flat_out,
+        render_play,
+        render_sustained,
+        render_target,
+        sustained_met,
+        sustained_rate,
+        target_met,
+    )
+    from motionkit.bus.dynamixel.protocol import ceiling_s
+
+    met = True
+
+    with bad_input_exits():
+        typer.echo(f"the table: {len(rates)} rates x 3 loops x {seconds:g} s ...", err=True)
+        rows = play_rows(loaded, rates, seconds)
+        typer.echo(render_play(rows))
+        typer.echo(
+            "(lateness of each tick's start after its deadline; a tick a period late is missed, and the loop "
+            "skips ahead: 'skips' counts those events, one long pause being one skip of many deadlines. "
+            "read 1/k: the servos are read every k-th cycle, as `motionkit play` would; stolen: the share of "
+            "CPU time the hypervisor kept from this virtual machine during the run, where Linux tells it)"
+        )
+        if target_seconds > 0:
+            typer.echo(f"\nthe 200 Hz target run: 2 x {target_seconds:g} s ...", err=True)
+            target = [clock_alone(200.0, target_seconds), emulated_row(loaded, 200.0, target_seconds)]
+            typer.echo(render_play(target))
+            typer.echo(render_target(*target))
+            met = target_met(target[1])
+        if trials > 0:
+            ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads
+            typer.echo("\nthe highest-rate search ...", err=True)
+            typer.echo(render_flat_out(flat_out_cycle_s(loaded, ceiling, trials), ceiling))
+            searched = sustained_rate(loaded, ceiling, trials)
+            typer.echo(render_sustained(searched, ceiling))
+            met = met and sustained_met(searched, ceiling)
+        if trials > 0 and len(loaded.robot.buses) == 1:
+            import tempfile
+
+            from motionkit.bench import SPLIT_TARGET, render_split, split_met, split_play_rows, split_robot
+
+            typer.echo("\nthe player on two buses against one ...", err=True)
+            with tempfile.TemporaryDirectory() as folder:
+                table = split_play_rows(loaded, split_robot(loaded.robot, Path(folder)), trials)
+            typer.echo(render_split(table))
+            ok = split_met(table)
+            typer.echo(
+                f"the player on two buses, wire model: target >= {SPLIT_TARGET:g} x one bus: "
+                + ("met" if ok else "MISSED")
+            )
+            met = met and ok
+    return met

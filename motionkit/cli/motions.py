@@ -1,0 +1,197 @@
+"""Commands on motion files: methods, demo, check, info, export, retime."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from motionkit.cli.app import (
+    RATE,
+    MotionArg,
+    Number,
+    app,
+    bad_input,
+    bad_input_exits,
+    load,
+    outputs,
+)
+
+if TYPE_CHECKING:
+    from motionkit.profiles import Motion
+    from motionkit.retime import Retiming
+
+
+@app.command()
+def methods() -> None:
+    """List the interpolation methods, their options and whether they pass through keyframes."""
+    from motionkit.families import INTERPOLATING, METHODS, method_options
+
+    for name in METHODS:
+        options = ", ".join(f"{k}{' (required)' if req else ''}" for k, req in method_options(name).items())
+        kind = "interpolating" if name in INTERPOLATING else "approximating"
+        typer.echo(f"{name:24} {kind:14} options: {options or 'none'}")
+
+
+@app.command()
+def demo(
+    rate: Annotated[float, typer.Option(parser=RATE, help="Stream rate for the streaming step, Hz.")] = 200.0,
+    loops: Annotated[int, typer.Option(min=1, max=1000, help="Gait loops to stream.")] = 3,
+) -> None:
+    """Tour the engine on a built-in 18-servo hexapod tripod gait: every family's continuity
+    and exact limit check, a retime onto the limits, and a setpoint stream."""
+    from motionkit.demo import run_demo
+
+    raise typer.Exit(run_demo(rate_hz=rate, loops=loops, echo=typer.echo))
+
+
+@app.command()
+def check(
+    motion: MotionArg,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of the report.")] = False,
+) -> None:
+    """Validate a motion, report continuity per knot and the exact limit check per joint.
+
+    Exit 0: within limits; 1: a limit is broken; 2: the file (or its robot) is malformed.
+    """
+    from motionkit.profiles.report import check_document, json_ready, render_check
+
+    doc = check_document(load(motion))
+    text = json.dumps(json_ready(doc), indent=2, ensure_ascii=False, allow_nan=False) if as_json else None
+    typer.echo(text if text is not None else render_check(doc))
+    raise typer.Exit(0 if doc["ok"] else 1)
+
+
+@app.command()
+def info(
+    path: Annotated[Path, typer.Argument(help="A motion file or a robot.toml.", show_default=False)],
+) -> None:
+    """A summary of a robot (servos, ids, limits) or of a motion (method, duration, joints)."""
+    from motionkit.profiles import TOP_KEYS, Section, load_robot, read_toml
+    from motionkit.profiles.report import render_motion, render_robot
+
+    with bad_input_exits():
+        top = read_toml(path, "file")
+        if "joint" in top or "bus" in top:
+            typer.echo(render_robot(load_robot(path)))
+            return
+        # every key of a motion file (a retimed one's [timing] too), and a robot file's
+        Section(top, str(path), "the file", (*TOP_KEYS, "robot", "bus", "joint"))
+    typer.echo(render_motion(load(path)))
+
+
+@app.command()
+def export(
+    motion: MotionArg,
+    rate: Annotated[
+        float,
+        typer.Option(
+            "--rate",
+            parser=Number(0, 100_000, "Hz", above=True),
+            help="Samples per second, Hz.",
+            show_default=False,
+        ),
+    ],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="FILE.csv or FILE.npz (default: CSV on stdout).")
+    ] = None,
+    loops: Annotated[int, typer.Option(min=1, max=10_000, help="Periods of a looping motion to export.")] = 1,
+    derivatives: Annotated[bool, typer.Option(help="Add <joint>_deg_s and <joint>_deg_s2 columns.")] = False,
+) -> None:
+    """Sample a motion at a fixed rate: t_s, then <joint>_deg per joint (degrees)."""
+    from motionkit import export as exporter
+    from motionkit.files import output_target
+    from motionkit.stream import sample
+
+    if output is not None and output.suffix.lower() not in (".csv", ".npz"):
+        bad_input(f"--output must end in .csv or .npz, got {output.name}")
+    with bad_input_exits():
+        if output is not None:
+            output_target(output)
+    loaded = load(motion)
+    outputs(output)  # none of them a file it read
+    if loops > 1 and not loaded.loop:
+        bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
+    with bad_input_exits():
+        samples = sample(loaded.curve(), rate, loops=loops)
+        if output is None:
+            typer.echo(exporter.to_csv(samples, loaded.joints, derivatives), nl=False)
+            return
+        exporter.write(samples, loaded.joints, output, derivatives)
+    typer.echo(f"wrote {samples.t_s.size} samples of {len(loaded.joints)} joints to {output}", err=True)
+
+
+@app.command()
+def retime(
+    motion: MotionArg,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Draw velocity and acceleration before and after (.png, .svg, .pdf).")
+    ] = None,
+) -> None:
+    """Fit a motion to its limits, as fast as they allow: the keyframes at new times, or their
+    own path on its time-optimal timing (a [timing] table). A sequence: its parts, each retimed
+    and written beside the new sequence file."""
+    from motionkit.files import output_target, resolve
+    from motionkit.profiles import Motion, load_any, write_motion
+    from motionkit.profiles.retiming import retimed_motion, retimed_sequence, same_poses
+    from motionkit.profiles.sequence import SequenceMotion
+
+    with bad_input_exits():
+        target = output_target(output) if output is not None else None
+        if plot is not None:
+            from motionkit.plot import check_output
+
+            check_output(plot)
+    loaded = load(motion)
+    outputs(output, plot)  # none of them a file it read
+    if not isinstance(loaded, Motion) and target is None:
+        bad_input(f"{motion} is a sequence: its parts are written beside it, so give -o NEW.sequence.toml")
+    with bad_input_exits():
+        if isinstance(loaded, Motion):
+            files = [retimed_motion(loaded, target or resolve(loaded.path), motion.name)]
+        else:
+            assert target is not None
+            files = retimed_sequence(loaded, target)
+        if target is None:
+            load_any(loaded.path, text=files[0].text)  # what is printed loads, from where the motion is
+            typer.echo(files[0].text, nl=False)
+        for file in files if target is not None else []:
+            if file.result is None and isinstance(loaded, SequenceMotion):  # the sequence, after its parts
+                same_poses(loaded, load_any(file.path, text=file.text))
+            written = write_motion(file.path, file.text)
+            result = file.result
+            detail = (
+                ""
+                if result is None
+                else (f" (uniform {result.uniform_duration_s:.6g} s, lower bound {result.lower_bound_s:.6g} s)")
+            )
+            typer.echo(f"wrote {file.path}: {file.before_s:g} s -> {written.duration_s:.6g} s{detail}", err=True)
+            if isinstance(written, Motion) and result is not None:
+                _say_active(result, written)
+    if plot is not None:
+        from motionkit.plot import plot_retiming
+
+        with bad_input_exits():
+            after = written if target is not None else load_any(loaded.path, text=files[0].text)
+            plot_retiming(loaded, after, plot)
+        typer.echo(f"wrote {plot}", err=True)
+    if target is None and files[0].result is not None and isinstance(loaded, Motion):
+        result = files[0].result
+        _say_active(result, loaded)
+        typer.echo(
+            f"{motion}: {files[0].before_s:g} s -> {result.duration_s:.6g} s "
+            f"(uniform {result.uniform_duration_s:.6g} s, lower bound {result.lower_bound_s:.6g} s)",
+            err=True,
+        )
+
+
+def _say_active(result: Retiming, motion: Motion) -> None:
+    """Which limit bounds the pace between each pair of keyframes (one line)."""
+    from motionkit.retime import active_limits
+
+    units = {"velocity": "v", "acceleration": "a", "jerk": "j"}
+    words = [f"{a.segment}-{a.segment + 1} {units[a.quantity]} {a.joint}" for a in active_limits(result, motion.limits)]
+    typer.echo("limit reached, keyframe to keyframe: " + "; ".join(words), err=True)
