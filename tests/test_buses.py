@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import motionkit as mk
-from motionkit.bench import WirePort, split_robot, split_rows
+from motionkit.bench.bus import split_robot, split_rows
+from motionkit.bench.wire import WirePort
 from motionkit.bus.dynamixel import DynamixelBus
 from motionkit.bus.multi import MultiBus, opened, per_bus_ports
 from motionkit.emulator import Emulator, bus_trace, emulated_ports

@@ -7,7 +7,8 @@ import math
 import pytest
 from typer.testing import CliRunner
 
-from motionkit.bench import cpu_jiffies, percent
+from motionkit.bench.machine import cpu_jiffies
+from motionkit.bench.report import percent
 from motionkit.cli import app
 from motionkit.emulator import Emulator
 from tests.paths import HEXAPOD
@@ -121,3 +122,14 @@ def test_bench_emulator_reports_each_workload_and_a_moving_reading() -> None:
     changed = rows[0].split(" | ")[-1].strip(" |")
     seen, _, total = changed.partition(" of ")
     assert int(total) >= 190 and int(seen) > 20  # the servo moved while it was polled
+
+
+def test_the_benchmarks_one_table_printer_aligns_names_left_and_figures_right() -> None:
+    from motionkit.bench.report import table, verdict
+
+    text = table(("name", "value"), [("a", 1.5), ("longer", 12)], notes=["a note"])
+    assert text.splitlines() == ["name    value", "a         1.5", "longer     12", "a note"]
+    assert table(("x", "y"), [("1", "2")], align="rl").splitlines() == ["x  y", "1  2"]
+    assert [verdict(v) for v in (True, False, None)] == ["met", "MISSED", "n/a"]
+    with pytest.raises(ValueError):  # a row of the wrong width is the renderer's bug, not a short table
+        table(("x", "y"), [("1",)])

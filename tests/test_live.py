@@ -172,7 +172,7 @@ def test_the_fault_scenarios_of_bench_live_end_as_they_should() -> None:
     """Each scenario's outcome, its timing and the accelerations its goals imply: a replace
     while fast and a burst complete, a 0.3 s stall makes the move end about that much later,
     never earlier, and a choke ends in the fault that says the host cannot keep the rate."""
-    from motionkit.bench_live import scenario_rows
+    from motionkit.bench.live import scenario_rows
 
     rows = {r.scenario: r for r in scenario_rows()}
     assert rows["replace while fast"].outcome == "completed"

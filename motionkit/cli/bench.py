@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from motionkit.bench.report import verdict
 from motionkit.cli.app import (
     RATE,
     SECONDS,
@@ -29,7 +30,7 @@ def bench_engine(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of a table.")] = False,
 ) -> None:
     """Fit and sample a 60 s, 18-joint periodic gait; stream it; check 1,000 segments exactly."""
-    from motionkit.bench import engine_rows, render
+    from motionkit.bench.engine import engine_rows, render
 
     if not as_json:
         typer.echo("measuring (each workload runs against its reference in this same process)...", err=True)
@@ -74,16 +75,8 @@ def bench_bus(
     the host's own work per cycle; one bus of all the servos against two buses of half each."""
     import tempfile
 
-    from motionkit.bench import (
-        SPLIT_TARGET,
-        bus_rows,
-        host_cycle_us,
-        render_bus,
-        render_split,
-        split_met,
-        split_robot,
-        split_rows,
-    )
+    from motionkit.bench.bus import SPLIT_TARGET, bus_rows, render_bus, render_split, split_met, split_robot, split_rows
+    from motionkit.bench.play import host_cycle_us
     from motionkit.profiles import load_robot
 
     with bad_input_exits():
@@ -93,7 +86,7 @@ def bench_bus(
     met = host <= 250
     typer.echo(
         f"host work per write + fast sync read cycle, the port answering at once: {host:.0f} us "
-        f"(target <= 250 us: {'met' if met else 'MISSED'})"
+        f"(target <= 250 us: {verdict(met)})"
     )
     if split:
         typer.echo("\ntwo buses against one ...", err=True)
@@ -103,7 +96,7 @@ def bench_bus(
             table = split_rows(whole, halves, seconds)
         typer.echo(render_split(table))
         ok = split_met(table)
-        typer.echo(f"two buses on the wire model: target >= {SPLIT_TARGET:g} x one bus: {'met' if ok else 'MISSED'}")
+        typer.echo(f"two buses on the wire model: target >= {SPLIT_TARGET:g} x one bus: {verdict(ok)}")
         met = met and ok
     raise typer.Exit(0 if met else 1)
 
@@ -117,7 +110,7 @@ def bench_moves(
     seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
 ) -> None:
     """The move generator beside Ruckig alone: plan time and move duration for the same random states."""
-    from motionkit.bench_moves import move_rows, render_moves
+    from motionkit.bench.moves import move_rows, render_moves
     from motionkit.profiles import load_robot
 
     with bad_input_exits():
@@ -139,7 +132,7 @@ def bench_retime(
     """fit_to_limits beside uniform scaling, the lower bound and TOPP-RA's optimum of the same
     path (with toppra installed), on the same random motions; and one retiming of 60 keyframes
     x 18 joints, timed."""
-    from motionkit.bench_retime import TIME_TARGET_S, render_retime, retime_met, retime_rows, time_big
+    from motionkit.bench.retime import TIME_TARGET_S, render_retime, retime_met, retime_rows, time_big
     from motionkit.profiles import load_robot
 
     typer.echo(f"retiming {motions} random motions (5-11 keyframes, 2-6 joints, clamped)...", err=True)
@@ -152,7 +145,7 @@ def bench_retime(
     typer.echo(
         f"60 keyframes x {limits.joints} joints ({robot}'s limits): retimed to {duration:.3f} s "
         f"in {ours * 1e3:.0f} ms, {ours / reference:.1f} x the exact check of the result ({reference * 1e3:.0f} ms); "
-        f"target <= {TIME_TARGET_S * 1e3:.0f} ms: {'met' if fast else 'MISSED'}"
+        f"target <= {TIME_TARGET_S * 1e3:.0f} ms: {verdict(fast)}"
     )
     raise typer.Exit(0 if retime_met(rows) and fast else 1)
 
@@ -164,7 +157,7 @@ def bench_preview(
 ) -> None:
     """How long `motionkit preview` takes to render a motion (GIF, and MP4 with the video extra),
     beside matplotlib's FuncAnimation + PillowWriter drawing the same figure, in the same run."""
-    from motionkit.bench_preview import REAL_TIME_TARGET, preview_met, preview_rows, render_preview
+    from motionkit.bench.preview import REAL_TIME_TARGET, preview_met, preview_rows, render_preview
 
     loaded = load(motion)
     typer.echo(f"rendering {motion} three ways at {fps:g} fps...", err=True)
@@ -172,7 +165,7 @@ def bench_preview(
         rows = preview_rows(loaded, fps)
     typer.echo(render_preview(rows, loaded))
     met = preview_met(rows, loaded)
-    typer.echo(f"target: our GIF in <= {REAL_TIME_TARGET:g} x the motion's duration: {'met' if met else 'MISSED'}")
+    typer.echo(f"target: our GIF in <= {REAL_TIME_TARGET:g} x the motion's duration: {verdict(met)}")
     raise typer.Exit(0 if met else 1)
 
 
@@ -192,7 +185,7 @@ def bench_live(
     """The live robot's loop (tripod, emulated hexapod) with the script idle, with its thread
     spinning, sending 1,000 commands a second, and the same player in a thread of the script
     beside it; then the fault scenarios on an emulated pan-tilt, and a soak if asked."""
-    from motionkit.bench_live import (
+    from motionkit.bench.live import (
         TRIPOD,
         in_thread_row,
         live_row,
@@ -230,7 +223,7 @@ def bench_live(
         typer.echo(
             f"soak {row.seconds:.0f} s: loop {row.loop_mb:.1f} MB ({row.loop_mb_per_hour:+.2f} MB/h), "
             f"script {row.script_mb:.1f} MB ({row.script_mb_per_hour:+.2f} MB/h) over the second half; "
-            f"target <= 1 MB/h: {'met' if met else 'MISSED'}"
+            f"target <= 1 MB/h: {verdict(met)}"
         )
 
 
@@ -243,7 +236,7 @@ def bench_emulator(
 ) -> None:
     """How promptly the emulator answers the real SDK: polled back to back, after quiet spells,
     and a fast sync read of 18 servos, beside the wire time of the same exchanges."""
-    from motionkit.bench_emulator import latency_rows, render_latency
+    from motionkit.bench.emulator import latency_rows, render_latency
 
     typer.echo("three workloads, each on a fresh emulated hexapod...", err=True)
     typer.echo(render_latency(latency_rows(reads=reads, quiet_s=quiet_s)))
@@ -284,7 +277,7 @@ def _bench_play(
     loaded: AnyMotion, rates: tuple[float, ...], seconds: float, target_seconds: float, trials: float
 ) -> bool:
     """The benchmark's output; whether every target it ran was met."""
-    from motionkit.bench import (
+    from motionkit.bench.play import (
         clock_alone,
         emulated_row,
         flat_out_cycle_s,
@@ -327,16 +320,14 @@ def _bench_play(
         if trials > 0 and len(loaded.robot.buses) == 1:
             import tempfile
 
-            from motionkit.bench import SPLIT_TARGET, render_split, split_met, split_play_rows, split_robot
+            from motionkit.bench.bus import SPLIT_TARGET, render_split, split_met, split_robot
+            from motionkit.bench.play import split_play_rows
 
             typer.echo("\nthe player on two buses against one ...", err=True)
             with tempfile.TemporaryDirectory() as folder:
                 table = split_play_rows(loaded, split_robot(loaded.robot, Path(folder)), trials)
             typer.echo(render_split(table))
             ok = split_met(table)
-            typer.echo(
-                f"the player on two buses, wire model: target >= {SPLIT_TARGET:g} x one bus: "
-                + ("met" if ok else "MISSED")
-            )
+            typer.echo(f"the player on two buses, wire model: target >= {SPLIT_TARGET:g} x one bus: " + verdict(ok))
             met = met and ok
     return met

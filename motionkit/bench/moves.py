@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from ruckig import ControlInterface, InputParameter, Ruckig, Synchronization, Trajectory
 
+from motionkit.bench.report import microseconds, table, verdict
 from motionkit.errors import LimitError
 from motionkit.limits import JointLimits
 from motionkit.moves import JointState, MoveGenerator, cubic_position_range, to_curve
@@ -157,25 +158,38 @@ def move_rows(limits: JointLimits, plans: int = 500, seed: int = 0) -> list[Move
 def render_moves(rows: list[MoveRow], joints: int) -> str:
     """A plain-text table of the rows, and what the targets are."""
     head = (
-        f"{'move':28} {'plans':>5} {'ours p50':>9} {'p99':>9} {'ruckig p50':>10} "
-        f"{'duration/ruckig p50':>19} {'max':>7} {'braked':>6} {'refused':>7}  result"
+        "move",
+        "plans",
+        "ours p50",
+        "p99",
+        "ruckig p50",
+        "duration/ruckig p50",
+        "max",
+        "braked",
+        "refused",
+        "result",
     )
-    lines = [head]
-    for r in rows:
-        lines.append(
-            f"{r.workload:28} {r.plans:5d} {_us(r.plan_p50_s):>9} {_us(r.plan_p99_s):>9} {_us(r.reference_p50_s):>10} "
-            f"{r.ratio_p50:19.4f} {r.ratio_max:7.4f} {r.braked:6d} {r.refused:7d}  {'met' if r.passed else 'MISSED'}"
+    cells = [
+        (
+            r.workload,
+            r.plans,
+            microseconds(r.plan_p50_s),
+            microseconds(r.plan_p99_s),
+            microseconds(r.reference_p50_s),
+            f"{r.ratio_p50:.4f}",
+            f"{r.ratio_max:.4f}",
+            r.braked,
+            r.refused,
+            verdict(r.passed),
         )
-    lines.append(
+        for r in rows
+    ]
+    note = (
         f"targets: one plan for {joints} joints within {PLAN_TARGET_S * 1e3:g} ms (p99); duration within "
         f"{RATIO_TARGET:g} x Ruckig's where its own move keeps the position limits ('braked': it would not, "
         "and ours stops first)"
     )
-    return "\n".join(lines)
-
-
-def _us(seconds: float) -> str:
-    return f"{seconds * 1e6:.0f} us"
+    return table(head, cells, align="lrrrrrrrrl", notes=[note])
 
 
 __all__ = ["MoveRow", "move_rows", "render_moves"]

@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from motionkit.bench import cpu_jiffies, stolen_since
+from motionkit.bench.machine import cpu_jiffies, stolen_since
+from motionkit.bench.report import table
 from motionkit.player import PlayReport
 
 if TYPE_CHECKING:
@@ -127,17 +128,43 @@ def _row(name: str, report: PlayReport, stolen: float) -> LiveRow:
 
 
 def render_live(rows: list[LiveRow]) -> str:
-    """The live rows as a table."""
-    columns = ("rate", "cycles", "missed", "p50", "p99", "max", "gaps", "stolen", "work p50", "work p99", "work max")
-    widths = (7, 7, 7, 9, 9, 9, 5, 7, 9, 9, 9)
-    lines = [f"{'loop':26} " + " ".join(f"{c:>{w}}" for c, w in zip(columns, widths, strict=True))]
-    for r in rows:
-        lines.append(
-            f"{r.script:26} {r.rate_hz:5.0f}Hz {r.cycles:7d} {r.missed:7d} {r.p50_s * 1e3:7.3f}ms "
-            f"{r.p99_s * 1e3:7.3f}ms {r.max_s * 1e3:7.3f}ms {r.gaps:5d} {r.stolen:6.1%} "
-            f"{r.work_p50_s * 1e3:7.3f}ms {r.work_p99_s * 1e3:7.3f}ms {r.work_max_s * 1e3:7.3f}ms"
+    """A plain-text table of the live rows: lateness, gaps and the loop's own work per cycle."""
+    head = (
+        "loop",
+        "rate",
+        "cycles",
+        "missed",
+        "p50",
+        "p99",
+        "max",
+        "gaps",
+        "stolen",
+        "work p50",
+        "work p99",
+        "work max",
+    )
+
+    def ms(seconds: float) -> str:
+        return f"{seconds * 1e3:.3f}ms"
+
+    cells = [
+        (
+            r.script,
+            f"{r.rate_hz:.0f}Hz",
+            r.cycles,
+            r.missed,
+            ms(r.p50_s),
+            ms(r.p99_s),
+            ms(r.max_s),
+            r.gaps,
+            f"{r.stolen:.1%}",
+            ms(r.work_p50_s),
+            ms(r.work_p99_s),
+            ms(r.work_max_s),
         )
-    return "\n".join(lines)
+        for r in rows
+    ]
+    return table(head, cells)
 
 
 # ------------------------------------------------------------------------- scenarios
@@ -246,15 +273,21 @@ def _choke(pid: int, until: float, done: Any) -> None:
 
 
 def render_scenarios(rows: list[ScenarioRow]) -> str:
-    """The scenario rows as a table."""
-    lines = [f"{'scenario':24} {'outcome':40} {'late':>8} {'worst a':>8} {'gaps':>5} {'work p99':>9} {'work max':>9}"]
-    for r in rows:
-        late = "-" if math.isnan(r.late_s) else f"{r.late_s:+.3f}s"
-        lines.append(
-            f"{r.scenario:24} {r.outcome[:40]:40} {late:>8} {r.worst_acceleration:7.0%} {r.gaps:5d} "
-            f"{r.work_p99_s * 1e3:7.3f}ms {r.work_max_s * 1e3:7.3f}ms"
+    """A plain-text table of the fault scenarios: how each ended, how late, the worst acceleration."""
+    head = ("scenario", "outcome", "late", "worst a", "gaps", "work p99", "work max")
+    cells = [
+        (
+            r.scenario,
+            r.outcome[:40],
+            "-" if math.isnan(r.late_s) else f"{r.late_s:+.3f}s",
+            f"{r.worst_acceleration:.0%}",
+            r.gaps,
+            f"{r.work_p99_s * 1e3:.3f}ms",
+            f"{r.work_max_s * 1e3:.3f}ms",
         )
-    return "\n".join(lines)
+        for r in rows
+    ]
+    return table(head, cells, align="ll")
 
 
 # ------------------------------------------------------------------------------ soak

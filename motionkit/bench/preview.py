@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from motionkit.bench.report import table
 from motionkit.preview import Stage, description_of, render
 from motionkit.profiles import AnyMotion
 
@@ -74,19 +75,21 @@ def preview_rows(motion: AnyMotion, fps: float = 30.0, mp4: bool = True) -> list
 
 
 def render_preview(rows: list[PreviewRow], motion: AnyMotion) -> str:
-    """The rows as a table: seconds, against the reference, against the motion's duration."""
+    """What was rendered, and each renderer's time against the reference's and the motion's own."""
     reference = next(r for r in rows if "reference" in r.name)
     duration = motion.curve().duration_s
-    lines = [
-        f"{motion.name}: {duration:.2f} s, {len(motion.joints)} joints, {reference.frames} frames",
-        f"{'renderer':58} {'seconds':>8} {'x ref':>6} {'x real time':>11} {'kB':>7}",
-    ]
-    for row in rows:
-        lines.append(
-            f"{row.name:58} {row.seconds:8.2f} {row.seconds / reference.seconds:6.2f} "
-            f"{row.seconds / duration:11.2f} {row.size_bytes / 1e3:7.0f}"
+    cells = [
+        (
+            r.name,
+            f"{r.seconds:.2f}",
+            f"{r.seconds / reference.seconds:.2f}",
+            f"{r.seconds / duration:.2f}",
+            f"{r.size_bytes / 1e3:.0f}",
         )
-    return "\n".join(lines)
+        for r in rows
+    ]
+    title = f"{motion.name}: {duration:.2f} s, {len(motion.joints)} joints, {reference.frames} frames"
+    return title + "\n" + table(("renderer", "seconds", "x ref", "x real time", "kB"), cells)
 
 
 def preview_met(rows: list[PreviewRow], motion: AnyMotion) -> bool:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from motionkit.bench.report import table, verdict
 from motionkit.limits import JointLimits, check_limits
 from motionkit.retime import fit_to_limits
 
@@ -100,32 +101,33 @@ def retime_rows(motions: int, seed: int) -> list[RetimeRow]:
 
 
 def render_retime(rows: list[RetimeRow]) -> str:
-    """The table and its summary."""
-    lines = [
-        f"{'keyframes':>9} {'joints':>6} {'ours s':>8} {'uniform s':>9} {'bound s':>8} {'TOPP-RA s':>9} "
-        f"{'ratio':>6}  how",
-    ]
-    for r in rows:
-        optimum = "-" if r.optimum_s is None else f"{r.optimum_s:9.3f}"
-        ratio = "-" if r.ratio is None else f"{r.ratio:6.3f}"
-        how = "path on a new timing" if r.along_path else "keyframes at new times"
-        lines.append(
-            f"{r.keyframes:9d} {r.joints:6d} {r.ours_s:8.3f} {r.uniform_s:9.3f} {r.lower_bound_s:8.3f} "
-            f"{optimum:>9} {ratio:>6}  {how}"
+    """A plain-text table of the rows, the ratios' median and worst, and the verdict."""
+    head = ("keyframes", "joints", "ours s", "uniform s", "bound s", "TOPP-RA s", "ratio", "how")
+    cells = [
+        (
+            r.keyframes,
+            r.joints,
+            f"{r.ours_s:.3f}",
+            f"{r.uniform_s:.3f}",
+            f"{r.lower_bound_s:.3f}",
+            "-" if r.optimum_s is None else f"{r.optimum_s:.3f}",
+            "-" if r.ratio is None else f"{r.ratio:.3f}",
+            "path on a new timing" if r.along_path else "keyframes at new times",
         )
+        for r in rows
+    ]
     ratios = [r.ratio for r in rows if r.ratio is not None]
     uniform = [r.ours_s / r.uniform_s for r in rows]
-    lines.append(f"ours / uniform scaling: median {statistics.median(uniform):.3f}, worst {max(uniform):.3f}")
+    notes = [f"ours / uniform scaling: median {statistics.median(uniform):.3f}, worst {max(uniform):.3f}"]
     if ratios:
         median, worst = statistics.median(ratios), max(ratios)
-        verdict = "met" if median <= RATIO_TARGET and worst <= WORST_TARGET else "MISSED"
-        lines.append(
+        notes.append(
             f"ours / TOPP-RA's optimum: median {median:.3f}, worst {worst:.3f} "
-            f"(target <= {RATIO_TARGET:g}, worst <= {WORST_TARGET:g}: {verdict})"
+            f"(target <= {RATIO_TARGET:g}, worst <= {WORST_TARGET:g}: {verdict(retime_met(rows))})"
         )
     else:
-        lines.append("TOPP-RA's optimum: toppra is not installed (pip install toppra, or the test extra)")
-    return "\n".join(lines)
+        notes.append("TOPP-RA's optimum: toppra is not installed (pip install toppra, or the test extra)")
+    return table(head, cells, align="rrrrrrrl", notes=notes)
 
 
 def retime_met(rows: list[RetimeRow]) -> bool:
