@@ -5,8 +5,11 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+import typer
+from typer.models import CommandInfo
 from typer.testing import CliRunner
 
 import motionkit as mk
@@ -69,3 +72,42 @@ def test_python_dash_m_and_version() -> None:
     )
     assert done.returncode == 0
     assert done.stdout.strip() == f"motionkit {mk.__version__}"
+
+
+def _every_command(typer_app: typer.Typer, path: tuple[str, ...] = ()) -> list[tuple[tuple[str, ...], CommandInfo]]:
+    found = [((*path, info.name or info.callback.__name__), info) for info in typer_app.registered_commands]  # type: ignore[union-attr]
+    for group in typer_app.registered_groups:
+        found += _every_command(group.typer_instance, (*path, str(group.name)))  # type: ignore[arg-type]
+    return found
+
+
+@pytest.mark.parametrize(("command", "info"), _every_command(app), ids=[" ".join(c) for c, _ in _every_command(app)])
+def test_every_commands_help_says_its_words_and_names_its_options(command: tuple[str, ...], info: CommandInfo) -> None:
+    """Rich markup ate '[timing]', a parser's metavar was '<function>', and hard-wrapped
+    docstrings broke the list of commands mid-sentence."""
+    result = runner.invoke(app, [*command, "--help"], env={"COLUMNS": "100"})
+    assert result.exit_code == 0, result.output
+    assert "<function>" not in result.output
+    for paragraph in (info.help or "").split("\n\n"):  # one line a paragraph, but list items
+        assert all(line.startswith("- ") for line in paragraph.split("\n")[1:]), paragraph
+    assert info.short_help and "\n" not in info.short_help
+    if command == ("retime",):
+        assert "(a [timing] table)" in " ".join(result.output.split())
+
+
+def test_a_breach_is_exit_1_in_degrees_in_check_play_and_simulate(tmp_path: Path) -> None:
+    pan_tilt = Path(__file__).resolve().parent.parent / "profiles" / "pan-tilt"
+    slow = (pan_tilt / "robot.toml").read_text().replace("max_velocity_deg_s = 300.0", "max_velocity_deg_s = 30.0", 1)
+    (tmp_path / "robot.toml").write_text(slow)
+    (tmp_path / "scan.toml").write_text((pan_tilt / "scan.toml").read_text())
+    for command in ("check", "simulate", "play"):
+        done = subprocess.run(
+            [sys.executable, "-m", "motionkit", command, str(tmp_path / "scan.toml")],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert done.returncode == 1, (command, done.stderr)
+        said = done.stdout + done.stderr
+        assert "pan: velocity 47.0 deg/s at t=4.0000 s, limit 30.0" in said, said
+        assert "rad/s" not in said

@@ -113,7 +113,7 @@ def test_an_internal_error_is_one_line_with_its_own_exit_code_and_debug_shows_th
     plain = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
     assert plain.returncode == 70
     assert plain.stderr.strip().splitlines() == [
-        "motionkit: internal error: RuntimeError: planted (run with --debug for the traceback)"
+        "motionkit: internal error: RuntimeError: planted (motionkit --debug COMMAND ... shows the traceback)"
     ]
     debug = subprocess.run([sys.executable, str(script), "--debug"], capture_output=True, text=True, timeout=60)
     assert (debug.returncode == 1 and "Traceback" in debug.stderr) or "RuntimeError" in debug.stderr

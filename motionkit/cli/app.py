@@ -7,7 +7,9 @@ Exit codes: 0 fine, 1 limits violated (or a benchmark target missed), 2 bad inpu
 
 from __future__ import annotations
 
+import inspect
 import math
+import re
 import sys
 import warnings
 from collections.abc import Iterator
@@ -23,6 +25,7 @@ if TYPE_CHECKING:
 app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
+    rich_markup_mode=None,  # help is plain text: a [timing] in it is a word, not markup
     help="Servo motion profiles: keyframes to smooth, limit-proven setpoint streams.",
 )
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks, each against a reference measured in the same run.")
@@ -42,6 +45,8 @@ class Number:
 
     def __init__(self, low: float, high: float, unit: str = "", above: bool = False) -> None:
         self.low, self.high, self.unit, self.above = low, high, unit, above
+        # the metavar help shows (click names a parser by its __name__): <s>, <Hz>, <number>
+        self.__name__ = {"": "number", "s": "seconds"}.get(unit, unit)
 
     def allowed(self) -> str:
         """The range in words, e.g. '0 < x <= 10000 Hz'."""
@@ -140,6 +145,22 @@ def bad_input(message: str) -> None:
     raise typer.Exit(2)
 
 
+def unwrap_help(typer_app: typer.Typer) -> None:
+    """Every command's help from its docstring, each paragraph one line (the terminal wraps it):
+    a docstring is wrapped for the source, and help would keep its line breaks mid-sentence.
+    Lines that start a list item (``- ``) keep theirs. The list of commands shows each one's
+    first clause whole."""
+    for info in typer_app.registered_commands:
+        if info.help is None and info.callback is not None and info.callback.__doc__:
+            paragraphs = inspect.cleandoc(info.callback.__doc__).split("\n\n")
+            info.help = "\n\n".join(re.sub(r"\n(?!- )", " ", p) for p in paragraphs)
+            if info.short_help is None:  # the list of commands: the first clause, whole
+                info.short_help = re.split(r"[.:;] ", info.help.split("\n\n")[0], maxsplit=1)[0].rstrip(".")
+    for group in typer_app.registered_groups:
+        if group.typer_instance is not None:
+            unwrap_help(group.typer_instance)
+
+
 def main() -> None:
     """Console entry point: every way a command can end, as one line and an exit code."""
     from motionkit.errors import InputError, MotionkitError, PlotUnavailable
@@ -172,7 +193,9 @@ def main() -> None:
         if _DEBUG:
             raise
         typer.echo(
-            f"motionkit: internal error: {type(err).__name__}: {err} (run with --debug for the traceback)", err=True
+            f"motionkit: internal error: {type(err).__name__}: {err} "
+            "(motionkit --debug COMMAND ... shows the traceback)",
+            err=True,
         )
         sys.exit(EXIT_INTERNAL)
     sys.exit(code if isinstance(code, int) else 0)

@@ -13,6 +13,7 @@ import typer
 
 from motionkit.bus.dynamixel.protocol import AX_FIRMWARE, X_FIRMWARE
 from motionkit.cli.app import (
+    EXIT_LIMIT,
     FRACTION,
     RATE,
     SECONDS,
@@ -27,6 +28,7 @@ from motionkit.cli.app import (
 )
 
 if TYPE_CHECKING:
+    from motionkit.curve import PiecewisePolynomial
     from motionkit.player import PlayReport
     from motionkit.profiles import AnyMotion, Robot
 
@@ -121,7 +123,6 @@ def play(
     from motionkit.curve import JointCurve
     from motionkit.errors import MotionkitError
     from motionkit.files import output_target
-    from motionkit.limits import check_limits
     from motionkit.live import connect
 
     with bad_input_exits():
@@ -137,9 +138,7 @@ def play(
     if start_deg is not None and port is None:
         _start_pose(start_deg, loaded.robot)
     curve = loaded.curve().time_scaled(1.0 / speed) if speed != 1.0 else loaded.curve()
-    broken = check_limits(curve, loaded.limits)
-    if not broken.ok:
-        bad_input(f"at speed {speed:g} the motion breaks its limits: {broken.violations[0]}; nothing was sent")
+    _refuse_a_breach(curve, loaded, speed)
     if forever and not curve.periodic:
         bad_input("--forever needs a looping motion")
     if loops > 1 and not curve.periodic:
@@ -203,6 +202,18 @@ def play(
     raise typer.Exit(0 if report.ok else 1)
 
 
+def _refuse_a_breach(curve: PiecewisePolynomial, loaded: AnyMotion, speed: float = 1.0) -> None:
+    """Exit 1, as ``check`` does and in its words, when ``curve`` breaks a limit: nothing is sent."""
+    from motionkit.limits import check_limits
+    from motionkit.profiles.report import violation_words
+
+    broken = check_limits(curve, loaded.limits)
+    if not broken.ok:
+        at = f" at speed {speed:g}" if speed != 1.0 else ""
+        say(f"{loaded.path}{at} breaks a limit: {violation_words(broken.violations[0])}; nothing was sent")
+        raise typer.Exit(EXIT_LIMIT)
+
+
 @app.command()
 def simulate(
     motion: MotionArg,
@@ -228,6 +239,7 @@ def simulate(
     outputs(plot)  # none of them a file it read
     if loops > 1 and not loaded.loop:
         bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
+    _refuse_a_breach(loaded.curve(), loaded)
     clock = FakeClock()
     bus = SimBus(loaded.robot, clock=clock.now)
     log = io.StringIO()

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from motionkit.continuity import continuity_report
-from motionkit.limits import LimitReport, check_limits
+from motionkit.limits import LimitReport, Violation, check_limits
 from motionkit.profiles import AnyMotion, Motion, Robot
 
 UNITS = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
@@ -158,6 +158,21 @@ def render_check(doc: dict[str, Any]) -> str:
         lines.append(f"LIMITS VIOLATED ({len(doc['violations'])}):")
         lines += [f"  {render_violation(v)}" for v in doc["violations"]]
     return "\n".join(lines)
+
+
+def violation_words(v: Violation) -> str:
+    """A breach in the user's words (degrees, as ``check`` says it), e.g. ``pan: velocity 47.0
+    deg/s at t=4.0000 s, limit 30.0``."""
+    return render_violation(
+        {
+            "joint": v.joint,
+            "quantity": v.quantity,
+            "t_s": v.t_s,
+            "value": _deg(v.value),
+            "limit": _deg(v.limit),
+            "unit": UNITS[v.quantity],
+        }
+    )
 
 
 def render_violation(v: dict[str, Any]) -> str:
