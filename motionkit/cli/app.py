@@ -15,7 +15,7 @@ import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
 
@@ -36,7 +36,14 @@ app.add_typer(import_app, name="import")
 MotionArg = Annotated[Path, typer.Argument(help="A motion file (profiles/<robot>/<motion>.toml).", show_default=False)]
 
 
-EXIT_LIMIT, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 1, 2, 70, 130  # 70: EX_SOFTWARE (sysexits.h)
+# 0 done; 1 a limit broken, a target missed, the servos failed; 2 bad input; 70 a bug (EX_SOFTWARE,
+# sysexits.h); 130 interrupted; 128 + N ended by signal N (the shell's convention)
+EXIT_OK, EXIT_LIMIT, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_SIGNALLED = 0, 1, 2, 70, 130, 128
+
+
+def finish(ok: bool) -> NoReturn:
+    """End a command: exit 0 when ``ok`` (every limit kept, every target met), else 1."""
+    raise typer.Exit(EXIT_OK if ok else EXIT_LIMIT)
 
 
 class Number:
@@ -140,9 +147,9 @@ def outputs(*paths: Path | None) -> None:
                 output_target(path)
 
 
-def bad_input(message: str) -> None:
+def bad_input(message: str) -> NoReturn:
     say(message)
-    raise typer.Exit(2)
+    raise typer.Exit(EXIT_INPUT)
 
 
 def unwrap_help(typer_app: typer.Typer) -> None:

@@ -10,12 +10,14 @@ import typer
 
 from motionkit.bench.report import verdict
 from motionkit.cli.app import (
+    EXIT_LIMIT,
     RATE,
     SECONDS,
     Number,
     bad_input,
     bad_input_exits,
     bench_app,
+    finish,
     load,
     say,
 )
@@ -55,7 +57,7 @@ def bench_engine(
         )
     else:
         typer.echo(render(rows))
-    raise typer.Exit(1 if any(r.passed is False for r in rows) else 0)
+    finish(not any(r.passed is False for r in rows))
 
 
 @bench_app.command("bus")
@@ -98,7 +100,7 @@ def bench_bus(
         ok = split_met(table)
         typer.echo(f"two buses on the wire model: target >= {SPLIT_TARGET:g} x one bus: {verdict(ok)}")
         met = met and ok
-    raise typer.Exit(0 if met else 1)
+    finish(met)
 
 
 @bench_app.command("moves")
@@ -118,7 +120,7 @@ def bench_moves(
     typer.echo(f"planning {plans} moves of each kind for {robot} ({limits.joints} joints)...", err=True)
     rows = move_rows(limits, plans, seed)
     typer.echo(render_moves(rows, limits.joints))
-    raise typer.Exit(0 if all(r.passed for r in rows) else 1)
+    finish(all(r.passed for r in rows))
 
 
 @bench_app.command("retime")
@@ -147,7 +149,7 @@ def bench_retime(
         f"in {ours * 1e3:.0f} ms, {ours / reference:.1f} x the exact check of the result ({reference * 1e3:.0f} ms); "
         f"target <= {TIME_TARGET_S * 1e3:.0f} ms: {verdict(fast)}"
     )
-    raise typer.Exit(0 if retime_met(rows) and fast else 1)
+    finish(retime_met(rows) and fast)
 
 
 @bench_app.command("preview")
@@ -166,7 +168,7 @@ def bench_preview(
     typer.echo(render_preview(rows, loaded))
     met = preview_met(rows, loaded)
     typer.echo(f"target: our GIF in <= {REAL_TIME_TARGET:g} x the motion's duration: {verdict(met)}")
-    raise typer.Exit(0 if met else 1)
+    finish(met)
 
 
 @bench_app.command("live")
@@ -269,8 +271,8 @@ def bench_play(
         met = _bench_play(loaded, rates, seconds, target_seconds, trial_seconds)
     except BenchError as err:
         say(f"benchmark run failed: {err}")
-        raise typer.Exit(1) from None
-    raise typer.Exit(0 if met else 1)
+        raise typer.Exit(EXIT_LIMIT) from None
+    finish(met)
 
 
 def _bench_play(

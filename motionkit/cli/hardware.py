@@ -13,7 +13,10 @@ import typer
 
 from motionkit.bus.dynamixel.protocol import AX_FIRMWARE, X_FIRMWARE
 from motionkit.cli.app import (
+    EXIT_INTERRUPTED,
     EXIT_LIMIT,
+    EXIT_OK,
+    EXIT_SIGNALLED,
     FRACTION,
     RATE,
     SECONDS,
@@ -22,6 +25,7 @@ from motionkit.cli.app import (
     app,
     bad_input,
     bad_input_exits,
+    finish,
     load,
     outputs,
     say,
@@ -196,10 +200,10 @@ def play(
             report = dataclasses.replace(report, outcome="completed", message="the motion ran to its end")
     _report_play(report)
     if signalled and signalled[0] == signal.SIGINT:
-        raise typer.Exit(130)
+        raise typer.Exit(EXIT_INTERRUPTED)
     if signalled:
-        raise typer.Exit(128 + signalled[0])
-    raise typer.Exit(0 if report.ok else 1)
+        raise typer.Exit(EXIT_SIGNALLED + signalled[0])
+    finish(report.ok)
 
 
 def _refuse_a_breach(curve: PiecewisePolynomial, loaded: AnyMotion, speed: float = 1.0) -> None:
@@ -257,7 +261,6 @@ def simulate(
             )
         except PlayError as err:
             bad_input(str(err))
-            return
     typer.echo(f"{motion}: simulated {report.duration_s:.2f} s ({loops} loop(s)) on the servo model", err=True)
     _report_play(report)
     if plot is not None:
@@ -266,7 +269,7 @@ def simulate(
         with bad_input_exits():
             plot_telemetry(log.getvalue(), loaded.joints, plot)
         typer.echo(f"wrote {plot}", err=True)
-    raise typer.Exit(0 if report.ok else 1)
+    finish(report.ok)
 
 
 @app.command()
@@ -293,7 +296,7 @@ def scan(
     with bad_input_exits():
         found = scanner.scan(port, bauds, protocol, progress=lambda m: typer.echo(m, err=True))
     typer.echo(scanner.render(port, found, protocol))
-    raise typer.Exit(0 if found else 1)
+    finish(bool(found))
 
 
 @app.command()
@@ -347,7 +350,7 @@ def record(
                 answer = sys.stdin.readline()
                 if not answer or answer.strip().lower() in ("q", "quit"):  # the end of the input quits too
                     typer.echo("nothing changed")
-                    raise typer.Exit(0)
+                    raise typer.Exit(EXIT_OK)
             bus.torque(False)
         try:
             teach(bus, recording, sys.stdin, typer.echo)
@@ -364,7 +367,7 @@ def record(
     count = len(recording.poses_rad)
     if count < 2:
         say(f"a motion needs 2 keyframes or more, {count} captured: nothing written")
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_LIMIT)
     period = recording.times_s[-1] + spacing if loop else None
     robot_ref = os.path.relpath(resolve(Path(loaded.path)), target.parent)
     text = recording.motion_text(output.stem, robot_ref, method, period).render()
@@ -377,10 +380,10 @@ def record(
             "(or record with a larger --spacing)",
             err=True,
         )
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_LIMIT)
     typer.echo(f"wrote {output}: {count} keyframes, within every limit (`motionkit check` passes)")
     if failed:
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_LIMIT)
 
 
 @app.command()

@@ -165,7 +165,6 @@ def import_urdf(
                 numbers = [int(v) for v in ids.split(",")]
             except ValueError:
                 bad_input(f"--ids must be whole numbers separated by commas, got {ids[:40]!r}")
-                return
             skipped = [n.strip() for n in skip.split(",") if n.strip()] if skip else []
             motors = motors_from_ids(description, numbers, skipped)
             left = servo_joints(description, skipped)[1]

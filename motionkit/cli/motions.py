@@ -15,6 +15,7 @@ from motionkit.cli.app import (
     app,
     bad_input,
     bad_input_exits,
+    finish,
     load,
     outputs,
 )
@@ -61,7 +62,7 @@ def check(
     doc = check_document(load(motion))
     text = json.dumps(json_ready(doc), indent=2, ensure_ascii=False, allow_nan=False) if as_json else None
     typer.echo(text if text is not None else render_check(doc))
-    raise typer.Exit(0 if doc["ok"] else 1)
+    finish(doc["ok"])
 
 
 @app.command()

@@ -40,7 +40,6 @@ def plot(
             raise ValueError
     except ValueError:
         bad_input(f"--size must be WIDTHxHEIGHT in pixels, 100 to 10000 each; got {size[:40]!r}")
-        return
     with bad_input_exits():
         check_output(output)
     loaded = load(motion)
