@@ -16,7 +16,7 @@ from motionkit.continuity import continuity_report
 from motionkit.curve import FloatArray
 from motionkit.errors import LimitError
 from motionkit.families import METHODS, interpolate
-from motionkit.limits import JointLimits, check_limits
+from motionkit.limits import UNITS_DEG, JointLimits, check_limits
 from motionkit.retime import fit_to_limits
 from motionkit.stream import stream
 
@@ -78,10 +78,9 @@ def run_demo(rate_hz: float, loops: int, echo: Callable[[str], None]) -> int:
     echo(f"\nthe same gait in {fast} s, natural cubic:")
     quick = interpolate(times / 2, poses, "natural", periodic=True, period_s=fast)
     first = check_limits(quick, limits).violations
-    units = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
     for v in first[:3]:
         echo(
-            f"  {v.joint}: {v.quantity} {np.degrees(v.value):.1f} {units[v.quantity]} at t={v.t_s:.3f} s, "
+            f"  {v.joint}: {v.quantity} {np.degrees(v.value):.1f} {UNITS_DEG[v.quantity]} at t={v.t_s:.3f} s, "
             f"limit {np.degrees(v.limit):.0f}"
         )
     if len(first) > 3:

@@ -32,7 +32,7 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError
 from motionkit.families.keyframes import Keyframes
 from motionkit.families.quintic import quintic_segments
-from motionkit.limits import JointLimits, LimitReport, check_limits
+from motionkit.limits import JointLimits, check_limits
 
 EASES = ("minjerk", "linear", "ease-in-out", "cartoon")
 
@@ -108,18 +108,6 @@ def eased_curve(
     return PiecewisePolynomial(breaks * T, in_u * scale[:, None, None])
 
 
-def _stretch(report: LimitReport, limits: JointLimits) -> float:
-    """The uniform factor that would bring the peaks onto the limits (velocity scales 1/f,
-    acceleration 1/f^2, jerk 1/f^3); the start's own velocity makes it inexact, hence a loop."""
-    need = max(
-        float(np.max(report.max_abs_velocity_rad_s / limits.max_velocity_rad_s)),
-        float(np.max(np.sqrt(report.max_abs_acceleration_rad_s2 / limits.max_acceleration_rad_s2))),
-    )
-    if limits.max_jerk_rad_s3 is not None:
-        need = max(need, float(np.max(np.cbrt(report.max_abs_jerk_rad_s3 / limits.max_jerk_rad_s3))))
-    return need
-
-
 def eased(
     start: FloatArray,
     target: FloatArray,
@@ -158,7 +146,7 @@ def eased(
                 continue
             if not (np.any(v0) or np.any(a0)):
                 break  # from rest the path is the shape's: time does not move it
-        T *= max(_stretch(report, limits), 1.02) * (1 + 1e-9)
+        T *= max(report.stretch(limits), 1.02) * (1 + 1e-9)
     raise LimitError(f"no {ease} move of {duration_s:g} s or longer keeps the limits: {report.violations[0]}")
 
 

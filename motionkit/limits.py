@@ -23,6 +23,13 @@ from motionkit.errors import InputError
 from motionkit.numbers import float_array
 
 QUANTITIES = ("position", "velocity", "acceleration", "jerk")
+# Each quantity's unit, in the code's radians and in the user's degrees (files, the CLI).
+UNITS_RAD = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
+UNITS_DEG = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
+# A retiming aims this far inside the limits (relative): rounding cannot then land above one,
+# and a retimed motion stays inside the move generator's own margin (1e-7), so it can be a part
+# of a sequence.
+RETIME_MARGIN = 1e-6
 # Rounding allowance when comparing an extreme with its limit.
 _LIMIT_SLACK = 1e-12
 # The limits a JointLimits holds, inclusive: a little beyond what robot.toml may hold (its
@@ -149,9 +156,8 @@ class Violation:
     limit: float
 
     def __str__(self) -> str:
-        unit = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
         return (
-            f"{self.joint}: {self.quantity} {self.value:.6g} {unit[self.quantity]} at t={self.t_s:.4f} s "
+            f"{self.joint}: {self.quantity} {self.value:.6g} {UNITS_RAD[self.quantity]} at t={self.t_s:.4f} s "
             f"exceeds the limit {self.limit:.6g}"
         )
 
@@ -182,6 +188,35 @@ class LimitReport:
     def ok(self) -> bool:
         """Whether no limit is broken."""
         return not self.violations
+
+    def stretch(self, limits: JointLimits) -> float:
+        """The uniform time stretch that brings the worst peak onto its limit (< 1: room to speed up)."""
+        return float(
+            stretch_needed(
+                self.max_abs_velocity_rad_s, self.max_abs_acceleration_rad_s2, self.max_abs_jerk_rad_s3, limits
+            ).max()
+        )
+
+    def segment_stretch(self, limits: JointLimits) -> FloatArray:
+        """Per segment, the time stretch that would make it just fit, (segments,)."""
+        v, a, j = self.segment_peaks
+        result: FloatArray = stretch_needed(v, a, j, limits).max(axis=1)
+        return result
+
+
+def stretch_needed(
+    velocity: FloatArray, acceleration: FloatArray, jerk: FloatArray | None, limits: JointLimits
+) -> FloatArray:
+    """The time stretch ``f`` that brings |velocity|, |acceleration| and |jerk| (last axis: the
+    joints) onto ``limits``: time scaled by ``f`` divides velocity by ``f``, acceleration by
+    ``f**2`` and jerk by ``f**3``, so each ratio enters by its root; ``max`` of the three."""
+    need = np.maximum(
+        np.abs(velocity) / limits.max_velocity_rad_s, np.sqrt(np.abs(acceleration) / limits.max_acceleration_rad_s2)
+    )
+    if jerk is not None and limits.max_jerk_rad_s3 is not None:
+        need = np.maximum(need, np.cbrt(np.abs(jerk) / limits.max_jerk_rad_s3))
+    result: FloatArray = need
+    return result
 
 
 def _roots_in_unit(coeffs: FloatArray) -> FloatArray:

@@ -66,6 +66,7 @@ from motionkit.messages import (
 )
 from motionkit.profiles.motion import Playable
 from motionkit.profiles.robot import Robot
+from motionkit.stream import check_loops
 
 _READY_TIMEOUT_S = 60.0  # to open the bus (an emulator to start, every servo pinged)
 _CLOSE_TIMEOUT_S = 30.0  # to stop smoothly and let go
@@ -224,14 +225,8 @@ class LiveRobot:
         never a jump. Each column drives the joint it names; the joints it does not name hold
         their present target. ``loops=None``: forever (until a newer move or ``cancel``).
         Returns at once."""
-        if loops is not None and (not isinstance(loops, int) or isinstance(loops, bool) or loops < 1):
-            raise InputError(f"loops must be a whole number >= 1 (or None: forever), got {loops!r}")
         named = self._curve(motion)
-        curve = named.curve
-        if loops is not None and loops > 1 and not curve.periodic:
-            raise InputError(f"loops={loops} needs a looping motion")
-        if loops is None and not curve.periodic:
-            raise InputError("loops=None (forever) needs a looping motion")
+        check_loops(named.curve.periodic, loops)
         move = self._new_move()
         self._send(Play(move.id, named, loops, bool(queue)))
         return move

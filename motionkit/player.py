@@ -27,6 +27,7 @@ from motionkit.limits import JointLimits, check_limits
 from motionkit.moves import JointState, MoveGenerator, at_rest
 from motionkit.profiles.motion import Playable
 from motionkit.scheduler import Clock, LoopStats, MonotonicClock, Schedule, quiet_collector
+from motionkit.stream import check_loops
 from motionkit.timeline import Piece, Timeline, hold
 
 FLUSH_S = 0.1  # the telemetry log is flushed at least this often
@@ -496,10 +497,7 @@ def play(
     """
     named, limits = _by_name(curve, limits, bus)
     clock = clock or MonotonicClock()
-    if loops is not None and loops > 1 and not named.curve.periodic:
-        raise PlayError(f"loops={loops} needs a looping motion")
-    if loops is None and not named.curve.periodic:
-        raise PlayError("forever needs a looping motion")
+    check_loops(named.curve.periodic, loops)
     if not (math.isfinite(speed) and speed > 0):
         raise PlayError(f"speed must be > 0, got {speed}")
     if not (math.isfinite(rate_hz) and rate_hz > 0):

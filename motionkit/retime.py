@@ -15,12 +15,9 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import KeyframeError, LimitError
 from motionkit.families import INTERPOLATING, fit
 from motionkit.families.keyframes import Keyframes, make_keyframes
-from motionkit.limits import JointLimits, LimitReport, check_limits, expect_limits
+from motionkit.limits import RETIME_MARGIN, JointLimits, LimitReport, check_limits, expect_limits
 from motionkit.topp import retime_path
 
-# Aim this far inside the limits: rounding cannot then land above one, and a retimed motion
-# stays inside the move generator's own margin (1e-7), so it can be a part of a sequence.
-_MARGIN = 1e-6
 _MAX_ITERATIONS = 60
 # Options in units per second: a curve refitted at new times could not keep them as given
 # (retimed along its path, a zero stays zero and the rest scale with the path's speed).
@@ -56,19 +53,6 @@ class Retiming:
     def __iter__(self) -> Iterator[Any]:
         # the documented two-value unpacking; the other fields are read by name
         return iter((self.times_s, self.curve))
-
-
-def _ratios(report: LimitReport, limits: JointLimits) -> FloatArray:
-    """Per segment: the time-stretch factor that would make it just fit, (segments,).
-
-    Velocity scales with 1/f, acceleration 1/f^2, jerk 1/f^3, so each ratio enters by its root.
-    """
-    v, a, j = report.segment_peaks  # (segments, joints) each
-    need = np.maximum(v / limits.max_velocity_rad_s, np.sqrt(a / limits.max_acceleration_rad_s2))
-    if limits.max_jerk_rad_s3 is not None:
-        need = np.maximum(need, np.cbrt(j / limits.max_jerk_rad_s3))
-    result: FloatArray = need.max(axis=1)
-    return result
 
 
 def _incurable(report: LimitReport, method: str) -> None:
@@ -145,8 +129,8 @@ def _search(refit: _Refitter, ratios: FloatArray, uniform_h: FloatArray) -> tupl
     iterations = 0
     for iterations in range(1, _MAX_ITERATIONS + 1):  # noqa: B007 - returned
         report = refit.at(h).report
-        need = _ratios(report, refit.limits)
-        total = float(h.sum()) * float(need.max()) * (1 + _MARGIN)
+        need = report.segment_stretch(refit.limits)
+        total = float(h.sum()) * float(need.max()) * (1 + RETIME_MARGIN)
         # a global spline's path moves when its keyframes move apart unevenly: an iterate that
         # overshoots a position limit is no candidate (uniform scaling would not cure it)
         overshoots = any(v.quantity == "position" for v in report.violations)
@@ -180,7 +164,7 @@ def fit_to_limits(
     full speed) holds for interpolating methods.
 
     Where a retiming along the keyframes' own path is shorter (:mod:`motionkit.topp`: the
-    time-optimal profile of the path, as a C2 timing ``s(t)``), that is the result, with
+    time-optimal timing of the path, as a C2 timing ``s(t)``), that is the result, with
     ``timing`` set; it also retimes methods with per-second options (given velocities and
     accelerations), which a refit at new times could not keep: zeros stay zero, the rest scale
     with the path's speed. A motion in which no joint moves is returned as it is.
@@ -198,18 +182,18 @@ def fit_to_limits(
     refit = _Refitter(keys, method, dict(options), limits)
     original = refit.at(keys.durations_s)
     _incurable(original.report, method)
-    ratios = _ratios(original.report, limits)
+    ratios = original.report.segment_stretch(limits)
     given = np.asarray(times_s, dtype=np.float64)
     if float(ratios.max()) <= 0:  # no joint moves: a pose held, within every limit at any pace
         duration = original.duration_s
         held_period = duration if (periodic and period_s is not None) else None
         bound = float(_segment_bounds(keys, limits).sum())
         return Retiming(given.copy(), held_period, original.curve, original.report, duration, duration, bound, 0)
-    uniform_s = original.duration_s * float(ratios.max()) * (1 + _MARGIN)
+    uniform_s = original.duration_s * float(ratios.max()) * (1 + RETIME_MARGIN)
     lower_s = float(_segment_bounds(keys, limits).sum())
     candidates: list[Retiming] = []
     if not set(options) & _TIMED_OPTIONS:  # refitting at new times keeps per-second options only if there are none
-        uniform_h = keys.durations_s * float(ratios.max()) * (1 + _MARGIN)
+        uniform_h = keys.durations_s * float(ratios.max()) * (1 + RETIME_MARGIN)
         scaled = refit.feasible(uniform_h)
         if scaled is None:
             raise LimitError(

@@ -50,19 +50,37 @@ class Samples:
     accelerations_rad_s2: FloatArray
 
 
+def check_loops(
+    periodic: bool, loops: int | None, option: str = "loops=", forever: str = "loops=None (forever)"
+) -> None:
+    """The one check of how often a motion is to run, for the library and the command line
+    alike: ``loops`` a whole number >= 1, or None (forever); more than once, or forever, only
+    for a loop (``periodic``). ``option`` and ``forever`` name the argument in the message, as
+    the caller's user gives it (``--loops ``, ``--forever`` at the command line).
+
+    Raises
+    ------
+    InputError
+        Naming the argument.
+    """
+    if loops is None:
+        if not periodic:
+            raise InputError(f"{forever} needs a looping motion; this one plays once")
+        return
+    if isinstance(loops, bool) or not isinstance(loops, int | np.integer) or loops < 1:
+        raise InputError(f"loops must be a whole number >= 1 (or None: forever), got {loops!r}")
+    if loops > 1 and not periodic:
+        raise InputError(f"{option}{loops} needs a looping motion; this one plays once")
+
+
 def _count(curve: PiecewisePolynomial, rate_hz: float, loops: int | None) -> int | None:
     """Number of setpoints, end included: ``floor(duration * rate) + 1`` (None = forever)."""
     rate_hz = real(rate_hz, "rate_hz")
     if not RATE_RANGE_HZ[0] <= rate_hz <= RATE_RANGE_HZ[1]:
         raise InputError(f"rate_hz is {rate_hz:g}; allowed {RATE_RANGE_HZ[0]:g}..{RATE_RANGE_HZ[1]:g} Hz")
+    check_loops(curve.periodic, loops)
     if loops is None:
-        if not curve.periodic:
-            raise InputError("loops=None (forever) needs a periodic curve")
         return None
-    if isinstance(loops, bool) or not isinstance(loops, int | np.integer) or loops < 1:
-        raise InputError(f"loops must be a whole number >= 1 (or None: forever), got {loops!r}")
-    if loops > 1 and not curve.periodic:
-        raise InputError(f"loops={loops} needs a periodic curve; this one is open")
     # the small slack keeps an end that is a whole number of periods from rounding away
     return math.floor(curve.duration_s * loops * rate_hz * (1 + 1e-12)) + 1
 

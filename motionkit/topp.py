@@ -5,17 +5,17 @@ A curve ``q(s)`` (its own time ``s`` is the path's parameter) is traversed as ``
 ``q''(s) x + q'(s) s''``: the velocity limits bound ``x``, and the acceleration limits bound
 ``s''`` by lines in ``x``. On a grid in ``s``, with ``s''`` constant between grid points, a
 backward pass finds at every point the highest ``x`` from which the end can still be reached,
-and a forward pass then takes the highest ``x`` it may: the time-optimal profile of the grid
+and a forward pass then takes the highest ``x`` it may: the time-optimal timing of the grid
 (Bobrow, Dubowsky and Gibson 1985; the reachability form and its "interpolation"
 discretisation, each step's ``s''`` held at both of its ends, are Pham and Pham 2018, "A new
 approach to time-optimal path parameterization based on reachability analysis").
 
-The profile becomes a motion again through ``s(t)``: a C2 cubic spline through the grid points
-at the profile's times (clamped to its end speeds, or periodic for a loop), composed exactly
+The timing becomes a motion again through ``s(t)``: a C2 cubic spline through the grid points
+at the timing's times (clamped to its end speeds, or periodic for a loop), composed exactly
 with the path (a cubic path gives degree 9 pieces, a quintic one degree 15), so every grid
 point, every keyframe among them, is reached in order. The exact check judges the result.
-Where a piece breaks a limit (the spline rounds the profile's corners), the limits at its grid
-points are tightened by the breach and the profile found again; what is left after a few
+Where a piece breaks a limit (the spline rounds the timing's corners), the limits at its grid
+points are tightened by the breach and the timing found again; what is left after a few
 rounds is taken by one uniform stretch, so the result always passes.
 """
 
@@ -29,11 +29,8 @@ import numpy as np
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError
 from motionkit.families import interpolate
-from motionkit.limits import JointLimits, LimitReport, check_limits
+from motionkit.limits import RETIME_MARGIN, JointLimits, LimitReport, check_limits, stretch_needed
 
-# Aim this far inside the limits: rounding cannot then land above one, and a retimed motion
-# stays inside the move generator's own margin (1e-7), so it can be a part of a sequence.
-_MARGIN = 1e-6
 _TIGHTEN_ROUNDS = 8
 _SAMPLES = np.linspace(0.0, 1.0, 9)  # where the rounds look inside each segment
 _SAMPLING_ALLOWANCE = 1e-3  # peaks between those samples: stretched for once, rather than checked twice
@@ -42,7 +39,7 @@ _STILL = 1e-12  # |dq/ds| below this: the joint does not move along the path the
 
 
 @dataclass(frozen=True, eq=False)
-class Profile:
+class GridTiming:
     """A path's timing on its grid: path times ``s`` (the curve's own), ``x = (ds/dt)**2`` and
     the times ``t`` at which each grid point is reached."""
 
@@ -127,7 +124,7 @@ def _backward(rows: _Rows, step: FloatArray, end: float) -> FloatArray:
 
 
 def _forward(rows: _Rows, reach: FloatArray, step: FloatArray, start: float) -> FloatArray:
-    """The fastest profile from ``start``: at each step the highest ``s''`` that keeps the end reachable."""
+    """The fastest timing from ``start``: at each step the highest ``s''`` that keeps the end reachable."""
     x = np.empty(reach.size)
     x[0] = min(start, float(reach[0]))
     for i in range(step.size):
@@ -138,10 +135,10 @@ def _forward(rows: _Rows, reach: FloatArray, step: FloatArray, start: float) -> 
     return x
 
 
-def profile(
+def fastest_timing(
     curve: PiecewisePolynomial, limits: JointLimits, s: FloatArray, slow: FloatArray | None = None, rest_x: float = 1.0
-) -> Profile:
-    """The time-optimal profile along ``curve`` on the grid ``s`` (path times), at rest at both
+) -> GridTiming:
+    """The time-optimal timing along ``curve`` on the grid ``s`` (path times), at rest at both
     ends of an open curve and the same at a loop's seam. ``slow`` (per grid point, >= 1) divides
     the velocity limits there, and its square the acceleration limits; ``rest_x`` is the ``x``
     at which a pause (no joint moving) is crossed."""
@@ -164,12 +161,12 @@ def profile(
         dt = 2.0 * step / (rate[:-1] + rate[1:])
     if not np.all(np.isfinite(dt)):
         raise LimitError("the path stands still between two grid points: it has no time-optimal timing")
-    return Profile(s, x, np.concatenate([[0.0], np.cumsum(dt)]) + float(s[0]))
+    return GridTiming(s, x, np.concatenate([[0.0], np.cumsum(dt)]) + float(s[0]))
 
 
 def path_time(t: FloatArray, s: FloatArray, periodic: bool) -> PiecewisePolynomial:
     """``s(t)``: the C2 cubic spline through the path times ``s`` at the times ``t``, at rest at
-    both ends of an open path (as :func:`profile` leaves it), or periodic for a loop (its path
+    both ends of an open path (as :func:`fastest_timing` leaves it), or periodic for a loop (its path
     time growing by one period a period). A motion file's ``[timing]`` table is these two arrays."""
     if not periodic:
         return interpolate(t, s, "clamped", end_velocities_rad_s=(np.zeros(1), np.zeros(1)))
@@ -207,7 +204,7 @@ def compose(curve: PiecewisePolynomial, timing: PiecewisePolynomial, periodic: b
 
 
 @dataclass(frozen=True, eq=False)
-class Retimed:
+class TimedPath:
     """A path's retiming: the motion, its exact check, ``s(t)`` as the table
     :func:`path_time` builds it from, and the times at which the path's own breakpoints (its
     keyframes) are reached."""
@@ -220,16 +217,6 @@ class Retimed:
     rounds: int
 
 
-def _need(report: LimitReport, limits: JointLimits) -> FloatArray:
-    """Per segment, the time stretch that would make it fit (<= 1 where it does)."""
-    v, a, j = report.segment_peaks
-    need = np.maximum(v / limits.max_velocity_rad_s, np.sqrt(a / limits.max_acceleration_rad_s2))
-    if limits.max_jerk_rad_s3 is not None:
-        need = np.maximum(need, np.cbrt(j / limits.max_jerk_rad_s3))
-    result: FloatArray = need.max(axis=1)
-    return result
-
-
 def grid_size(curve: PiecewisePolynomial) -> int:
     """Grid points per segment: 16 for a short motion, fewer for a long one (about 400 in all, at
     least 4 a segment): finer grids come closer to the optimum and cost more to check."""
@@ -237,30 +224,28 @@ def grid_size(curve: PiecewisePolynomial) -> int:
 
 
 def _sampled_need(curve: PiecewisePolynomial, limits: JointLimits) -> FloatArray:
-    """:func:`_need` from samples (a few inside each segment, and its ends): what the rounds go
+    """:meth:`LimitReport.segment_stretch` from samples (a few inside each segment, and its ends): what the rounds go
     by, at a fraction of the exact check's cost; the exact check has the last word."""
     b = curve.breakpoints_s
     t = b[:-1, None] + np.diff(b)[:, None] * _SAMPLES[None, :]
     order = min(curve.order, 3)
     values = curve.evaluate(t.ravel(), tuple(range(1, order + 1)))
     shape = (*t.shape, curve.joints)
-    need = np.abs(values[0]).reshape(shape) / limits.max_velocity_rad_s
-    if order >= 2:
-        need = np.maximum(need, np.sqrt(np.abs(values[1]).reshape(shape) / limits.max_acceleration_rad_s2))
-    if order >= 3 and limits.max_jerk_rad_s3 is not None:
-        need = np.maximum(need, np.cbrt(np.abs(values[2]).reshape(shape) / limits.max_jerk_rad_s3))
-    result: FloatArray = need.max(axis=(1, 2))
+    velocity = values[0].reshape(shape)
+    acceleration = values[1].reshape(shape) if order >= 2 else np.zeros(shape)
+    jerk = values[2].reshape(shape) if order >= 3 else None
+    result: FloatArray = stretch_needed(velocity, acceleration, jerk, limits).max(axis=(1, 2))
     return result
 
 
-def _stretched(curve: PiecewisePolynomial, found: Profile, factor: float) -> tuple[FloatArray, PiecewisePolynomial]:
-    """The profile's times stretched by ``factor``, and the motion on them, built as a file's
+def _stretched(curve: PiecewisePolynomial, found: GridTiming, factor: float) -> tuple[FloatArray, PiecewisePolynomial]:
+    """The timing's times stretched by ``factor``, and the motion on them, built as a file's
     [timing] table rebuilds it."""
     t = found.t[0] + (found.t - found.t[0]) * factor
     return t, compose(curve, path_time(t, found.s, curve.periodic), curve.periodic)
 
 
-def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: int | None = None) -> Retimed:
+def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: int | None = None) -> TimedPath:
     """The fastest timing found of ``curve``'s path within ``limits``; it passes the exact check.
 
     ``per_segment`` grid points a segment of ``curve`` (default :func:`grid_size`). The rounds
@@ -275,10 +260,10 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
         raise LimitError("no joint moves: there is nothing to time")
     rest_x = 1.0 / uniform**2  # pauses keep their length as uniform scaling would stretch it
     slow = np.ones(s.size)
-    best: tuple[float, Profile] | None = None
+    best: tuple[float, GridTiming] | None = None
     rounds = stale = 0
     for rounds in range(1, _TIGHTEN_ROUNDS + 1):  # noqa: B007 - returned
-        found = profile(curve, limits, s, slow, rest_x)
+        found = fastest_timing(curve, limits, s, slow, rest_x)
         timed = compose(curve, path_time(found.t, found.s, curve.periodic), curve.periodic)
         need = _sampled_need(timed, limits)
         worst = max(float(need.max()), 1.0)
@@ -297,13 +282,13 @@ def retime_path(curve: PiecewisePolynomial, limits: JointLimits, per_segment: in
     duration, found = best
     # what the rounds left (by samples, and a thousandth for what they may miss), and the
     # margin: one uniform stretch, exact for any curve; judged exactly, once more if need be
-    factor = duration / float(found.t[-1] - found.t[0]) * (1 + _SAMPLING_ALLOWANCE) * (1 + _MARGIN)
+    factor = duration / float(found.t[-1] - found.t[0]) * (1 + _SAMPLING_ALLOWANCE) * (1 + RETIME_MARGIN)
     for _ in range(3):
         t, timed = _stretched(curve, found, factor)
         report = check_limits(timed, limits)
         if report.ok:
-            return Retimed(timed, report, t, found.s, t[::per], rounds)
-        factor *= float(_need(report, limits).max()) * (1 + _MARGIN)
+            return TimedPath(timed, report, t, found.s, t[::per], rounds)
+        factor *= float(report.segment_stretch(limits).max()) * (1 + RETIME_MARGIN)
         if not np.isfinite(factor) or any(v.quantity == "position" for v in report.violations):
             break
     raise LimitError(f"the path itself breaks a limit, which no timing cures: {report.violations[0]}")

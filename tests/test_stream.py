@@ -62,9 +62,9 @@ def test_an_open_curve_streams_once_from_its_start() -> None:
     points = list(mk.stream(curve, 10.0))
     assert [p.t_s for p in points] == [k / 10.0 for k in range(11)]
     assert points[0].positions_rad[0] == 0.0 and points[5].positions_rad[0] == pytest.approx(1.0)
-    with pytest.raises(ValueError, match="loops=3 needs a periodic curve"):
+    with pytest.raises(ValueError, match="loops=3 needs a looping motion; this one plays once"):
         list(mk.stream(curve, 10.0, loops=3))
-    with pytest.raises(ValueError, match="forever\\) needs a periodic curve"):
+    with pytest.raises(ValueError, match="forever\\) needs a looping motion"):
         list(mk.stream(curve, 10.0, loops=None))
     with pytest.raises(ValueError, match=r"rate_hz is 0; allowed 1e-06..1e\+06 Hz"):
         list(mk.stream(curve, 0.0))

@@ -128,6 +128,7 @@ def play(
     from motionkit.errors import MotionkitError
     from motionkit.files import output_target
     from motionkit.live import connect
+    from motionkit.stream import check_loops
 
     with bad_input_exits():
         for option in (log, trace):
@@ -143,10 +144,8 @@ def play(
         _start_pose(start_deg, loaded.robot)
     curve = loaded.curve().time_scaled(1.0 / speed) if speed != 1.0 else loaded.curve()
     _refuse_a_breach(curve, loaded, speed)
-    if forever and not curve.periodic:
-        bad_input("--forever needs a looping motion")
-    if loops > 1 and not curve.periodic:
-        bad_input(f"--loops {loops} needs a looping motion")
+    with bad_input_exits():
+        check_loops(curve.periodic, None if forever else loops, "--loops ", "--forever")
     signalled: list[int] = []
     signal.signal(signal.SIGINT, lambda number, _frame: signalled.append(number))
     signal.signal(signal.SIGTERM, lambda number, _frame: signalled.append(number))
@@ -233,6 +232,7 @@ def simulate(
     from motionkit.errors import PlayError
     from motionkit.player import play as run
     from motionkit.scheduler import FakeClock
+    from motionkit.stream import check_loops
 
     if plot is not None:
         from motionkit.plot import check_output
@@ -241,8 +241,8 @@ def simulate(
             check_output(plot)
     loaded = load(motion)
     outputs(plot)  # none of them a file it read
-    if loops > 1 and not loaded.loop:
-        bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
+    with bad_input_exits():
+        check_loops(loaded.loop, loops, "--loops ")
     _refuse_a_breach(loaded.curve(), loaded)
     clock = FakeClock()
     bus = SimBus(loaded.robot, clock=clock.now)

@@ -104,7 +104,7 @@ def export(
     """Sample a motion at a fixed rate: t_s, then <joint>_deg per joint (degrees)."""
     from motionkit import export as exporter
     from motionkit.files import output_target
-    from motionkit.stream import sample
+    from motionkit.stream import check_loops, sample
 
     if output is not None and output.suffix.lower() not in (".csv", ".npz"):
         bad_input(f"--output must end in .csv or .npz, got {output.name}")
@@ -113,8 +113,8 @@ def export(
             output_target(output)
     loaded = load(motion)
     outputs(output)  # none of them a file it read
-    if loops > 1 and not loaded.loop:
-        bad_input(f"--loops {loops} needs a looping motion; {motion} is not one")
+    with bad_input_exits():
+        check_loops(loaded.loop, loops, "--loops ")
     with bad_input_exits():
         samples = sample(loaded.curve(), rate, loops=loops)
         if output is None:

@@ -11,10 +11,8 @@ from typing import Any
 import numpy as np
 
 from motionkit.continuity import continuity_report
-from motionkit.limits import LimitReport, Violation, check_limits
+from motionkit.limits import UNITS_DEG, LimitReport, Violation, check_limits
 from motionkit.profiles import AnyMotion, Motion, Robot
-
-UNITS = {"position": "deg", "velocity": "deg/s", "acceleration": "deg/s^2", "jerk": "deg/s^3"}
 
 
 def _deg(value: float) -> float:
@@ -102,7 +100,7 @@ def check_document(motion: AnyMotion) -> dict[str, Any]:
                 "t_s": v.t_s,
                 "value": _deg(v.value),
                 "limit": _deg(v.limit),
-                "unit": UNITS[v.quantity],
+                "unit": UNITS_DEG[v.quantity],
             }
             for v in report.violations
         ],
@@ -170,7 +168,7 @@ def violation_words(v: Violation) -> str:
             "t_s": v.t_s,
             "value": _deg(v.value),
             "limit": _deg(v.limit),
-            "unit": UNITS[v.quantity],
+            "unit": UNITS_DEG[v.quantity],
         }
     )
 

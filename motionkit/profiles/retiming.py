@@ -17,16 +17,15 @@ import numpy as np
 
 from motionkit.errors import LimitError, ProfileError
 from motionkit.files import resolve
-from motionkit.limits import Violation
+from motionkit.limits import UNITS_DEG, Violation
 from motionkit.profiles.motion import Motion
-from motionkit.profiles.report import UNITS
 from motionkit.profiles.sequence import SequenceMotion
 from motionkit.profiles.writer import SequenceText, render_document
 from motionkit.retime import Retiming, fit_to_limits
 
 
 @dataclass(frozen=True)
-class Retimed:
+class RetimedFile:
     """A file to write: where, its text, and the motion's duration before and after."""
 
     path: Path
@@ -39,7 +38,7 @@ def _relative(robot: Path, folder: Path) -> str:
     return os.path.relpath(resolve(robot), folder)
 
 
-def retimed_motion(loaded: Motion, target: Path, source_name: str) -> Retimed:
+def retimed_motion(loaded: Motion, target: Path, source_name: str) -> RetimedFile:
     """``loaded`` fitted to its limits, as the text of the motion file ``target``."""
     try:
         result = fit_to_limits(
@@ -55,7 +54,7 @@ def retimed_motion(loaded: Motion, target: Path, source_name: str) -> Retimed:
         v = err.violation
         if not isinstance(v, Violation):
             raise
-        unit = UNITS[v.quantity]
+        unit = UNITS_DEG[v.quantity]
         value = "unbounded" if math.isinf(v.value) else f"{math.degrees(v.value):.4g} {unit}"
         key = {
             "position": "min_deg/max_deg",
@@ -93,7 +92,7 @@ def retimed_motion(loaded: Motion, target: Path, source_name: str) -> Retimed:
         comments.append("Keyframe times were moved so the exact limit check passes; poses and options are unchanged.")
         notes = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
     document["motion"]["robot"] = _relative(loaded.robot.path, target.parent)
-    return Retimed(target, render_document(document, comments, notes), before, result)
+    return RetimedFile(target, render_document(document, comments, notes), before, result)
 
 
 def _unique_name(source: Path, taken: set[str]) -> str:
@@ -131,11 +130,11 @@ def same_poses(before: SequenceMotion, after: Motion | SequenceMotion) -> None:
             )
 
 
-def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[Retimed]:
+def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[RetimedFile]:
     """Each keyframe part of ``loaded`` retimed into ``<part>-retimed.toml`` beside ``target``,
     then the sequence ``target`` playing them as ``loaded`` plays its parts (the moves between
     parts are planned again when it loads). Parts that are sequences themselves are refused."""
-    files: dict[Path, Retimed] = {}
+    files: dict[Path, RetimedFile] = {}
     names: dict[Path, str] = {}  # each part's source file -> the name of its retimed file
     parts: list[tuple[str, int, float | None]] = []
     for index, part in enumerate(loaded.parts):
@@ -151,4 +150,4 @@ def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[Retimed]:
         parts.append((name, part.loops, part.transition_s))
     comments = [f"Retimed by `motionkit retime` from {loaded.path.name}: its parts, each fitted to its limits."]
     text = SequenceText(loaded.name, _relative(loaded.robot.path, target.parent), parts, comments).render()
-    return [*files.values(), Retimed(target, text, loaded.curve().duration_s, None)]
+    return [*files.values(), RetimedFile(target, text, loaded.curve().duration_s, None)]
