@@ -289,3 +289,37 @@ def test_an_sdk_other_than_4_is_refused_in_words() -> None:
         require_sdk("3.7.31")
     with pytest.raises(BusError, match=r"and 5.0.0 is installed"):
         require_sdk("5.0.0")
+
+
+def test_a_port_waits_by_its_own_latency_timer_and_leaves_the_sdks_global_alone(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Opening a bus set the SDK's module-wide LATENCY_TIMER (every other port in the process
+    changed with it); each port now holds its own, from the environment or the SDK's default."""
+    from dynamixel_sdk import port_handler
+
+    from motionkit.bus.dynamixel.port import configured_latency_ms, sdk_port
+
+    monkeypatch.setattr(port_handler, "LATENCY_TIMER", 16)
+    monkeypatch.setenv("MOTIONKIT_LATENCY_TIMER_MS", "40")
+    port = sdk_port("/dev/null")  # not opened: the wait is arithmetic
+    port.tx_time_per_byte = 0.01
+    port.setPacketTimeout(100)
+    assert port.latency_timer_ms == 40.0 and port.packet_timeout == pytest.approx(100 * 0.01 + 2 * 40 + 2)
+    assert port_handler.LATENCY_TIMER == 16  # the SDK's own, untouched
+    monkeypatch.delenv("MOTIONKIT_LATENCY_TIMER_MS")
+    assert configured_latency_ms() == 16.0
+    monkeypatch.setenv("MOTIONKIT_LATENCY_TIMER_MS", "fast")
+    with pytest.raises(BusError, match="MOTIONKIT_LATENCY_TIMER_MS must be a whole number of milliseconds"):
+        sdk_port("/dev/null")
+
+
+@pytest.mark.realtime
+def test_opening_a_bus_on_the_emulator_keeps_the_sdks_latency_timer(monkeypatch: pytest.MonkeyPatch) -> None:
+    from dynamixel_sdk import port_handler
+
+    monkeypatch.setattr(port_handler, "LATENCY_TIMER", 16)
+    with Emulator(HEXAPOD) as emu, DynamixelBus(mk.load_robot(HEXAPOD), emu.port) as bus:
+        bus.read_state()
+        assert bus.port.latency_timer_ms == 100.0  # the suite's, from the environment
+    assert port_handler.LATENCY_TIMER == 16

@@ -32,6 +32,7 @@ class LoopbackPort:
         self.is_open = False
         self.packet_timeout = 0.0
         self.tx_time_per_byte = 0.0  # ms: no line, so no wire time
+        self.latency_timer_ms = 16.0  # an FTDI adapter's default (no adapter here: it waits on nothing)
 
     def openPort(self) -> bool:
         """Open: always."""
@@ -117,6 +118,7 @@ class WirePort(LoopbackPort):
         self.is_using = False
         self.is_open = False
         self.packet_timeout = 0.0
+        self.latency_timer_ms = 16.0  # an FTDI adapter's default, as the SDK assumes
         self.byte_s = 10.0 / baud
         self.tx_time_per_byte = self.byte_s * 1e3
         # the answers owed, in order: (when the first byte is in, monotonic s; bytes), one byte

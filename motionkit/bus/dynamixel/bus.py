@@ -18,7 +18,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Concatenate, ParamSpec, TypeVar
+from typing import Any, Concatenate, NamedTuple, ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,9 +60,6 @@ READ_PATIENCE_S = 0.5
 _POLL_S = 0.00025
 
 
-LATENCY_VARIABLE = "MOTIONKIT_LATENCY_TIMER_MS"
-
-
 def latency_timer_ms(port: str) -> int | None:
     """The USB serial adapter's latency timer, where Linux exposes it."""
     name = Path(os.path.realpath(port)).name
@@ -92,6 +89,15 @@ def _port_errors(method: Callable[Concatenate[DynamixelBus, P], R]) -> Callable[
 
     guarded.__name__, guarded.__doc__ = method.__name__, method.__doc__
     return guarded
+
+
+class _Answer(NamedTuple):
+    """What a state read's answer gave: each servo's (ticks, velocity, alert) fields, or None and
+    why (the SDK's result), with the ids missing from an answer that came short."""
+
+    fields: list[tuple[int, float, bool]] | None
+    result: int
+    silent: tuple[int, ...] = ()
 
 
 class _Received:
@@ -169,27 +175,15 @@ class DynamixelBus:
         # answers taken off the line (None: the request was not sent), not yet collected, in the
         # order asked, each with its bytes a servo
         self._answers: deque[tuple[_Received | None, int]] = deque()
-        self._silent: list[int] = []  # ids missing from the last state read's answer
         # Protocol 1.0 reads servo by servo: a pipelined read (the player's) reads as many as fit
         # in this many seconds, round robin, the others keeping their last reading (None: all)
         self.read_budget_s: float | None = None
         self._share_next = 0
         self._share_last: list[tuple[int, float, bool]] | None = None
-        self._length = 8  # bytes a servo of the state read being parsed: 8 with velocities, 4 without
 
     # -------------------------------------------------------------------- open / close
     def __enter__(self) -> DynamixelBus:
-        from dynamixel_sdk import port_handler
-
-        # The SDK waits 2 x LATENCY_TIMER + 2 ms for an answer, LATENCY_TIMER being the USB
-        # adapter's (16 ms, FTDI's default). An adapter set otherwise, or an emulated chain on a
-        # loaded machine (the test suite sets 100), says so in the environment, which reaches
-        # the live robot's loop process too.
-        given = os.environ.get(LATENCY_VARIABLE)
-        if given is not None:
-            if not given.isdigit() or int(given) < 1:
-                raise BusError(f"{LATENCY_VARIABLE} must be a whole number of milliseconds, got {given!r}")
-            port_handler.LATENCY_TIMER = int(given)
+        # (the port waits for answers by its adapter's latency timer: port.configured_latency_ms)
         self._lock.enter_context(exclusive(self.port_name))  # ours before the SDK touches the line
         try:
             self._open()
@@ -330,10 +324,8 @@ class DynamixelBus:
         (or an emulator on a stalled machine) that answers late, and status packets carry no
         sequence number, so it would pass for the answer to the next instruction. Wait ``attempt``
         times the SDK's own wait for an answer, throwing away whatever arrives, then clear the line."""
-        from dynamixel_sdk.port_handler import LATENCY_TIMER
-
         port = self.port
-        end = time.monotonic() + attempt * (2 * LATENCY_TIMER + 2) / 1e3  # the SDK's timeout, less wire time
+        end = time.monotonic() + attempt * (2 * port.latency_timer_ms + 2) / 1e3  # the SDK's timeout, less wire time
         while (left := end - time.monotonic()) > 0:
             if port.wait_for_bytes(left):
                 port.discard_input()
@@ -480,11 +472,11 @@ class DynamixelBus:
             if not self._pending:
                 raise BusError("collect_state without request_state")
             self._take_answer()
-        received, self._length = self._answers.popleft()
+        received, length = self._answers.popleft()
         if received is not None:
-            fields, _ = self._x_receive(received)
-            if fields is not None:
-                return self._state(fields)
+            answer = self._x_receive(length, received)
+            if answer.fields is not None:
+                return self._state(answer.fields)
             # lost, late or garbled: let a late answer pass, then the ordinary read. A read asked
             # for since is given up too: its answer could not be told from the late one
             if self._pending:
@@ -569,17 +561,17 @@ class DynamixelBus:
         while True:
             attempt += 1
             last = attempt >= self.retries and time.monotonic() - began >= READ_PATIENCE_S
-            self._length = 8
             address = self._position_address - 4
             result = self.handler.syncReadTx(self.port, address, 8, self._ids, len(self._ids), self.fast_read)
             if result == COMM_SUCCESS:
-                fields, result = self._x_receive()
-                if fields is not None:
+                answer = self._x_receive(8)
+                result = answer.result
+                if answer.fields is not None:
                     if attempt > 1:
                         self._drain(1)  # an answer to an earlier attempt may still be on its way
-                    return fields
-                if self._silent:
-                    heard = set(self._silent)
+                    return answer.fields
+                if answer.silent:
+                    heard = set(answer.silent)
                     silent_every = heard if silent_every is None else silent_every & heard
             if not last:
                 self._drain(min(attempt, 2))
@@ -600,34 +592,30 @@ class DynamixelBus:
                 )
             self._check(result, 0, None, instruction, attempt, waited)
 
-    def _x_receive(self, port: Any = None) -> tuple[list[tuple[int, float, bool]] | None, int]:
-        """The answer to a state read just sent, from the line (or from ``port``, an answer already
-        read off it): each servo's fields, or None and the SDK's result (``_silent`` then lists
-        the ids missing from an answer that came)."""
-        length, ids = self._length, self._ids
-        self._silent = []
+    def _x_receive(self, length: int, port: Any = None) -> _Answer:
+        """The answer to a state read of ``length`` bytes a servo just sent, from the line (or
+        from ``port``, an answer already read off it)."""
+        ids = self._ids
         port = self.port if port is None else port
         if self.fast_read:
             data, result, _ = self.handler.fastSyncReadRx(port, BROADCAST_ID, (length + 4) * len(ids))
             if result == COMM_SUCCESS and len(data) < (length + 4) * len(ids):
                 # a short answer: each servo's block carries its id, so the missing ones are known
                 heard = {data[k + 1] for k in range(0, len(data) - length - 3, length + 4)}
-                self._silent = [i for i in ids if i not in heard]
-                return None, COMM_RX_CORRUPT
+                return _Answer(None, COMM_RX_CORRUPT, tuple(i for i in ids if i not in heard))
             if result != COMM_SUCCESS:
-                return None, result
+                return _Answer(None, result)
             blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
             if [b[1] for b in blocks] != ids:
-                return None, COMM_RX_CORRUPT  # not the answer asked for
-            return [self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result
+                return _Answer(None, COMM_RX_CORRUPT)  # not the answer asked for
+            return _Answer([self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result)
         out: list[tuple[int, float, bool]] = []
         for servo_id in ids:
             data, result, error = self.handler.readRx(port, servo_id, length)
             if result != COMM_SUCCESS:
-                self._silent = [servo_id] if out else []
-                return None, result
+                return _Answer(None, result, (servo_id,) if out else ())
             out.append(self._x_fields(bytes(data), error))
-        return out, COMM_SUCCESS
+        return _Answer(out, COMM_SUCCESS)
 
     def _await_reply(self, size: int) -> None:
         """Wait until ``size`` bytes of answer are in (or the SDK's timeout is up): asleep until the

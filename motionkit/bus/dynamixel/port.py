@@ -27,6 +27,7 @@ class Port(Protocol):
     is_using: bool
     packet_timeout: float  # ms, set by setPacketTimeout
     tx_time_per_byte: float  # ms
+    latency_timer_ms: float  # the adapter's: an answer is awaited 2 x this + 2 ms past its wire time
 
     def openPort(self) -> bool:
         """Open the device; whether it opened."""
@@ -162,12 +163,40 @@ def exclusive(device: str) -> Iterator[None]:
         os.close(fd)
 
 
+LATENCY_VARIABLE = "MOTIONKIT_LATENCY_TIMER_MS"
+
+
+def configured_latency_ms() -> float:
+    """The USB adapter's latency timer the SDK is to wait for, ms: ``MOTIONKIT_LATENCY_TIMER_MS``
+    where the environment gives it (an adapter set otherwise than FTDI's 16 ms, or an emulated
+    chain on a loaded machine: the test suite gives 100), else the SDK's own default. Read here,
+    never set in the SDK: its module global would change every other port in the process."""
+    from dynamixel_sdk import port_handler
+
+    given = os.environ.get(LATENCY_VARIABLE)
+    if given is None:
+        return float(port_handler.LATENCY_TIMER)
+    if not given.isdigit() or int(given) < 1:
+        raise BusError(f"{LATENCY_VARIABLE} must be a whole number of milliseconds, got {given!r}")
+    return float(given)
+
+
 @cache
 def _sdk_port_class() -> type:
     from dynamixel_sdk import PortHandler
 
     class SdkPort(PortHandler):  # type: ignore[misc]  # the SDK is untyped
-        """The SDK's port on a serial line (pyserial), with the line's own calls."""
+        """The SDK's port on a serial line (pyserial), with the line's own calls, waiting for an
+        answer by its own latency timer (the SDK's waits by a module global)."""
+
+        def __init__(self, name: str) -> None:
+            super().__init__(name)
+            self.latency_timer_ms = configured_latency_ms()
+
+        def setPacketTimeout(self, packet_length: int) -> None:
+            # the SDK's formula, with this port's latency timer
+            self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_timer_ms + 2.0
+            self.packet_start_time = self.getCurrentTime()
 
         def bytes_waiting(self) -> int:
             return int(self.ser.in_waiting)
