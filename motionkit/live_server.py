@@ -316,7 +316,7 @@ class _Server:
     def _publish(self) -> None:
         session = self.session
         joints = self.limits.joints
-        measured = session.measured if session.measured is not None else np.full(joints, np.nan)
+        measured = session.tracking.measured if session.tracking.measured is not None else np.full(joints, np.nan)
         stats = self.loop.schedule.stats if self.loop.schedule is not None else None
         p, v, a = session.state
         state = SharedState(
@@ -325,9 +325,9 @@ class _Server:
             v,
             a,
             measured,
-            session.measured_t,
+            session.tracking.measured_t,
             self.timeline.motion_time(session.last_t),
-            float(session.worst.max()),
+            float(session.tracking.worst.max()),
             0 if stats is None else stats.cycles,
             0 if stats is None else stats.missed,
             self.loop.recent_rate_hz,

@@ -16,7 +16,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import IO, Any
+from typing import IO, Any, NamedTuple
 
 import numpy as np
 
@@ -142,19 +142,18 @@ class Telemetry:
             out.write(",".join(columns) + "\n")
             out.flush()
 
-    def row(self, cycle: tuple[int, float, float, FloatArray, float], measured: FloatArray | None) -> None:
+    def row(self, cycle: Cycle, measured: FloatArray | None) -> None:
         """One cycle's row: its times, goals and (when read) measured positions, degrees."""
         if self.out is None:
             return
-        k, scheduled, sent, goal, planned = cycle
-        meas = np.degrees(measured) if measured is not None else np.full(goal.size, np.nan)
+        meas = np.degrees(measured) if measured is not None else np.full(cycle.goal_rad.size, np.nan)
         cells = [
-            str(k),
-            f"{scheduled:.6f}",
-            f"{sent:.6f}",
-            *(f"{v:.4f}" for v in np.degrees(goal)),
+            str(cycle.k),
+            f"{cycle.due_s:.6f}",
+            f"{cycle.sent_s:.6f}",
+            *(f"{v:.4f}" for v in np.degrees(cycle.goal_rad)),
             *(f"{v:.4f}" for v in meas),
-            f"{planned:.6f}",
+            f"{cycle.t_s:.6f}",
         ]
         self.out.write(",".join(cells) + "\n")
         if time.monotonic() - self.last_flush >= FLUSH_S:
@@ -167,6 +166,56 @@ class Telemetry:
             self.last_flush = time.monotonic()
 
 
+class Cycle(NamedTuple):
+    """One cycle of the loop, as its log row gives it: its number, when it was due and when its
+    goals went out (s into the loop), the goals (rad) and the time they are for."""
+
+    k: int
+    due_s: float
+    sent_s: float
+    goal_rad: FloatArray
+    t_s: float
+
+
+class Tracking:
+    """How far the measured positions trail the goals: the worst and the root-mean-square error
+    per joint, each joint's error at its last reading, and since when some joint has been
+    beyond ``tolerance_rad`` (a fault after ``window_s`` of it)."""
+
+    def __init__(self, joints: int, tolerance_rad: float, window_s: float) -> None:
+        self.tolerance_rad, self.window_s = tolerance_rad, window_s
+        self.worst, self.errors_sq, self.reads = np.zeros(joints), np.zeros(joints), np.zeros(joints)
+        self.last_error = np.zeros(joints)
+        self.over_since: float | None = None
+        self.measured: FloatArray | None = None  # the last measured positions, and when
+        self.measured_t = math.nan
+
+    def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
+        """A reading taken after ``goal`` was sent (a joint not read this time keeps its last error)."""
+        self.measured, self.measured_t = reading.positions_rad, t_s
+        fresh = np.ones(goal.size, dtype=bool) if reading.fresh is None else reading.fresh
+        now = np.where(fresh, np.abs(reading.positions_rad - goal), 0.0)  # only what was read just now
+        self.worst, self.errors_sq = np.maximum(self.worst, now), self.errors_sq + now**2
+        self.reads = self.reads + fresh
+        self.last_error = np.where(fresh, now, self.last_error)
+        if not np.any(self.last_error > self.tolerance_rad):
+            self.over_since = None
+        elif self.over_since is None:
+            self.over_since = t_s
+
+    def lagging(self, t_s: float) -> tuple[int, float] | None:
+        """The joint furthest behind and for how long (s), once some joint has been beyond the
+        tolerance for the window; None before."""
+        if self.over_since is None or t_s - self.over_since < self.window_s:
+            return None
+        return int(np.argmax(self.last_error)), t_s - self.over_since
+
+    def rms(self) -> FloatArray:
+        """Root-mean-square tracking error per joint, over its readings."""
+        result: FloatArray = np.sqrt(self.errors_sq / np.maximum(self.reads, 1))
+        return result
+
+
 class Session:
     """One playback's changing state: where the goals are, how tracking goes, how it ends."""
 
@@ -175,7 +224,7 @@ class Session:
     ) -> None:
         self.timeline, self.limits, self.stop = timeline, limits, stop
         self.names = limits.names or ()
-        self.tolerance_rad, self.window_s = tolerance_rad, window_s
+        self.tracking = Tracking(limits.joints, tolerance_rad, window_s)
         self.outcome, self.message = "completed", "the motion ran to its end"
         self.fault_error: MotionkitError | None = None  # the fault as an error, for a live robot to raise
         self.state, self.last_t = timeline.state(0.0), 0.0  # the last goal sent: its p, v, a and time
@@ -185,14 +234,8 @@ class Session:
         self.endless = False  # a live robot: holds when the timeline ends, until closed
         self.gaps = 0
         self.delays: dict[int, float] = {}  # owner -> how much later gaps made its timed pieces end
-        joints = limits.joints
-        self.worst, self.errors_sq, self.reads = np.zeros(joints), np.zeros(joints), np.zeros(joints)
-        self.last_error = np.zeros(joints)  # each joint's tracking error at its last reading
-        self.over_since: float | None = None
         self.limp: set[int] = set()  # servos torqued off after a hardware error
         self.to_torque_off: list[int] = []
-        self.measured: FloatArray | None = None  # the last measured positions
-        self.measured_t = math.nan
         # the joints whose servos' bus watchdog has tripped, read back from the bus (where it has one)
         self.tripped: Callable[[], tuple[int, ...]] | None = None
 
@@ -300,13 +343,7 @@ class Session:
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
         """A reading taken after ``goal`` was sent: tracking error and hardware errors."""
-        self.measured, self.measured_t = reading.positions_rad, t_s
-        fresh = np.ones(goal.size, dtype=bool) if reading.fresh is None else reading.fresh
-        now = np.where(fresh, np.abs(reading.positions_rad - goal), 0.0)  # only what was read just now
-        self.worst, self.errors_sq = np.maximum(self.worst, now), self.errors_sq + now**2
-        self.reads = self.reads + fresh
-        self.last_error = np.where(fresh, now, self.last_error)
-        error = self.last_error
+        self.tracking.take(reading, goal, t_s)
         for j, bits in enumerate(reading.hardware_errors):
             if bits and j not in self.limp:
                 message = f"joint {self.names[j]}: {describe_hardware_error(bits)}"
@@ -314,18 +351,14 @@ class Session:
                 if bits & TORQUE_OFF_ERRORS:
                     self.limp.add(j)
                     self.to_torque_off.append(j)
-        if not np.any(error > self.tolerance_rad):
-            self.over_since = None
-            return
-        since = t_s if self.over_since is None else self.over_since
-        self.over_since = since
-        if t_s - since >= self.window_s and not self.stopping:
+        lag = self.tracking.lagging(t_s)
+        if lag is not None and not self.stopping:
             if self.watchdog_tripped():
                 return  # they stand still because they stopped listening: that is the fault
-            j = int(np.argmax(error))
+            j, seconds = lag
             self.fault(
-                f"joint {self.names[j]} lags its goal by {math.degrees(error[j]):.1f} deg for {t_s - since:.2f} s "
-                f"(tolerance {math.degrees(self.tolerance_rad):.0f} deg): "
+                f"joint {self.names[j]} lags its goal by {math.degrees(self.tracking.last_error[j]):.1f} deg for "
+                f"{seconds:.2f} s (tolerance {math.degrees(self.tracking.tolerance_rad):.0f} deg): "
                 "blocked, overloaded or too slow for the motion"
             )
 
@@ -368,7 +401,7 @@ class Loop:
         guard = _Guard(session.limits)
         gap_s = max(2.0 / self.rate_hz, _GAP_MIN_S)
         watchdog_s = WATCHDOG_S if self.watchdog is not None else None
-        owed: tuple[int, float, float, FloatArray, float] | None = None  # a cycle whose reading is on its way
+        owed: Cycle | None = None  # a cycle whose reading is on its way
         read_every = self.read_every
 
         def read(collect: bool) -> BusState | None:
@@ -382,10 +415,9 @@ class Loop:
             finally:
                 session.last_bus = clock.now() - schedule.t0
 
-        def settle(cycle: tuple[int, float, float, FloatArray, float], reading: BusState | None) -> None:
-            goal, t = cycle[3], cycle[4]
+        def settle(cycle: Cycle, reading: BusState | None) -> None:
             if reading is not None:
-                session.take(reading, goal, t)
+                session.take(reading, cycle.goal_rad, cycle.t_s)
             self.telemetry.row(cycle, None if reading is None else reading.positions_rad)
 
         try:
@@ -418,7 +450,7 @@ class Loop:
                         break  # the last goal sent was within the limits; the servos hold it
                     bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
                     self.sent, session.last_t, session.last_sent = self.sent + 1, t, clock.now() - schedule.t0
-                    cycle = (k, deadline - schedule.t0, session.last_sent, goal, t)
+                    cycle = Cycle(k, deadline - schedule.t0, session.last_sent, goal, t)
                     reading = bool(read_every) and k % read_every == 0
                     if reading and pipe is not None:  # right behind the goals, before any other work
                         pipe.request_state(velocities=False)  # the player needs positions only
@@ -436,7 +468,7 @@ class Loop:
                     else:
                         settle(cycle, None)
                     if self.progress is not None:  # time into the motion itself (0 during the approach)
-                        worst = float(np.degrees(session.worst.max()))
+                        worst = float(np.degrees(session.tracking.worst.max()))
                         self.progress(session.timeline.motion_time(t), schedule.stats, worst)
                     window_goals += 1
                     if t - window_s >= RATE_WINDOW_S:
@@ -514,7 +546,8 @@ def play(
     telemetry = Telemetry(log, limits.names or (), log_header or [])
     loop = pipeline(bus, limits, start, rate_hz, clock, telemetry, stop or StopRequest(), read_every)
     loop.progress, loop.overload_fault = progress, overload_fault
-    loop.session.tolerance_rad, loop.session.window_s = tracking_tolerance_rad, tracking_window_s
+    loop.session.tracking.tolerance_rad = tracking_tolerance_rad
+    loop.session.tracking.window_s = tracking_window_s
     timeline = loop.session.timeline
     try:
         timeline.command(0.0, timeline.into_motion(start, motion, loops, 0.0, owner=1))
@@ -636,10 +669,18 @@ def loop_report(loop: Loop, message: str) -> PlayReport:
     """The report of a loop that has ended, with ``message`` saying how."""
     session, schedule = loop.session, loop.schedule
     assert schedule is not None
-    rms = np.sqrt(session.errors_sq / np.maximum(session.reads, 1))
+    rms = session.tracking.rms()
     duration = loop.clock.now() - schedule.t0
     return PlayReport(
-        session.outcome, message, schedule.stats, duration, loop.sent, session.names, session.worst, rms, session.gaps
+        session.outcome,
+        message,
+        schedule.stats,
+        duration,
+        loop.sent,
+        session.names,
+        session.tracking.worst,
+        rms,
+        session.gaps,
     )
 
 

@@ -263,4 +263,4 @@ def test_a_servo_that_lags_is_caught_though_it_is_read_one_cycle_in_six() -> Non
         if session.outcome == "fault":
             break
     assert session.outcome == "fault" and "joint" in session.message and robot.names[4] in session.message
-    assert session.reads.min() >= 1  # every joint was read, a share at a time
+    assert session.tracking.reads.min() >= 1  # every joint was read, a share at a time
