@@ -6,11 +6,10 @@ Give a serial port as the first argument to run it on a real head.
 
 import sys
 import time
-from pathlib import Path
 
 import motionkit
 
-ROBOT = Path(__file__).resolve().parent.parent / "profiles" / "pan-tilt" / "robot.toml"
+ROBOT = motionkit.shipped("pan-tilt/robot.toml")  # or the robot.toml of your own pan-tilt
 port = sys.argv[1] if len(sys.argv) > 1 else None
 
 with motionkit.connect(ROBOT, port) as head:

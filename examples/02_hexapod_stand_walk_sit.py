@@ -4,11 +4,10 @@ Runs on the built-in emulated chain: ``python examples/02_hexapod_stand_walk_sit
 """
 
 import sys
-from pathlib import Path
 
 import motionkit
 
-PROFILES = Path(__file__).resolve().parent.parent / "profiles" / "hexapod"
+PROFILES = motionkit.shipped("hexapod")  # the hexapod shipped with motionkit
 port = sys.argv[1] if len(sys.argv) > 1 else None
 
 with motionkit.connect(PROFILES / "robot.toml", port) as hexapod:

@@ -8,11 +8,10 @@ and never exceeds its limits, however the target moves. Runs on the built-in emu
 import math
 import sys
 import time
-from pathlib import Path
 
 import motionkit
 
-ROBOT = Path(__file__).resolve().parent.parent / "profiles" / "pan-tilt" / "robot.toml"
+ROBOT = motionkit.shipped("pan-tilt/robot.toml")
 port = sys.argv[1] if len(sys.argv) > 1 else None
 
 with motionkit.connect(ROBOT, port) as head:

@@ -11,7 +11,8 @@ The engine, top to bottom::
     fit_to_limits(times_s, poses_rad, limits)     -> Retiming
     stream(curve, rate_hz) / sample(curve, rate_hz)
 
-and from files: ``load_robot("robot.toml")``, ``load_motion("tripod.toml").curve()``;
+and from files: ``load_robot("robot.toml")``, ``load_motion("tripod.toml").curve()`` (the robots
+and motions shipped with motionkit: ``shipped("hexapod/tripod.toml")``);
 ``methods()`` names every interpolation method with its options. The buses (``SimBus``, the
 servo model; ``DynamixelBus``, real servos or the emulator) are imported on first use. Every
 error is a :class:`MotionkitError` (see :mod:`motionkit.errors`).
@@ -34,6 +35,7 @@ from motionkit.errors import (
     ServoError,
 )
 from motionkit.families import INTERPOLATING, interpolate, method_options, methods
+from motionkit.files import shipped
 from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
 from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
 from motionkit.moves import JointState, MoveGenerator
@@ -102,5 +104,6 @@ __all__ = [
     "methods",
     "play",
     "sample",
+    "shipped",
     "stream",
 ]

@@ -190,3 +190,56 @@ def write_text(path: Path, text: str) -> None:
     """``text`` (UTF-8) as the whole of ``path``, atomically (see :func:`replace`)."""
     with replace(path) as temporary:
         temporary.write_text(text, encoding="utf-8")
+
+
+SHIPPED_PACKAGE = "motionkit.shipped"  # profiles/ of the checkout, installed as package data
+
+
+def shipped(name: str = "") -> Path:
+    """A robot or motion shipped with motionkit, e.g. ``shipped("hexapod/robot.toml")``, as a
+    file on disk (the folder of them all for ``""``), wherever motionkit is installed.
+
+    Raises
+    ------
+    InputError
+        No such shipped file (the message lists the robots there are).
+    """
+    from importlib import resources
+
+    root = resources.files(SHIPPED_PACKAGE)
+    if not isinstance(root, Path):  # installed in a zip: no file to hand a loader
+        raise InputError(f"the shipped profiles are not files on disk here ({root}); install motionkit unzipped")
+    found = root / name
+    if not found.exists() or any(part in ("..", "") for part in Path(name).parts):
+        robots = ", ".join(sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_")))
+        raise InputError(f"no shipped file {name!r}; the shipped robots are {robots}")
+    return found
+
+
+def shipped_files() -> list[Path]:
+    """Every shipped file (robots, motions, URDFs, their sources and licences), relative to
+    :func:`shipped`'s folder, in order."""
+    root = shipped()
+    return sorted(
+        p.relative_to(root)
+        for p in root.rglob("*")
+        if p.is_file() and p.parts[-2] != "__pycache__" and p.suffix != ".py"
+    )
+
+
+def copy_shipped(folder: Path) -> list[Path]:
+    """The shipped files copied into ``folder`` (made if need be), each robot a folder of its own
+    as in the checkout's profiles/; the files written. Nothing is written when one of them is
+    there already (an InputError names it): a copy never replaces a file."""
+    root = shipped()
+    names = shipped_files()
+    there = next((folder / n for n in names if os.path.lexists(folder / n)), None)
+    if there is not None:
+        raise InputError(f"{there} is there already: copy into a new folder (nothing was written)")
+    written = []
+    for name in names:
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        with replace(folder / name) as temporary:
+            temporary.write_bytes((root / name).read_bytes())
+        written.append(folder / name)
+    return written

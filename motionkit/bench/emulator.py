@@ -13,15 +13,15 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from motionkit.bus.dynamixel.protocol import fast_read_bytes, wire_time_s
+from motionkit.files import shipped
 from motionkit.servo_models import lookup
 
 BAUD = 1_000_000  # the hexapod's
-ROBOT = Path(__file__).resolve().parents[2] / "profiles" / "hexapod" / "robot.toml"
+ROBOT = shipped("hexapod/robot.toml")
 _TABLE = lookup("XL430-W250").control_table  # the hexapod's servos
 TORQUE, RETURN_DELAY, GOAL, PRESENT = (
     _TABLE[name][0] for name in ("Torque Enable", "Return Delay Time", "Goal Position", "Present Position")

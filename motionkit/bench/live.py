@@ -20,6 +20,7 @@ import numpy as np
 
 from motionkit.bench.machine import cpu_jiffies, stolen_since
 from motionkit.bench.report import table
+from motionkit.files import shipped
 from motionkit.player import PlayReport
 
 if TYPE_CHECKING:
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from motionkit.live import LiveRobot
     from motionkit.profiles.robot import Robot
 
-TRIPOD = Path("profiles/hexapod/tripod.toml")
+TRIPOD = shipped("hexapod/tripod.toml")
 
 
 @dataclass(frozen=True)
@@ -168,7 +169,7 @@ def render_live(rows: list[LiveRow]) -> str:
 
 
 # ------------------------------------------------------------------------- scenarios
-PAN_TILT = Path("profiles/pan-tilt/robot.toml")
+PAN_TILT = shipped("pan-tilt/robot.toml")
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,14 @@ from motionkit.cli.app import (
     load,
     say,
 )
+from motionkit.files import shipped
 
 if TYPE_CHECKING:
     from motionkit.profiles import AnyMotion
+
+# the defaults: files shipped with motionkit, so every benchmark runs wherever it is installed
+_HEXAPOD, _WALK, _TRIPOD = (shipped(f"hexapod/{name}.toml") for name in ("robot", "walk", "tripod"))
+_SHOWN = "the shipped %s"
 
 
 @bench_app.command("engine")
@@ -62,9 +67,10 @@ def bench_engine(
 
 @bench_app.command("bus")
 def bench_bus(
-    robot: Annotated[Path, typer.Option("--robot", help="Robot whose chain to emulate.")] = Path(
-        "profiles/hexapod/robot.toml"
-    ),
+    robot: Annotated[
+        Path,
+        typer.Option("--robot", help="Robot whose chain to emulate.", show_default=_SHOWN % "hexapod/robot.toml"),
+    ] = _HEXAPOD,
     seconds: Annotated[
         float, typer.Option(parser=Number(0.2, 3600, "s"), help="Seconds of cycles per measurement.")
     ] = 2.0,
@@ -105,9 +111,10 @@ def bench_bus(
 
 @bench_app.command("moves")
 def bench_moves(
-    robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits to plan within.")] = Path(
-        "profiles/hexapod/robot.toml"
-    ),
+    robot: Annotated[
+        Path,
+        typer.Option("--robot", help="Robot whose limits to plan within.", show_default=_SHOWN % "hexapod/robot.toml"),
+    ] = _HEXAPOD,
     plans: Annotated[int, typer.Option(min=10, max=1_000_000, help="Plans of each kind of move.")] = 500,
     seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
 ) -> None:
@@ -127,9 +134,12 @@ def bench_moves(
 def bench_retime(
     motions: Annotated[int, typer.Option(min=1, max=1000, help="Random motions to retime.")] = 30,
     seed: Annotated[int, typer.Option(help="Seed of the first random motion.")] = 1,
-    robot: Annotated[Path, typer.Option("--robot", help="Robot whose limits the long motion keeps.")] = Path(
-        "profiles/hexapod/robot.toml"
-    ),
+    robot: Annotated[
+        Path,
+        typer.Option(
+            "--robot", help="Robot whose limits the long motion keeps.", show_default=_SHOWN % "hexapod/robot.toml"
+        ),
+    ] = _HEXAPOD,
 ) -> None:
     """fit_to_limits beside uniform scaling, the lower bound and TOPP-RA's optimum of the same
     path (with toppra installed), on the same random motions; and one retiming of 60 keyframes
@@ -154,7 +164,9 @@ def bench_retime(
 
 @bench_app.command("preview")
 def bench_preview(
-    motion: Annotated[Path, typer.Argument(help="The motion to render.")] = Path("profiles/hexapod/walk.toml"),
+    motion: Annotated[
+        Path, typer.Argument(help="The motion to render.", show_default=_SHOWN % "hexapod/walk.toml")
+    ] = _WALK,
     fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
 ) -> None:
     """How long `motionkit preview` takes to render a motion (GIF, and MP4 with the video extra),
@@ -246,7 +258,9 @@ def bench_emulator(
 
 @bench_app.command("play")
 def bench_play(
-    motion: Annotated[Path, typer.Option(help="A looping motion to play.")] = Path("profiles/hexapod/tripod.toml"),
+    motion: Annotated[
+        Path, typer.Option(help="A looping motion to play.", show_default=_SHOWN % "hexapod/tripod.toml")
+    ] = _TRIPOD,
     seconds: Annotated[
         float, typer.Option(parser=Number(0.5, 3600, "s"), help="Seconds at each rate of the table.")
     ] = 10.0,

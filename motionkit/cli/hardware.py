@@ -281,12 +281,13 @@ def scan(
     """List serial ports; or ping every id on one and show model, firmware, return delay, errors,
     the latency timer and the highest loop rate the chain allows."""
     from motionkit.bus.dynamixel import scan as scanner
+    from motionkit.files import shipped
 
     if port is None:
         ports = scanner.serial_ports()
         if not ports:
             typer.echo("no serial ports found; is the adapter plugged in? To try without hardware:")
-            typer.echo("  motionkit emulate --robot profiles/hexapod/robot.toml   (prints a port to scan)")
+            typer.echo(f"  motionkit emulate --robot {shipped('hexapod/robot.toml')}   (prints a port to scan)")
             return
         for device, description, latency in ports:
             timer = f", latency timer {latency} ms" if latency is not None else ""

@@ -37,6 +37,28 @@ def methods() -> None:
 
 
 @app.command()
+def shipped(
+    copy: Annotated[
+        Path | None, typer.Option(help="Copy them into this folder (as profiles/ is laid out in the checkout).")
+    ] = None,
+) -> None:
+    """List the robots and motions shipped with motionkit, and where they are installed; with
+    --copy, copy them into a folder of your own, where every command of the README runs as it is
+    written (from that folder's parent, as profiles/ROBOT/MOTION.toml)."""
+    from motionkit.files import copy_shipped, shipped_files
+    from motionkit.files import shipped as shipped_path
+
+    if copy is None:
+        typer.echo(f"shipped with motionkit, in {shipped_path()}:")
+        for name in shipped_files():
+            typer.echo(f"  {name}")
+        return
+    with bad_input_exits():
+        written = copy_shipped(copy)
+    typer.echo(f"copied {len(written)} files into {copy}: try `motionkit check {copy / 'hexapod' / 'tripod.toml'}`")
+
+
+@app.command()
 def demo(
     rate: Annotated[float, typer.Option(parser=RATE, help="Stream rate for the streaming step, Hz.")] = 200.0,
     loops: Annotated[int, typer.Option(min=1, max=1000, help="Gait loops to stream.")] = 3,
