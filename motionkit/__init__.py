@@ -37,29 +37,54 @@ from motionkit.errors import (
 from motionkit.families import INTERPOLATING, interpolate, method_options, methods
 from motionkit.files import shipped
 from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
-from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
-from motionkit.moves import JointState, MoveGenerator
-from motionkit.player import PlayReport, StopRequest, play
-from motionkit.profiles import load_motion, load_robot
-from motionkit.retime import Retiming, fit_to_limits
 from motionkit.stream import Samples, Setpoint, sample, stream
 
 if TYPE_CHECKING:
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.bus.sim import SimBus
+    from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
+    from motionkit.moves import JointState, MoveGenerator
+    from motionkit.player import PlayReport, StopRequest, play
+    from motionkit.profiles import load_motion, load_robot
+    from motionkit.retime import Retiming, fit_to_limits
 
 __version__ = "0.1.0"
 
-# the buses are imported on first use: a script that only fits and checks curves pays nothing for them
-_BUSES = {"DynamixelBus": "motionkit.bus.dynamixel", "SimBus": "motionkit.bus.sim"}
+# Imported on first use: a script that fits and checks curves pays nothing for the files, the
+# move generator (Ruckig), the player, the live robot (its process and shared memory) or the
+# buses; ``import motionkit`` costs little more than numpy (``motionkit bench import``).
+_LAZY = {
+    "DynamixelBus": "motionkit.bus.dynamixel",
+    "SimBus": "motionkit.bus.sim",
+    "LiveRobot": "motionkit.live",
+    "LiveState": "motionkit.live",
+    "Move": "motionkit.live",
+    "MoveReport": "motionkit.live",
+    "connect": "motionkit.live",
+    "JointState": "motionkit.moves",
+    "MoveGenerator": "motionkit.moves",
+    "PlayReport": "motionkit.player",
+    "StopRequest": "motionkit.player",
+    "play": "motionkit.player",
+    "load_motion": "motionkit.profiles",
+    "load_robot": "motionkit.profiles",
+    "Retiming": "motionkit.retime",
+    "fit_to_limits": "motionkit.retime",
+}
 
 
 def __getattr__(name: str) -> Any:
-    if name in _BUSES:
+    if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(_BUSES[name]), name)
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value  # once: the next look-up is an ordinary attribute
+        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
 
 
 __all__ = [

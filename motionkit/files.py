@@ -19,7 +19,6 @@ from __future__ import annotations
 import errno
 import os
 import stat
-import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -166,6 +165,8 @@ def replace(path: Path) -> Iterator[Path]:
     The temporary file is in the target's folder (a rename within one file system is atomic),
     it is flushed to disk before the rename, and it is removed if anything fails.
     """
+    import tempfile  # here: at import it would add a tenth to `import motionkit`
+
     target = output_target(path)
     existing = _stat(target, "output")
     try:

@@ -133,3 +133,12 @@ def test_the_benchmarks_one_table_printer_aligns_names_left_and_figures_right() 
     assert [verdict(v) for v in (True, False, None)] == ["met", "MISSED", "n/a"]
     with pytest.raises(ValueError):  # a row of the wrong width is the renderer's bug, not a short table
         table(("x", "y"), [("1",)])
+
+
+def test_bench_import_times_motionkit_beside_numpy_in_fresh_interpreters() -> None:
+    result = runner.invoke(app, ["bench", "import", "--runs", "1"])
+    assert result.exit_code in (0, 1), result.output  # 1: the target missed on this machine now
+    lines = result.stdout.splitlines()
+    assert lines[0].split() == ["statement", "median", "ms", "range", "ms", "x", "numpy"]
+    assert [line.split()[1] for line in lines[1:4]] == ["numpy", "motionkit", "motionkit.cli"]
+    assert lines[1].split()[-1] == "1.00" and ("met" in lines[-1] or "MISSED" in lines[-1])

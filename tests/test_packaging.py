@@ -107,3 +107,18 @@ def test_the_wheel_alone_runs_the_benchmarks_and_the_readme_commands_from_any_fo
     assert motionkit("shipped", "--copy", "profiles").returncode == 0
     check = motionkit("check", "profiles/hexapod/tripod.toml")  # as the README writes it
     assert check.returncode == 0 and "OK: every joint stays within" in check.stdout, check.stderr
+
+
+def test_import_motionkit_loads_no_files_player_live_robot_or_bus_until_asked() -> None:
+    """``import motionkit`` loaded the live robot, the player, Ruckig, subprocess and shared
+    memory (170 ms, against numpy's 70); they load on first use, and are the same objects then."""
+    heavy = ("motionkit.live", "motionkit.player", "motionkit.moves", "motionkit.profiles", "motionkit.retime")
+    heavy += ("motionkit.bus", "ruckig", "subprocess", "multiprocessing", "tempfile")
+    probe = (
+        "import sys, motionkit\n"
+        f"print(sorted(m for m in sys.modules if m.startswith({heavy!r})))\n"
+        "from motionkit.live import connect\n"
+        "print(motionkit.connect is connect, 'connect' in dir(motionkit))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.splitlines() == ["[]", "True True"], done.stdout

@@ -65,6 +65,21 @@ def bench_engine(
     finish(not any(r.passed is False for r in rows))
 
 
+@bench_app.command("import")
+def bench_import(
+    runs: Annotated[
+        int, typer.Option(min=1, max=1000, help="Fresh interpreters a statement (the median is reported).")
+    ] = 9,
+) -> None:
+    """What `import motionkit` costs, beside `import numpy`, in fresh interpreters."""
+    from motionkit.bench.startup import import_met, import_rows, render_import
+
+    typer.echo(f"importing in {runs} fresh interpreters each...", err=True)
+    rows = import_rows(runs)
+    typer.echo(render_import(rows))
+    finish(import_met(rows))
+
+
 @bench_app.command("bus")
 def bench_bus(
     robot: Annotated[

@@ -5,7 +5,6 @@
 
 from __future__ import annotations
 
-import difflib
 import inspect
 from collections.abc import Callable
 from typing import Any
@@ -63,6 +62,8 @@ def _family(method: str) -> Family:
     try:
         return METHODS[method]
     except KeyError:
+        import difflib  # on a mistake only
+
         close = difflib.get_close_matches(str(method), METHODS, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise KeyframeError(f"unknown method {method!r}{hint}; valid methods: {', '.join(METHODS)}") from None
