@@ -33,3 +33,17 @@ def patient_sdk(monkeypatch: pytest.MonkeyPatch) -> None:
 
     monkeypatch.setattr(port_handler, "LATENCY_TIMER", 100)
     monkeypatch.setenv("MOTIONKIT_LATENCY_TIMER_MS", "100")  # and in the processes tests start
+
+
+@pytest.fixture(autouse=True)
+def emulator_tests_are_marked_realtime(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A test that starts the emulator runs on the wall clock: it must be marked ``realtime``, so
+    ``-m "not realtime"`` leaves out every one of them. An unmarked one fails here, saying so."""
+    if request.node.get_closest_marker("realtime") is not None:
+        return
+    from motionkit.emulator import Emulator
+
+    def refuse(self: Emulator) -> Emulator:
+        raise AssertionError(f"{request.node.nodeid} starts the emulator: mark it @pytest.mark.realtime")
+
+    monkeypatch.setattr(Emulator, "__enter__", refuse)

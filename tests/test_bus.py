@@ -35,14 +35,14 @@ def emulated_bus(path: Path) -> Iterator[tuple[ServoBus, Callable[[float], None]
         yield bus, time.sleep
 
 
-BUSES = {
-    "sim-hexapod": lambda: sim_bus(HEXAPOD),
-    "emulator-hexapod": lambda: emulated_bus(HEXAPOD),
-    "emulator-bioloid-protocol1": lambda: emulated_bus(BIOLOID),
-}
+BUSES = [
+    pytest.param(lambda: sim_bus(HEXAPOD), id="sim-hexapod"),
+    pytest.param(lambda: emulated_bus(HEXAPOD), id="emulator-hexapod", marks=pytest.mark.realtime),
+    pytest.param(lambda: emulated_bus(BIOLOID), id="emulator-bioloid-protocol1", marks=pytest.mark.realtime),
+]
 
 
-@pytest.mark.parametrize("make", BUSES.values(), ids=BUSES.keys())
+@pytest.mark.parametrize("make", BUSES)
 def test_every_bus_keeps_the_contract(make: Callable[[], object]) -> None:
     with make() as (bus, wait):  # type: ignore[attr-defined]
         assert isinstance(bus, ServoBus)

@@ -102,6 +102,7 @@ def test_each_protocol_1_model_has_its_own_table_ranges_and_units() -> None:
     assert lookup("XL430-W250").speed_unit_rad_s == pytest.approx(0.229 * 2 * np.pi / 60, rel=1e-3)
 
 
+@pytest.mark.realtime
 def test_the_emulated_mx_in_protocol_1_takes_goals_across_its_whole_turn(tmp_path: Path) -> None:
     """Through the real SDK: the MX-28's CCW Angle Limit reads 4095 (an AX's 1023), a goal of
     4000 is taken by the MX and refused by the AX (beyond its Angle Limit)."""
