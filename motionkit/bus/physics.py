@@ -15,6 +15,7 @@ estimates (a rotor of about 1e-7 kg m^2 seen through the gear ratio squared, plu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,7 @@ from motionkit.bus.dynamixel.protocol import (
 )
 from motionkit.bus.dynamixel.protocol import X_VELOCITY_UNIT_RAD_S as VELOCITY_UNIT
 from motionkit.curve import FloatArray
+from motionkit.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -155,6 +157,20 @@ def default_velocity_limit_deg_s(model: str) -> float | None:
     datasheet figure is known for it)."""
     spec = MOTORS.get(model.removesuffix("-P1"))
     return None if spec is None else math.degrees(spec.no_load_speed_rad_s) * DEFAULT_SPEED_SHARE
+
+
+def velocity_cap(given_deg_s: float | None) -> Callable[[str], float]:
+    """A joint's velocity limit by its servo model, deg/s: ``given_deg_s`` for every model, or
+    (None) each model's default (:func:`default_velocity_limit_deg_s`); an InputError for a
+    model without a datasheet speed, asking for one."""
+
+    def cap(model: str) -> float:
+        found = given_deg_s if given_deg_s is not None else default_velocity_limit_deg_s(model)
+        if found is None:
+            raise InputError(f"no no-load speed is known for {model}: give --max-velocity-deg-s")
+        return found
+
+    return cap
 
 
 class ServoPhysics:

@@ -33,6 +33,7 @@ from motionkit.cli.app import (
 
 if TYPE_CHECKING:
     from motionkit.curve import PiecewisePolynomial
+    from motionkit.live import LiveRobot, Move, MoveReport
     from motionkit.player import PlayReport
     from motionkit.profiles import AnyMotion, Robot
 
@@ -121,11 +122,9 @@ def play(
     """Play a motion on servos: from where the robot is, smoothly, within limits; Ctrl-C stops it
     smoothly (exit 130). Without --port it plays on the built-in emulated chain, in real time,
     through the real SDK."""
-    import dataclasses
     import signal
 
     from motionkit.curve import JointCurve
-    from motionkit.errors import MotionkitError
     from motionkit.files import output_target
     from motionkit.live import connect
     from motionkit.stream import check_loops
@@ -136,12 +135,7 @@ def play(
                 output_target(option)
     loaded = load(motion)
     outputs(log, trace)  # none of them a file it read
-    if port is not None:  # the emulated chain's own options do nothing on real servos: say so
-        given = [name for name, value in (("--trace", trace), ("--start-deg", start_deg)) if value is not None]
-        if given:
-            bad_input(f"{' and '.join(given)} go with the emulated chain (no --port), not with --port {port}")
-    if start_deg is not None and port is None:
-        _start_pose(start_deg, loaded.robot)
+    extra = _emulator_args(port, trace, start_deg, loaded.robot)
     curve = loaded.curve().time_scaled(1.0 / speed) if speed != 1.0 else loaded.curve()
     _refuse_a_breach(curve, loaded, speed)
     with bad_input_exits():
@@ -149,11 +143,6 @@ def play(
     signalled: list[int] = []
     signal.signal(signal.SIGINT, lambda number, _frame: signalled.append(number))
     signal.signal(signal.SIGTERM, lambda number, _frame: signalled.append(number))
-    extra = (
-        []
-        if port is not None
-        else [*(["--trace", str(trace)] if trace else []), *([f"--start-deg={start_deg}"] if start_deg else [])]
-    )
     with bad_input_exits():
         robot = connect(
             loaded.robot,
@@ -175,34 +164,63 @@ def play(
                 err=True,
             )
         move = robot.play(JointCurve(curve, loaded.joints), loops=None if forever else loops)
-        done = None
-        while done is None and not signalled:
-            try:
-                done = move.wait(0.5)
-            except TimeoutError:
-                t, worst, cycles, _ = robot.progress()
-                typer.echo(
-                    f"\rt {t:7.2f} s  loop {min(t / curve.duration_s, math.inf if forever else loops) + 1:5.1f}  "
-                    f"cycles {cycles:7d}  worst tracking {math.degrees(worst):5.1f} deg",
-                    err=True,
-                    nl=False,
-                )
-            except MotionkitError:
-                break  # a fault: the loop has stopped smoothly; its report says what
-    report = robot.report
-    if report.outcome != "fault":
-        if signalled:
-            report = dataclasses.replace(
-                report, outcome="stopped", message=f"{signal.Signals(signalled[0]).name} received"
-            )
-        elif done is not None and done.outcome == "completed":
-            report = dataclasses.replace(report, outcome="completed", message="the motion ran to its end")
+        done = _wait_saying_how_far(robot, move, curve.duration_s, None if forever else loops, signalled)
+    report = _ended(robot.report, done, signalled)
     _report_play(report)
-    if signalled and signalled[0] == signal.SIGINT:
-        raise typer.Exit(EXIT_INTERRUPTED)
     if signalled:
-        raise typer.Exit(EXIT_SIGNALLED + signalled[0])
+        raise typer.Exit(EXIT_INTERRUPTED if signalled[0] == signal.SIGINT else EXIT_SIGNALLED + signalled[0])
     finish(report.ok)
+
+
+def _emulator_args(port: str | None, trace: Path | None, start_deg: str | None, robot: Robot) -> list[str]:
+    """The emulated chain's options, for the chain ``play`` starts without a port; refused (exit
+    2) with a real port, where they would do nothing."""
+    if port is not None:
+        given = [name for name, value in (("--trace", trace), ("--start-deg", start_deg)) if value is not None]
+        if given:
+            bad_input(f"{' and '.join(given)} go with the emulated chain (no --port), not with --port {port}")
+        return []
+    if start_deg is not None:
+        _start_pose(start_deg, robot)  # checked here, in the file's words
+    return [*(["--trace", str(trace)] if trace else []), *([f"--start-deg={start_deg}"] if start_deg else [])]
+
+
+def _wait_saying_how_far(
+    robot: LiveRobot, move: Move, period_s: float, loops: int | None, signalled: list[int]
+) -> MoveReport | None:
+    """Wait for ``move`` to end (its report), a signal or a fault (None), a progress line on
+    stderr every half second."""
+    from motionkit.errors import MotionkitError
+
+    while not signalled:
+        try:
+            return move.wait(0.5)
+        except TimeoutError:
+            t, worst, cycles, _ = robot.progress()
+            typer.echo(
+                f"\rt {t:7.2f} s  loop {min(t / period_s, math.inf if loops is None else loops) + 1:5.1f}  "
+                f"cycles {cycles:7d}  worst tracking {math.degrees(worst):5.1f} deg",
+                err=True,
+                nl=False,
+            )
+        except MotionkitError:
+            return None  # a fault: the loop has stopped smoothly; its report says what
+    return None
+
+
+def _ended(report: PlayReport, done: MoveReport | None, signalled: list[int]) -> PlayReport:
+    """The session's report, saying how it ended where the loop could not know: a signal, or the
+    motion run to its end (a fault says itself)."""
+    import dataclasses
+    import signal
+
+    if report.outcome == "fault":
+        return report
+    if signalled:
+        return dataclasses.replace(report, outcome="stopped", message=f"{signal.Signals(signalled[0]).name} received")
+    if done is not None and done.outcome == "completed":
+        return dataclasses.replace(report, outcome="completed", message="the motion ran to its end")
+    return report
 
 
 def _refuse_a_breach(curve: PiecewisePolynomial, loaded: AnyMotion, speed: float = 1.0) -> None:

@@ -133,8 +133,7 @@ def import_urdf(
 ) -> None:
     """A robot.toml from a URDF: joint names, position and velocity limits from the URDF, ids,
     directions, offsets and models from a motor map (or --ids); it keeps the URDF's path for kinematics."""
-    from motionkit.bus.physics import default_velocity_limit_deg_s
-    from motionkit.errors import InputError
+    from motionkit.bus.physics import velocity_cap
     from motionkit.files import output_target
     from motionkit.kinematics import load_urdf
     from motionkit.profiles import write_robot
@@ -146,11 +145,10 @@ def import_urdf(
     if skip is not None and motor_map is not None:
         bad_input("--skip goes with --ids: a motor map leaves out the joints it does not name")
 
+    by_model = velocity_cap(max_velocity_deg_s)
+
     def cap(servo: ServoModel) -> float:
-        given = max_velocity_deg_s if max_velocity_deg_s is not None else default_velocity_limit_deg_s(servo.name)
-        if given is None:
-            raise InputError(f"no no-load speed is known for {servo.name}: give --max-velocity-deg-s")
-        return given
+        return by_model(servo.name)
 
     left: list[str] = []
     with bad_input_exits():

@@ -93,17 +93,7 @@ def check_document(motion: AnyMotion) -> dict[str, Any]:
         "joints": joints,
         # the robot's joints the motion does not name: playing it, they hold their present target
         "held_joints": [n for n in motion.robot.names if n not in motion.joints],
-        "violations": [
-            {
-                "joint": v.joint,
-                "quantity": v.quantity,
-                "t_s": v.t_s,
-                "value": _deg(v.value),
-                "limit": _deg(v.limit),
-                "unit": UNITS_DEG[v.quantity],
-            }
-            for v in report.violations
-        ],
+        "violations": [violation_entry(v) for v in report.violations],
         "continuity": [
             {
                 "t_s": float(t),
@@ -158,19 +148,22 @@ def render_check(doc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def violation_entry(v: Violation) -> dict[str, Any]:
+    """A breach as a check document lists it: the file's joint name, degrees and its unit."""
+    return {
+        "joint": v.joint,
+        "quantity": v.quantity,
+        "t_s": v.t_s,
+        "value": _deg(v.value),
+        "limit": _deg(v.limit),
+        "unit": UNITS_DEG[v.quantity],
+    }
+
+
 def violation_words(v: Violation) -> str:
     """A breach in the user's words (degrees, as ``check`` says it), e.g. ``pan: velocity 47.0
     deg/s at t=4.0000 s, limit 30.0``."""
-    return render_violation(
-        {
-            "joint": v.joint,
-            "quantity": v.quantity,
-            "t_s": v.t_s,
-            "value": _deg(v.value),
-            "limit": _deg(v.limit),
-            "unit": UNITS_DEG[v.quantity],
-        }
-    )
+    return render_violation(violation_entry(v))
 
 
 def render_violation(v: dict[str, Any]) -> str:
