@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 import motionkit as mk
+from tests.registers import X
 
 # The emulator's stamp of a packet may be this late against the host's write (its own scheduling).
 STAMP_S = 0.002
@@ -18,7 +19,7 @@ def goal_writes(trace: Path, robot: mk.profiles.robot.Robot | None = None) -> li
     """The Goal Position sync writes of playback: those after torque came on (the one before it
     sets each goal to where the servo is, so torque on holds it there). The addresses are the
     robot's servos' (the X series' without a robot)."""
-    table = robot.joints[0].model.control_table if robot is not None else {"Goal Position": (116, 4)}
+    table = robot.joints[0].model.control_table if robot is not None else {"Goal Position": (X["Goal Position"], 4)}
     goal, torque = table["Goal Position"][0], table.get("Torque Enable", (64, 1))[0]
     records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
     writes = [r for r in records if r.get("instruction") == "sync_write"]

@@ -10,16 +10,14 @@ from pathlib import Path
 import pytest
 import typer
 from typer.models import CommandInfo
-from typer.testing import CliRunner
 
 import motionkit as mk
 from motionkit.cli import app
-
-runner = CliRunner()
+from tests.clirun import invoke
 
 
 def test_methods_lists_every_family_with_its_options() -> None:
-    result = runner.invoke(app, ["methods"])
+    result = invoke(["methods"])
     assert result.exit_code == 0
     for name in mk.methods():
         assert name in result.output
@@ -27,7 +25,7 @@ def test_methods_lists_every_family_with_its_options() -> None:
 
 
 def test_demo_tours_the_engine_and_ends_within_limits() -> None:
-    result = runner.invoke(app, ["demo", "--rate", "100", "--loops", "2"])
+    result = invoke(["demo", "--rate", "100", "--loops", "2"])
     assert result.exit_code == 0, result.output
     assert "natural                  C2" in result.output
     assert "linear                   C0" in result.output
@@ -37,15 +35,15 @@ def test_demo_tours_the_engine_and_ends_within_limits() -> None:
 
 def test_demo_refuses_a_bad_rate_with_exit_code_2() -> None:
     for rate in ("0", "nan", "-5"):
-        result = runner.invoke(app, ["demo", "--rate", rate])
+        result = invoke(["demo", "--rate", rate])
         assert result.exit_code == 2, (rate, result.output)
-    result = runner.invoke(app, ["demo", "--rate", "fast"])
+    result = invoke(["demo", "--rate", "fast"])
     assert result.exit_code == 2
     assert "Traceback" not in result.output
 
 
 def test_bench_engine_reports_every_workload_against_a_reference() -> None:
-    result = runner.invoke(app, ["bench", "engine", "--repeat", "1", "--json"])
+    result = invoke(["bench", "engine", "--repeat", "1", "--json"])
     # a target can be missed on a loaded machine (exit 1); the report must still be whole
     assert result.exit_code in (0, 1), result.output
     rows = json.loads(result.stdout)
@@ -85,7 +83,7 @@ def _every_command(typer_app: typer.Typer, path: tuple[str, ...] = ()) -> list[t
 def test_every_commands_help_says_its_words_and_names_its_options(command: tuple[str, ...], info: CommandInfo) -> None:
     """Rich markup ate '[timing]', a parser's metavar was '<function>', and hard-wrapped
     docstrings broke the list of commands mid-sentence."""
-    result = runner.invoke(app, [*command, "--help"], env={"COLUMNS": "100"})
+    result = invoke([*command, "--help"], env={"COLUMNS": "100"})
     assert result.exit_code == 0, result.output
     assert "<function>" not in result.output
     for paragraph in (info.help or "").split("\n\n"):  # one line a paragraph, but list items

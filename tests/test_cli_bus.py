@@ -5,21 +5,18 @@ from __future__ import annotations
 import math
 
 import pytest
-from typer.testing import CliRunner
 
 from motionkit.bench.machine import cpu_jiffies
 from motionkit.bench.report import percent
-from motionkit.cli import app
 from motionkit.emulator import Emulator
+from tests.clirun import invoke
 from tests.paths import HEXAPOD
-
-runner = CliRunner()
 
 
 @pytest.mark.realtime
 def test_scan_finds_every_servo_of_the_emulated_chain() -> None:
     with Emulator(HEXAPOD) as emu:
-        result = runner.invoke(app, ["scan", "--port", emu.port, "--baud", "1000000"])
+        result = invoke(["scan", "--port", emu.port, "--baud", "1000000"])
     assert result.exit_code == 0, result.output
     rows = [line for line in result.stdout.splitlines() if "XL430-W250" in line]
     assert len(rows) == 18 and rows[0].split()[:2] == ["1", "1000000"]
@@ -31,29 +28,29 @@ def test_scan_finds_every_servo_of_the_emulated_chain() -> None:
 def test_scan_at_a_baud_where_nobody_answers_exits_1() -> None:
     silent = [arg for i in range(1, 19) for arg in ("--silence", str(i))]
     with Emulator(HEXAPOD, extra=silent) as emu:
-        result = runner.invoke(app, ["scan", "--port", emu.port, "--baud", "1000000"])
+        result = invoke(["scan", "--port", emu.port, "--baud", "1000000"])
     assert result.exit_code == 1 and "no servo answered" in result.stdout
 
 
 def test_scan_without_a_port_lists_ports() -> None:
-    result = runner.invoke(app, ["scan"])
+    result = invoke(["scan"])
     assert result.exit_code == 0
     assert result.stdout.strip()  # ports, or the advice to use the emulator
 
 
 @pytest.mark.realtime
 def test_emulate_refuses_bad_arguments() -> None:
-    result = runner.invoke(app, ["emulate", "--robot", "no/such/robot.toml"])
+    result = invoke(["emulate", "--robot", "no/such/robot.toml"])
     assert result.exit_code == 2 and "robot file not found" in result.stderr
-    result = runner.invoke(app, ["emulate", "--robot", str(HEXAPOD), "--hardware-error", "five"])
+    result = invoke(["emulate", "--robot", str(HEXAPOD), "--hardware-error", "five"])
     assert result.exit_code == 2 and "--hardware-error takes ID:BITS@SECONDS" in result.stderr
-    result = runner.invoke(app, ["emulate", "--robot", str(HEXAPOD), "--start-deg", "1,2"])
+    result = invoke(["emulate", "--robot", str(HEXAPOD), "--start-deg", "1,2"])
     assert result.exit_code == 2 and "--start-deg needs 18 angles" in result.stderr
 
 
 @pytest.mark.realtime
 def test_bench_bus_reports_every_row_beside_its_ceiling() -> None:
-    result = runner.invoke(app, ["bench", "bus", "--seconds", "0.3", "--baud", "1000000"])
+    result = invoke(["bench", "bus", "--seconds", "0.3", "--baud", "1000000"])
     assert result.exit_code == (1 if "MISSED" in result.stdout else 0), result.output  # 1: a target missed
     assert "(target <= 250 us: " in result.stdout
     assert "two buses on the wire model: target >= 1.8 x one bus: " in result.stdout
@@ -68,7 +65,7 @@ TRIPOD = HEXAPOD.with_name("tripod.toml")
 @pytest.mark.realtime
 def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
     short = ["--seconds", "0.5", "--rate", "100", "--target-seconds", "0.5", "--trial-seconds", "0.5"]
-    result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD), *short])
+    result = invoke(["bench", "play", "--motion", str(TRIPOD), *short])
     verdicts = [line for line in result.stdout.splitlines() if "(target " in line or "target >= " in line]
     assert len(verdicts) == 3, result.output  # the 200 Hz run's, the search's, two buses against one
     assert result.exit_code == (1 if any("MISSED" in v for v in verdicts) else 0), result.output
@@ -96,7 +93,7 @@ def test_bench_play_reports_the_floor_the_player_and_the_search() -> None:
 
 @pytest.mark.realtime
 def test_bench_play_refuses_a_motion_that_is_not_a_loop() -> None:
-    result = runner.invoke(app, ["bench", "play", "--motion", str(TRIPOD.with_name("stand-up.toml"))])
+    result = invoke(["bench", "play", "--motion", str(TRIPOD.with_name("stand-up.toml"))])
     assert result.exit_code == 2 and "bench play needs a looping motion" in result.stderr
 
 
@@ -111,7 +108,7 @@ def test_stolen_time_is_read_from_the_cpu_line_of_proc_stat() -> None:
 
 @pytest.mark.realtime
 def test_bench_emulator_reports_each_workload_and_a_moving_reading() -> None:
-    result = runner.invoke(app, ["bench", "emulator", "--reads", "200", "--quiet-s", "0.05"])
+    result = invoke(["bench", "emulator", "--reads", "200", "--quiet-s", "0.05"])
     assert result.exit_code == 0, result.output
     rows = [line for line in result.output.splitlines() if line.startswith("| ") and "µs" in line]
     assert [r.split(" | ")[0].strip("| ") for r in rows] == [
@@ -136,7 +133,7 @@ def test_the_benchmarks_one_table_printer_aligns_names_left_and_figures_right() 
 
 
 def test_bench_import_times_motionkit_beside_numpy_in_fresh_interpreters() -> None:
-    result = runner.invoke(app, ["bench", "import", "--runs", "1"])
+    result = invoke(["bench", "import", "--runs", "1"])
     assert result.exit_code in (0, 1), result.output  # 1: the target missed on this machine now
     lines = result.stdout.splitlines()
     assert lines[0].split() == ["statement", "median", "ms", "range", "ms", "x", "numpy"]

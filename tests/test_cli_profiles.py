@@ -11,14 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
-from motionkit.cli import app
+from tests.clirun import invoke
 from tests.paths import ROOT
 
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
 MALFORMED = Path(__file__).parent / "data" / "malformed"
-runner = CliRunner()
 
 
 def fast_copy(tmp_path: Path, factor: float = 0.5) -> Path:
@@ -33,14 +31,14 @@ def fast_copy(tmp_path: Path, factor: float = 0.5) -> Path:
 
 
 def test_check_passes_a_shipped_gait() -> None:
-    result = runner.invoke(app, ["check", str(TRIPOD)])
+    result = invoke(["check", str(TRIPOD)])
     assert result.exit_code == 0, result.output
     assert "continuity: C2 at all 4 knots (seam included)" in result.output
     assert "OK: every joint stays within" in result.output
 
 
 def test_check_json_has_the_documented_fields() -> None:
-    result = runner.invoke(app, ["check", str(TRIPOD), "--json"])
+    result = invoke(["check", str(TRIPOD), "--json"])
     doc = json.loads(result.stdout)
     assert doc["ok"] is True and doc["duration_s"] == pytest.approx(1.2)
     assert {
@@ -55,7 +53,7 @@ def test_check_json_has_the_documented_fields() -> None:
 
 
 def test_check_exits_1_on_a_limit_and_names_it(tmp_path: Path) -> None:
-    result = runner.invoke(app, ["check", str(fast_copy(tmp_path)), "--json"])
+    result = invoke(["check", str(fast_copy(tmp_path)), "--json"])
     assert result.exit_code == 1
     doc = json.loads(result.stdout)
     assert not doc["ok"]
@@ -68,29 +66,29 @@ def test_check_exits_1_on_a_limit_and_names_it(tmp_path: Path) -> None:
     "name", ["motion-times-not-increasing.toml", "motion-not-toml.toml", "motion-missing-robot.toml"]
 )
 def test_check_exits_2_on_a_malformed_file_with_one_line(name: str) -> None:
-    result = runner.invoke(app, ["check", str(MALFORMED / name)])
+    result = invoke(["check", str(MALFORMED / name)])
     assert result.exit_code == 2
     assert "Traceback" not in result.output
     assert result.stderr.count("\n") == 1 and name in result.stderr
 
 
 def test_check_of_a_missing_file_exits_2() -> None:
-    result = runner.invoke(app, ["check", "no/such/motion.toml"])
+    result = invoke(["check", "no/such/motion.toml"])
     assert result.exit_code == 2 and "motion file not found" in result.stderr
 
 
 def test_info_on_a_robot_and_on_a_motion() -> None:
-    robot = runner.invoke(app, ["info", str(TRIPOD.parent / "robot.toml")])
+    robot = invoke(["info", str(TRIPOD.parent / "robot.toml")])
     assert robot.exit_code == 0 and "robot 'hexapod', 18 joints, Protocol 2.0 at 1000000 baud" in robot.output
     assert "femur_rf" in robot.output and "XL430-W250" in robot.output
-    motion = runner.invoke(app, ["info", str(TRIPOD)])
+    motion = invoke(["info", str(TRIPOD)])
     assert motion.exit_code == 0 and "method natural, 4 keyframes, loop, period 1.2 s" in motion.output
-    sequence = runner.invoke(app, ["info", str(TRIPOD.parent / "walk.toml")])
+    sequence = invoke(["info", str(TRIPOD.parent / "walk.toml")])
     assert "tripod.toml x4" in sequence.output
 
 
 def test_export_csv_columns_and_rows() -> None:
-    result = runner.invoke(app, ["export", str(TRIPOD), "--rate", "100", "--loops", "2", "--derivatives"])
+    result = invoke(["export", str(TRIPOD), "--rate", "100", "--loops", "2", "--derivatives"])
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
     header = lines[0].split(",")
@@ -103,7 +101,7 @@ def test_export_csv_columns_and_rows() -> None:
 
 def test_export_npz(tmp_path: Path) -> None:
     out = tmp_path / "tripod.npz"
-    result = runner.invoke(app, ["export", str(TRIPOD), "--rate", "50", "-o", str(out)])
+    result = invoke(["export", str(TRIPOD), "--rate", "50", "-o", str(out)])
     assert result.exit_code == 0, result.output
     data = np.load(out)
     assert data["t_s"].size == 61 and data["coxa_lf_deg"][0] == pytest.approx(15.0)
@@ -117,12 +115,12 @@ def test_export_npz(tmp_path: Path) -> None:
     ],
 )
 def test_export_refuses_bad_arguments(args: list[str], message: str) -> None:
-    result = runner.invoke(app, ["export", str(TRIPOD), *args])
+    result = invoke(["export", str(TRIPOD), *args])
     assert result.exit_code == 2 and message in result.stderr
 
 
 def test_export_loops_need_a_loop() -> None:
-    result = runner.invoke(app, ["export", str(TRIPOD.parent / "stand-up.toml"), "--rate", "10", "--loops", "3"])
+    result = invoke(["export", str(TRIPOD.parent / "stand-up.toml"), "--rate", "10", "--loops", "3"])
     assert result.exit_code == 2 and "needs a looping motion" in result.stderr
 
 
@@ -130,24 +128,24 @@ def test_retime_writes_a_motion_that_passes(tmp_path: Path) -> None:
     fast = fast_copy(tmp_path)
     out = tmp_path / "sub" / "retimed.toml"
     out.parent.mkdir()
-    result = runner.invoke(app, ["retime", str(fast), "-o", str(out)])
+    result = invoke(["retime", str(fast), "-o", str(out)])
     assert result.exit_code == 0, result.output
     assert "0.6 s ->" in result.stderr and "lower bound" in result.stderr
     text = out.read_text(encoding="utf-8")
     assert "# Retimed by `motionkit retime`" in text and "[timing]" in text  # the path on a new timing
     assert 'robot = "../robot.toml"' in text
-    check = runner.invoke(app, ["check", str(out)])
+    check = invoke(["check", str(out)])
     assert check.exit_code == 0, check.output
 
 
 def test_retime_refuses_a_sequence() -> None:
-    result = runner.invoke(app, ["retime", str(TRIPOD.parent / "walk.toml")])
+    result = invoke(["retime", str(TRIPOD.parent / "walk.toml")])
     assert result.exit_code == 2 and "is a sequence" in result.stderr
 
 
 def test_plot_writes_a_non_blank_png_of_the_requested_size(tmp_path: Path) -> None:
     out = tmp_path / "tripod.png"
-    result = runner.invoke(app, ["plot", str(fast_copy(tmp_path)), "-o", str(out), "--size", "900x600"])
+    result = invoke(["plot", str(fast_copy(tmp_path)), "-o", str(out), "--size", "900x600"])
     assert result.exit_code == 0, result.output
     assert "6 joints (12 more; choose with --joints)" in result.stderr
     import matplotlib.image
@@ -160,9 +158,9 @@ def test_plot_writes_a_non_blank_png_of_the_requested_size(tmp_path: Path) -> No
 
 
 def test_plot_refuses_an_unknown_joint_and_a_bad_size() -> None:
-    result = runner.invoke(app, ["plot", str(TRIPOD), "--joints", "knee"])
+    result = invoke(["plot", str(TRIPOD), "--joints", "knee"])
     assert result.exit_code == 2 and "'knee' is not a joint" in result.stderr
-    result = runner.invoke(app, ["plot", str(TRIPOD), "--size", "big"])
+    result = invoke(["plot", str(TRIPOD), "--size", "big"])
     assert result.exit_code == 2 and "--size must be WIDTHxHEIGHT" in result.stderr
 
 
@@ -202,11 +200,10 @@ def test_check_imports_neither_matplotlib_nor_scipy_nor_the_sdk() -> None:
 
 def test_import_csv_round_trips_an_export(tmp_path: Path) -> None:
     csv_file = tmp_path / "keys.csv"
-    result = runner.invoke(app, ["export", str(TRIPOD.parent / "stand-up.toml"), "--rate", "4", "-o", str(csv_file)])
+    result = invoke(["export", str(TRIPOD.parent / "stand-up.toml"), "--rate", "4", "-o", str(csv_file)])
     assert result.exit_code == 0
     out = tmp_path / "from-csv.toml"
-    result = runner.invoke(
-        app,
+    result = invoke(
         [
             "import",
             "csv",
@@ -220,7 +217,7 @@ def test_import_csv_round_trips_an_export(tmp_path: Path) -> None:
         ],
     )
     assert result.exit_code == 0, result.output
-    check = runner.invoke(app, ["check", str(out), "--json"])
+    check = invoke(["check", str(out), "--json"])
     assert check.exit_code == 0 and json.loads(check.stdout)["duration_s"] == pytest.approx(2.5)
 
 
@@ -228,9 +225,7 @@ def test_import_csv_refuses_an_unknown_column(tmp_path: Path) -> None:
     csv_file = tmp_path / "bad.csv"
     csv_file.write_text("t_s,coxa_lf_deg,knee_deg\n0,0,0\n1,1,1\n", encoding="utf-8")
     out = tmp_path / "x.toml"
-    result = runner.invoke(
-        app, ["import", "csv", str(csv_file), "--robot", str(TRIPOD.parent / "robot.toml"), "-o", str(out)]
-    )
+    result = invoke(["import", "csv", str(csv_file), "--robot", str(TRIPOD.parent / "robot.toml"), "-o", str(out)])
     assert result.exit_code == 2 and "line 1: column 'knee_deg' is not a joint" in result.stderr
     assert not out.exists()
 
@@ -240,12 +235,12 @@ def test_import_mtn_reports_what_it_wrote(tmp_path: Path) -> None:
     if not source.exists() and not os.environ.get("CI"):
         pytest.skip("shared/data is not beside this checkout")
     robot = ROOT / "profiles" / "bioloid" / "robot.toml"
-    result = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(robot), "--out", str(tmp_path)])
+    result = invoke(["import", "mtn", str(source), "--robot", str(robot), "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert "225 motions and 104 sequences written" in result.stdout
     assert "skipped" not in result.stderr
-    assert runner.invoke(app, ["check", str(tmp_path / "025-sit-down.toml")]).exit_code == 0
+    assert invoke(["check", str(tmp_path / "025-sit-down.toml")]).exit_code == 0
     two_joints = MALFORMED / "robot.toml"  # ids 1 and 2 only
-    wrong = runner.invoke(app, ["import", "mtn", str(source), "--robot", str(two_joints), "--out", str(tmp_path / "x")])
+    wrong = invoke(["import", "mtn", str(source), "--robot", str(two_joints), "--out", str(tmp_path / "x")])
     assert wrong.exit_code == 2
     assert "has no joint for servo id(s) [3, 4, 5" in wrong.stderr

@@ -21,8 +21,10 @@ from dynamixel_sdk import (
 from motionkit.emulator import Emulator
 from motionkit.errors import EmulatorError
 from tests.paths import BIOLOID, HEXAPOD
+from tests.registers import AX, X
 
-TORQUE, GOAL, PRESENT, RETURN_DELAY, SRL, HW_ERROR = 64, 116, 132, 9, 68, 70
+TORQUE, GOAL, PRESENT = X["Torque Enable"], X["Goal Position"], X["Present Position"]
+RETURN_DELAY, SRL, HW_ERROR = X["Return Delay Time"], X["Status Return Level"], X["Hardware Error Status"]
 
 
 @pytest.fixture(scope="module")
@@ -61,11 +63,12 @@ def test_read_write_and_the_eeprom_lock(x_chain: tuple[PortHandler, PacketHandle
 @pytest.mark.realtime
 def test_reg_write_waits_for_action(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
-    assert ph.regWriteTxRx(port, 3, 65, 1, [1]) == (COMM_SUCCESS, 0)  # LED
-    assert ph.read1ByteTxRx(port, 3, 65)[0] == 0
-    assert ph.read1ByteTxRx(port, 3, 69)[0] == 1  # Registered Instruction
+    led = X["LED"]
+    assert ph.regWriteTxRx(port, 3, led, 1, [1]) == (COMM_SUCCESS, 0)
+    assert ph.read1ByteTxRx(port, 3, led)[0] == 0
+    assert ph.read1ByteTxRx(port, 3, X["Registered Instruction"])[0] == 1
     ph.action(port, 0xFE)
-    assert ph.read1ByteTxRx(port, 3, 65)[0] == 1
+    assert ph.read1ByteTxRx(port, 3, led)[0] == 1
 
 
 @pytest.mark.realtime
@@ -94,9 +97,10 @@ def test_sync_write_then_sync_read_fast_sync_read_and_bulk_read(
 def test_bulk_write(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, _ = x_chain
     bulk = GroupBulkWrite(port, ph)
-    assert bulk.addParam(7, 65, 1, bytes([1])) and bulk.addParam(8, 84, 2, (700).to_bytes(2, "little"))
+    led, gain = X["LED"], X["Position P Gain"]
+    assert bulk.addParam(7, led, 1, bytes([1])) and bulk.addParam(8, gain, 2, (700).to_bytes(2, "little"))
     assert bulk.txPacket() == COMM_SUCCESS
-    assert ph.read1ByteTxRx(port, 7, 65)[0] == 1 and ph.read2ByteTxRx(port, 8, 84)[0] == 700
+    assert ph.read1ByteTxRx(port, 7, led)[0] == 1 and ph.read2ByteTxRx(port, 8, gain)[0] == 700
 
 
 @pytest.mark.realtime
@@ -144,13 +148,14 @@ def test_protocol_1_ax12(tmp_path: Path) -> None:
         port, ph = PortHandler(emu.port), PacketHandler(1.0)
         assert port.openPort() and port.setBaudRate(1_000_000)
         assert ph.ping(port, 1) == (12, COMM_SUCCESS, 0)  # the SDK reads the model number
-        assert ph.read2ByteTxRx(port, 1, 8) == (1023, COMM_SUCCESS, 0)  # CCW Angle Limit
-        assert ph.write1ByteTxRx(port, 2, 24, 1) == (COMM_SUCCESS, 0)  # torque on
-        writer = GroupSyncWrite(port, ph, 30, 2)
+        assert ph.read2ByteTxRx(port, 1, AX["CCW Angle Limit"]) == (1023, COMM_SUCCESS, 0)
+        assert ph.write1ByteTxRx(port, 2, AX["Torque Enable"], 1) == (COMM_SUCCESS, 0)
+        writer = GroupSyncWrite(port, ph, AX["Goal Position"], 2)
         writer.addParam(2, (600).to_bytes(2, "little"))
         assert writer.txPacket() == COMM_SUCCESS
-        assert ph.read2ByteTxRx(port, 2, 30) == (600, COMM_SUCCESS, 0)
-        assert ph.write1ByteTxRx(port, 2, 5, 0)[1] == 0x08  # EEPROM with torque on: range error bit
+        assert ph.read2ByteTxRx(port, 2, AX["Goal Position"]) == (600, COMM_SUCCESS, 0)
+        # an EEPROM register with torque on: the range error bit
+        assert ph.write1ByteTxRx(port, 2, AX["Return Delay Time"], 0)[1] == 0x08
         port.closePort()
 
 

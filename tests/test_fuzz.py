@@ -28,7 +28,7 @@ from motionkit.errors import InputError
 from motionkit.profiles import load_motion
 from motionkit.profiles.writer import string, value
 from tests.clirun import run
-from tests.paths import BIOLOID, PROFILES
+from tests.paths import BIOLOID, PROFILES, copy_files
 
 CASE_BOUND_S = 60  # a case that runs longer is unbounded work, not a slow machine
 SHIPPED = sorted(p for p in PROFILES.glob("*/*.toml") if p.name != "robot.toml")
@@ -156,7 +156,7 @@ def to_toml(document: dict[str, Any]) -> str:
 
 
 def copy_into(folder: Path, source: Path) -> None:
-    (folder / source.name).write_bytes(source.read_bytes())
+    copy_files(folder, source.parent, source.name)
 
 
 def assert_one_line_exit_2(code: int, err: str) -> None:
@@ -361,8 +361,7 @@ WRITERS = {
 
 def pan_tilt_in(folder: Path) -> dict[str, bytes]:
     """The pan-tilt's robot, scan and URDF in ``folder``; their bytes by name."""
-    for name in PAN_TILT_FILES:
-        copy_into(folder, PROFILES / "pan-tilt" / name)
+    copy_files(folder, PROFILES / "pan-tilt", *PAN_TILT_FILES)
     return {name: (folder / name).read_bytes() for name in PAN_TILT_FILES}
 
 
@@ -529,8 +528,7 @@ def test_a_urdf_with_hostile_numbers_imports_and_previews_or_is_one_line(
     import re
 
     folder = tmp_path_factory.mktemp("urdf")
-    for name in ("robot.toml", "pick-and-place.toml"):
-        copy_into(folder, PROFILES / "arm" / name)
+    copy_files(folder, PROFILES / "arm", "robot.toml", "pick-and-place.toml")
     text = (PROFILES / "arm" / "arm.urdf").read_text(encoding="utf-8")
     numbers = list(re.finditer(r'(?:xyz|rpy|lower|upper|velocity|effort)="([^"]*)"', text))
     for _ in range(data.draw(st.integers(1, 3))):

@@ -20,7 +20,7 @@ import pytest
 from motionkit.errors import ProfileError
 from motionkit.profiles import load_motion
 from tests.clirun import run
-from tests.paths import BIOLOID, PAN_TILT, PROFILES, ROOT
+from tests.paths import BIOLOID, PAN_TILT, PROFILES, ROOT, copy_files
 
 HOSTILE = ROOT / "tests" / "data" / "hostile"
 SCAN = PROFILES / "pan-tilt" / "scan.toml"
@@ -318,9 +318,7 @@ def test_the_documented_ranges_are_the_loaders_ranges() -> None:
 # ------------------------------------------------------------ outputs that name inputs
 def _copy_pan_tilt(folder: Path) -> Path:
     """The pan-tilt profile (robot, URDF, scan) copied into ``folder``; the scan's path."""
-    for name in ("robot.toml", "pan-tilt.urdf", "scan.toml"):
-        (folder / name).write_bytes((PROFILES / "pan-tilt" / name).read_bytes())
-    return folder / "scan.toml"
+    return copy_files(folder, PROFILES / "pan-tilt", "robot.toml", "pan-tilt.urdf", "scan.toml") / "scan.toml"
 
 
 def _named(folder: Path, victim: Path, how: str) -> Path:
@@ -614,8 +612,7 @@ def test_info_reads_what_retime_writes_and_play_refuses_emulator_options_on_a_po
 def test_a_pose_of_1e_300_degrees_retimes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Found by the fuzz suite: a joint that moves by 1e-300 deg made the time-optimal profile's
     speed cap overflow (a numpy warning, exit 70); such a joint caps nothing."""
-    for name in ("robot.toml", "arm.urdf"):
-        (tmp_path / name).write_bytes((PROFILES / "arm" / name).read_bytes())
+    copy_files(tmp_path, PROFILES / "arm", "robot.toml", "arm.urdf")
     text = (PROFILES / "arm" / "pick-and-place.toml").read_text(encoding="utf-8")
     motion = tmp_path / "pp.toml"
     motion.write_text(text.replace("[0.0, -30.0, 90.0, 30.0, 0.0, 0.0]", "[0.0, -30.0, 90.0, 30.0, 1e-300, 0.0]", 1))
@@ -672,8 +669,7 @@ def test_a_transition_of_any_allowed_length_gives_one_answer(
 ) -> None:
     """Transitions of 1,000 s passed and of 2,000 s failed (a step found at the join), 3,000 s was
     exit 2 and 9,999 s exit 70: every length the format allows now takes its time, C2."""
-    for name in ("robot.toml", "stand-up.toml", "tripod.toml", "sit-down.toml"):
-        (tmp_path / name).write_text((PROFILES / "hexapod" / name).read_text())
+    copy_files(tmp_path, PROFILES / "hexapod", "robot.toml", "stand-up.toml", "tripod.toml", "sit-down.toml")
     parts = "".join(
         f'[[sequence]]\nmotion = "{name}"\ntransition_s = {transition_s}\n\n'
         for name in ("stand-up.toml", "tripod.toml", "sit-down.toml")

@@ -13,6 +13,7 @@ import pytest
 
 import motionkit as mk
 from motionkit.live import connect
+from tests.clirun import invoke
 from tests.judge import goal_writes, judge
 from tests.paths import HEXAPOD, PAN_TILT, ROOT
 
@@ -147,11 +148,8 @@ def test_a_busy_script_thread_does_not_hold_the_loop_up(tmp_path: Path) -> None:
 
 @pytest.mark.realtime
 def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
-    from typer.testing import CliRunner
 
-    from motionkit.cli import app
-
-    result = CliRunner().invoke(app, ["bench", "live", "--seconds", "1", "--no-scenarios", "--soak", "6"])
+    result = invoke(["bench", "live", "--seconds", "1", "--no-scenarios", "--soak", "6"])
     assert result.exit_code == 0, result.output
     rows = [line for line in result.stdout.splitlines() if line.startswith(("live,", "in a thread"))]
     assert [r[:26].strip() for r in rows] == [

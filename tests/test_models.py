@@ -21,6 +21,7 @@ from motionkit.emulator.chain import ServoChain
 from motionkit.emulator.faults import Faults
 from motionkit.servo_models import catalogue, lookup
 from tests.judge import goal_writes, judge
+from tests.registers import AX
 from tests.test_by_name import write_motion
 
 FAMILIES = {
@@ -114,13 +115,14 @@ def test_the_emulated_mx_in_protocol_1_takes_goals_across_its_whole_turn(tmp_pat
         assert port.openPort() and port.setBaudRate(1_000_000)
         handler = PacketHandler(1.0)
         try:
-            limit_mx, result, _ = handler.read2ByteTxRx(port, 1, 8)
-            limit_ax, _, _ = handler.read2ByteTxRx(port, 2, 8)
+            limit, torque, goal = AX["CCW Angle Limit"], AX["Torque Enable"], AX["Goal Position"]  # the MX's too
+            limit_mx, result, _ = handler.read2ByteTxRx(port, 1, limit)
+            limit_ax, _, _ = handler.read2ByteTxRx(port, 2, limit)
             assert result == 0 and (limit_mx, limit_ax) == (4095, 1023)
-            assert handler.write1ByteTxRx(port, 1, 24, 1)[0:2] == (0, 0)
-            assert handler.write1ByteTxRx(port, 2, 24, 1)[0:2] == (0, 0)
-            _, error_mx = handler.write2ByteTxRx(port, 1, 30, 4000)
-            _, error_ax = handler.write2ByteTxRx(port, 2, 30, 4000)
+            assert handler.write1ByteTxRx(port, 1, torque, 1)[0:2] == (0, 0)
+            assert handler.write1ByteTxRx(port, 2, torque, 1)[0:2] == (0, 0)
+            _, error_mx = handler.write2ByteTxRx(port, 1, goal, 4000)
+            _, error_ax = handler.write2ByteTxRx(port, 2, goal, 4000)
             assert error_mx == 0
             assert error_ax & 0x08  # Range Error (P1_RANGE_BIT): 4000 is beyond 0..1023
             gain, _, _ = handler.read1ByteTxRx(port, 1, 28)

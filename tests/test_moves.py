@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 import motionkit as mk
 import motionkit.moves
 from motionkit.moves import JointState, MoveGenerator
+from tests.clirun import invoke
 
 ROOT_PROFILES = ["hexapod/tripod", "hexapod/walk", "quadruped/trot", "pan-tilt/scan", "arm/pick-and-place"]
 
@@ -229,11 +230,8 @@ def test_the_conversion_is_exact_against_the_generator_itself() -> None:
 
 
 def test_bench_moves_prints_every_kind_beside_ruckig_with_its_verdict() -> None:
-    from typer.testing import CliRunner
 
-    from motionkit.cli import app
-
-    result = CliRunner().invoke(app, ["bench", "moves", "--plans", "20", "--robot", "profiles/pan-tilt/robot.toml"])
+    result = invoke(["bench", "moves", "--plans", "20", "--robot", "profiles/pan-tilt/robot.toml"])
     rows = [line.split() for line in result.stdout.splitlines() if line.split()[-1:] in (["met"], ["MISSED"])]
     assert [" ".join(r[:2]) for r in rows] == ["rest to", "moving to", "moving to", "stop to"], result.output
     assert result.exit_code == (1 if any(r[-1] == "MISSED" for r in rows) else 0), result.output

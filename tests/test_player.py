@@ -24,6 +24,7 @@ from motionkit.player import Session, StopRequest, play
 from motionkit.scheduler import FakeClock
 from tests.judge import goal_writes, judge
 from tests.paths import ROOT
+from tests.registers import X
 
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
 
@@ -410,11 +411,11 @@ def test_the_bus_watchdog_is_armed_during_playback_and_cleared_after(tmp_path: P
     assert done.returncode == 0, done.stderr
     records = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
     order = [(r.get("address"), r.get("values", {}).get("1")) for r in records if r["instruction"] == "sync_write"]
-    watchdog = [value for address, value in order if address == 98]
+    watchdog = [value for address, value in order if address == X["Bus Watchdog"]]
     assert watchdog == [25, 0]  # 25 x 20 ms = 0.5 s while playing, then cleared
-    on = order.index((64, 1))
-    goals = [i for i, (address, _) in enumerate(order) if address == 116 and i > on]
-    armed, cleared = (i for i, (address, _) in enumerate(order) if address == 98)
+    on = order.index((X["Torque Enable"], 1))
+    goals = [i for i, (address, _) in enumerate(order) if address == X["Goal Position"] and i > on]
+    armed, cleared = (i for i, (address, _) in enumerate(order) if address == X["Bus Watchdog"])
     assert on < armed < goals[0] and goals[-1] < cleared
 
 

@@ -19,6 +19,7 @@ import motionkit as mk
 from motionkit.emulator import Emulator
 from motionkit.record import Recording
 from tests.paths import PAN_TILT
+from tests.registers import X
 
 
 def test_captures_undo_and_times_by_spacing_or_by_press() -> None:
@@ -142,9 +143,9 @@ def test_record_on_the_emulated_chain_posed_by_hand(tmp_path: Path) -> None:
     writes = [json.loads(line) for line in trace.read_text(encoding="utf-8").splitlines()]
     writes = [w for w in writes if w["instruction"] == "sync_write"]
     order = [(w["address"], w["values"]) for w in writes]
-    assert order[0] == (64, {"1": 0, "2": 0})
+    assert order[0] == (X["Torque Enable"], {"1": 0, "2": 0})
     goal, torque_on = order[-2], order[-1]
-    assert goal[0] == 116 and torque_on == (64, {"1": 1, "2": 1})
+    assert goal[0] == X["Goal Position"] and torque_on == (X["Torque Enable"], {"1": 1, "2": 1})
     assert [goal[1]["1"], goal[1]["2"]] == [
         int(j.to_ticks(math.radians(p))) for j, p in zip(robot.joints, poses[-1], strict=True)
     ]
