@@ -37,6 +37,7 @@ from dynamixel_sdk import (
 
 from motionkit.bus.dynamixel import protocol, wire
 from motionkit.emulator import Emulator
+from tests.chains import sdk_chain
 from tests.paths import BIOLOID, HEXAPOD, PAN_TILT
 
 # X series (the SDK examples' X_SERIES addresses)
@@ -75,20 +76,14 @@ def four_bytes(value: int) -> list[int]:
 
 @pytest.fixture
 def x_port(tmp_path: Path) -> Iterator[tuple[PortHandler, PacketHandler, Emulator]]:
-    with Emulator(HEXAPOD, trace=tmp_path / "trace.jsonl") as emu:
-        port = PortHandler(emu.port)
-        assert port.openPort() and port.setBaudRate(1_000_000)
-        yield port, PacketHandler(2.0), emu
-        port.closePort()
+    with sdk_chain(HEXAPOD, trace=tmp_path / "trace.jsonl") as chain:
+        yield chain
 
 
 @pytest.fixture
 def ax_port() -> Iterator[tuple[PortHandler, PacketHandler, Emulator]]:
-    with Emulator(BIOLOID) as emu:
-        port = PortHandler(emu.port)
-        assert port.openPort() and port.setBaudRate(1_000_000)
-        yield port, PacketHandler(1.0), emu
-        port.closePort()
+    with sdk_chain(BIOLOID, protocol=1) as chain:
+        yield chain
 
 
 def poll_until_there(read: object, goal: int) -> list[int]:

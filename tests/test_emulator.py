@@ -20,6 +20,7 @@ from dynamixel_sdk import (
 
 from motionkit.emulator import Emulator
 from motionkit.errors import EmulatorError
+from tests.chains import sdk_chain
 from tests.paths import BIOLOID, HEXAPOD
 from tests.registers import AX, X
 
@@ -30,11 +31,8 @@ RETURN_DELAY, SRL, HW_ERROR = X["Return Delay Time"], X["Status Return Level"], 
 @pytest.fixture(scope="module")
 def x_chain(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[PortHandler, PacketHandler, Path]]:
     trace = tmp_path_factory.mktemp("emu") / "trace.jsonl"
-    with Emulator(HEXAPOD, trace=trace, extra=["--hardware-error", "18:0x20@0"]) as emu:
-        port = PortHandler(emu.port)
-        assert port.openPort() and port.setBaudRate(1_000_000)
-        yield port, PacketHandler(2.0), trace
-        port.closePort()
+    with sdk_chain(HEXAPOD, trace=trace, extra=["--hardware-error", "18:0x20@0"]) as (port, handler, _):
+        yield port, handler, trace
 
 
 @pytest.mark.realtime
