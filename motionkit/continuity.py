@@ -16,10 +16,27 @@ from motionkit.curve import FloatArray, PiecewisePolynomial
 # A jump is real when it exceeds this fraction of the largest value of that derivative at any
 # knot (or 1 rad/s**d, whichever is larger): rounding in a 60-knot fit stays far below it.
 RELATIVE_TOLERANCE = 1e-9
+# ... and what rounding can make in evaluating the segment's polynomial at its end: this
+# fraction of the sum of its terms' sizes (a high-degree polynomial that swings far between
+# knots, Lagrange's through twelve, rounds by more than the first allowance; 1e-12 is some
+# 4,500 times the machine epsilon).
+ROUNDING_ALLOWANCE = 1e-12
 HIGHEST_CLASS = 2
 
 NDArrayInt = NDArray[np.int_]
 NDArrayBool = NDArray[np.bool_]
+
+
+def _term_sizes(curve: PiecewisePolynomial, derivative: int) -> FloatArray:
+    """Per knot, the sum of the sizes of the terms of the derivative's polynomial evaluated at
+    the end of the segment before it (what its rounding is relative to), (knots, joints)."""
+    coeffs = np.abs(curve.derivative(derivative).coeffs)
+    h = np.diff(curve.breakpoints_s)
+    sizes = coeffs[-1].copy()
+    for k in range(coeffs.shape[0] - 2, -1, -1):
+        sizes = sizes * h[:, None] + coeffs[k]
+    result: FloatArray = sizes if curve.periodic else sizes[:-1]
+    return result
 
 
 def knot_values(curve: PiecewisePolynomial, derivative: int) -> tuple[FloatArray, FloatArray]:
@@ -55,7 +72,10 @@ class ContinuityReport:
     jumps : (knots, 3, joints)
         Absolute jumps in position (rad), velocity (rad/s) and acceleration (rad/s^2).
     tolerances : (3,)
-        Jump size below which a derivative counts as continuous.
+        Jump size below which a derivative counts as continuous at every knot.
+    steps : (knots, 3, joints)
+        Where a jump is real: beyond the tolerance and beyond what rounding in evaluating the
+        segment's polynomial at the knot can make (:data:`ROUNDING_ALLOWANCE`).
     classes : (knots, joints)
         Highest ``d`` with derivatives ``0..d`` continuous, capped at 2; -1 for a position jump.
     geometric : (knots,)
@@ -66,6 +86,7 @@ class ContinuityReport:
     knots_s: FloatArray
     jumps: FloatArray
     tolerances: FloatArray
+    steps: NDArrayBool
     classes: NDArrayInt
     geometric: NDArrayBool
     periodic: bool
@@ -106,7 +127,8 @@ def continuity_report(curve: PiecewisePolynomial) -> ContinuityReport:
     jumps = np.abs(right - left)
     scale = np.maximum(np.abs(left), np.abs(right)).max(axis=(0, 2)) if jumps.shape[0] else np.zeros(3)
     tolerances = RELATIVE_TOLERANCE * np.maximum(scale, 1.0)
-    smooth = jumps <= tolerances[None, :, None]
+    rounding = ROUNDING_ALLOWANCE * np.stack([_term_sizes(curve, d) for d in range(3)], axis=1)
+    smooth = (jumps <= tolerances[None, :, None]) | (jumps <= rounding)
     # class = number of leading continuous derivatives - 1
     classes = np.cumprod(smooth, axis=1).sum(axis=1) - 1
     v_left, v_right = left[:, 1], right[:, 1]
@@ -118,6 +140,7 @@ def continuity_report(curve: PiecewisePolynomial) -> ContinuityReport:
         knots_s=knot_times(curve),
         jumps=jumps,
         tolerances=tolerances,
+        steps=~smooth,
         classes=classes.astype(int),
         geometric=geometric,
         periodic=curve.periodic,

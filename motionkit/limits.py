@@ -355,7 +355,7 @@ def check_limits(curve: PiecewisePolynomial, limits: JointLimits) -> LimitReport
         segment_peak, segment_t = segment_peaks(curve, d)
         value, when = _overall(segment_peak, segment_t, np.greater)
         # a step in q^(d-1) at a knot is an unbounded q^(d) there, on both segments it joins
-        steps = continuity.jumps[:, d - 1, :] > continuity.tolerances[d - 1]  # (knots, joints)
+        steps = continuity.steps[:, d - 1, :]  # (knots, joints)
         if steps.any():
             for k, j in zip(*np.nonzero(steps), strict=True):
                 if np.isfinite(value[j]):

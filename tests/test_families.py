@@ -242,3 +242,19 @@ def test_four_point_uses_the_cubic_through_four_neighbours() -> None:
     t = np.linspace(0, 6, 61)
     assert np.allclose(curve(t)[:, 0], 0.1 * t**3 - t, atol=1e-12)
     assert mk.continuity_report(curve).overall == 2  # so here it is smooth
+
+
+def test_a_lagrange_polynomial_that_swings_far_between_keyframes_is_still_smooth_at_them() -> None:
+    """Twelve unevenly spaced keyframes (found by hypothesis): the polynomial reaches 1e5 rad
+    between them, so evaluating a segment's end rounds by 2e-9 rad, more than the relative
+    tolerance of the knots' own values; the report called it a position jump (and the exact
+    check an infinite velocity). Rounding is judged against the size of the terms evaluated."""
+    times = [0.0, 1.07004092, 2.14937824, 2.6053883, 2.83737845, 2.95458829, 3.26378462, 3.59670209]
+    times += [3.71096251, 3.82640059, 5.72179701, 6.40448042]
+    poses = np.random.default_rng(97).uniform(-1.5, 1.5, (12, 3))  # a jump 1.8 x the old tolerance
+    curve = mk.interpolate(times, poses, "lagrange")
+    assert np.abs(curve(np.linspace(0.0, 6.4, 2001))).max() > 1e4  # it does swing
+    report = mk.continuity_report(curve)
+    assert report.label() == "C2" and not report.steps.any()
+    step = mk.interpolate(times, poses, "linear")  # a real step in velocity still is one
+    assert mk.continuity_report(step).label() == "C0" and mk.continuity_report(step).steps[:, 1].any()
