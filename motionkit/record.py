@@ -9,15 +9,18 @@ input) finishes. ``motionkit record`` is this, with the file written atomically 
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import IO
+from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 
 from motionkit.bus.base import ServoBus
 from motionkit.curve import FloatArray
+from motionkit.errors import InputError
 from motionkit.profiles.robot import Robot
 from motionkit.profiles.writer import MotionText
 
@@ -81,6 +84,23 @@ class Recording:
             comments=[f"Recorded by hand in teach mode: {len(self.poses_rad)} keyframes."],
             keyframes=[(t, np.degrees(p).tolist(), {}) for t, p in zip(self.times_s, self.poses_rad, strict=True)],
         )
+
+    def save(self, output: Path, method: str = "quintic", loop: bool = False) -> dict[str, Any]:
+        """The recording written as the motion file ``output`` (atomically; its robot named
+        relative to it), then checked exactly: the check document (``ok``, ``violations``...).
+        With ``loop``, the motion comes back to the first pose one spacing after the last."""
+        from motionkit.files import output_target, resolve
+        from motionkit.profiles import write_motion
+        from motionkit.profiles.report import check_document
+
+        if len(self.poses_rad) < 2:
+            raise InputError(f"a motion needs 2 keyframes or more, {len(self.poses_rad)} captured: nothing written")
+        if loop and self.spacing_s is None:
+            raise InputError("a loop needs a spacing: it closes one spacing after the last keyframe")
+        period = self.times_s[-1] + self.spacing_s if loop and self.spacing_s is not None else None
+        robot_ref = os.path.relpath(resolve(Path(self.robot.path)), output_target(output).parent)
+        text = self.motion_text(output.stem, robot_ref, method, period).render()
+        return check_document(write_motion(output, text))
 
 
 HELP = "Enter: capture the pose; u: undo the last; q: finish"

@@ -221,3 +221,19 @@ def test_the_end_of_the_input_at_the_prompt_changes_nothing(tmp_path: Path) -> N
     records = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text(encoding="utf-8").splitlines()]
     assert not [r for r in records if r["instruction"] == "sync_write"]  # no torque change was sent
     assert not out.exists()
+
+
+def test_a_recording_saves_as_a_motion_that_loads_and_checks_without_servos(tmp_path: Path) -> None:
+    """The teach session's file, as a library call: written beside its robot by a relative
+    path, checked exactly; a loop closes one spacing after the last keyframe."""
+    robot = mk.load_robot(PAN_TILT)
+    recording = Recording(robot, 1.0)
+    with pytest.raises(mk.InputError, match="a motion needs 2 keyframes or more, 0 captured"):
+        recording.save(tmp_path / "none.toml")
+    for pose in ([0.0, 0.0], [20.0, 10.0], [-20.0, 5.0]):
+        assert recording.capture(np.radians(pose), 0.0) is None
+    doc = recording.save(tmp_path / "nod.toml", "natural", loop=True)
+    assert doc["ok"] and doc["loop"] and doc["duration_s"] == pytest.approx(3.0)
+    loaded = mk.load_motion(tmp_path / "nod.toml")
+    assert loaded.robot.path.resolve() == PAN_TILT.resolve()
+    assert np.allclose(np.degrees(loaded.curve()(1.0)[0]), [20.0, 10.0])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -339,9 +338,9 @@ def record(
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.errors import BusError
     from motionkit.families import METHODS
-    from motionkit.files import output_target, resolve
-    from motionkit.profiles import load_robot, write_motion
-    from motionkit.profiles.report import check_document, render_violation
+    from motionkit.files import output_target
+    from motionkit.profiles import load_robot
+    from motionkit.profiles.report import render_violation
     from motionkit.record import TORQUE_AT_END, Recording, set_torque_at_end, teach
 
     if output.suffix != ".toml":
@@ -354,7 +353,7 @@ def record(
         bad_input("--loop needs a --spacing: the loop closes one spacing after the last keyframe")
     with bad_input_exits():
         loaded = load_robot(robot)
-        target = output_target(output)  # checked before the session: never the robot file it reads
+        output_target(output)  # checked before the session: never the robot file it reads
         bus = DynamixelBus(loaded, port).__enter__()
     recording = Recording(loaded, spacing or None)
     failed: str | None = None
@@ -387,11 +386,8 @@ def record(
     if count < 2:
         say(f"a motion needs 2 keyframes or more, {count} captured: nothing written")
         raise typer.Exit(EXIT_LIMIT)
-    period = recording.times_s[-1] + spacing if loop else None
-    robot_ref = os.path.relpath(resolve(Path(loaded.path)), target.parent)
-    text = recording.motion_text(output.stem, robot_ref, method, period).render()
     with bad_input_exits():
-        doc = check_document(write_motion(output, text))
+        doc = recording.save(output, method, loop)
     if not doc["ok"]:
         typer.echo(f"wrote {output}, but it breaks a limit: {render_violation(doc['violations'][0])}", err=True)
         typer.echo(
