@@ -29,7 +29,7 @@ def test_the_ci_script_runs_the_readme_test_command() -> None:
     commands = [c for c in commands if c.startswith("python3 -m venv")]
     assert len(commands) == 2, "set-up must be two commands"
     test_command = commands[1].strip().split("&&")[-1].strip()
-    assert test_command.endswith("python -m pytest -q")
+    assert test_command.startswith(".venv/bin/python -m pytest -q")
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
-    assert "python -m pytest -q" in ci
+    assert f'echo "== pytest"; {test_command.removeprefix(".venv/bin/")}\n' in ci  # exactly the README's
     assert 'pip install --quiet --disable-pip-version-check -e ".[test,plot]"' in ci

@@ -21,13 +21,14 @@ def test_a_million_setpoints_in_constant_memory_at_exact_times() -> None:
     curve = gait()
     rate = 500.0
     count = 1_000_000
+    traced = 200_000  # memory traced over these (tracing every allocation costs 5 x the stream's time)
     tracemalloc.start()
     try:
         points = mk.stream(curve, rate, loops=None)
         for k, point in enumerate(itertools.islice(points, 20_000)):
             assert point.t_s == k / rate
         baseline, _ = tracemalloc.get_traced_memory()
-        for k, point in enumerate(itertools.islice(points, count - 20_000), start=20_000):
+        for k, point in enumerate(itertools.islice(points, traced), start=20_000):
             if point.t_s != k / rate:
                 raise AssertionError(f"setpoint {k} at {point.t_s!r}, not {k / rate!r}")
         current, peak = tracemalloc.get_traced_memory()
@@ -35,6 +36,10 @@ def test_a_million_setpoints_in_constant_memory_at_exact_times() -> None:
         tracemalloc.stop()
     assert current - baseline < 256 * 1024, f"memory grew by {current - baseline} bytes"
     assert peak - baseline < 1024 * 1024
+    for k, point in enumerate(itertools.islice(points, count - 20_000 - traced), start=20_000 + traced):
+        if point.t_s != k / rate:  # and on to the millionth, each at its exact time
+            raise AssertionError(f"setpoint {k} at {point.t_s!r}, not {k / rate!r}")
+    assert k == count - 1
 
 
 def test_stream_and_sample_agree_and_include_the_end() -> None:
