@@ -268,15 +268,18 @@ class Timeline:
         as long after ``left_at`` as the move takes (a fixed point, found in a few plans);
         where that state cannot be reached within the position limits, a later one."""
         ahead = 0.0
+        length = motion.end_s - motion.t0_s  # no aim beyond it: the end state has the end's timing
         for attempt in range(_REJOIN_PLANS):
-            aim = left_at + ahead
+            aim = min(left_at + ahead, length)
             try:
                 move = self.generator.move(held, JointState.from_array(motion.at_local(aim)))
             except LimitError:
+                if aim >= length:
+                    break
                 ahead = max(ahead, 0.05) * 2.0  # overshoots on the way there: aim further along
                 continue
             took = 0.0 if move is None else move.duration_s
-            if attempt >= 2 or abs(took - ahead) <= 1e-3:
+            if attempt >= 2 or abs(took - ahead) <= 1e-3 or aim >= length:
                 return move, aim
             ahead = took
         raise LimitError("no move back onto the motion keeps the position limits")

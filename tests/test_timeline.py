@@ -50,3 +50,33 @@ def test_before_keeps_what_ran_and_ends_the_piece_in_charge_at_the_time() -> Non
     assert kept[-1].end_s == t2 and not kept[-1].motion  # the move back, ended there
     assert all(p.end_s <= t2 for p in kept)
     assert not any(p.motion and p.end_s > t2 for p in kept)  # the shifted scan is not kept
+
+
+def test_a_gap_near_the_end_of_a_timed_move_keeps_the_queue_behind_its_catch() -> None:
+    """A gap 20 ms before a timed move's end, and a timed move queued behind it: the move back
+    onto the first takes longer than what was left of it, and once aimed past its end (its end
+    state, but the timing of a point beyond), so the queue was shifted to start before the move
+    back had ended, and the goals jumped into the middle of the queued move (-11,173 deg/s^2,
+    caught by the runtime guard on a loaded machine). The queue now starts where the move back
+    ends, and the commanded state is continuous throughout."""
+    from motionkit.eases import eased
+
+    limits = mk.load_robot(PAN_TILT).limits()
+    generator = MoveGenerator(limits)
+    timeline = Timeline(generator, JointState.at_rest(np.radians([80.0, 10.0])))
+    start = JointState.at_rest(np.radians([80.0, 10.0])).as_array()
+    up, _ = eased(start, np.radians([80.0, 20.0]), limits, 0.1)
+    down, _ = eased(JointState.at_rest(np.radians([80.0, 20.0])).as_array(), np.radians([80.0, 0.0]), limits, 0.1)
+    first = Piece(up, 0.0, up.duration_s, owner=4, timed=True)
+    queued = Piece(down, up.duration_s, up.duration_s + down.duration_s, owner=5, timed=True)
+    timeline.command(0.0, [first, queued])
+    left = up.duration_s - 0.02  # the last goal, 20 ms before the end; the gap ends 30 ms later
+    held = JointState.at_rest(timeline.state(left)[0])
+    timeline.rejoin(left + 0.03, left, held)
+    catch = timeline.piece(left + 0.03)
+    after = next(p for p in timeline.pieces if p.owner == 5)
+    assert after.t0_s >= catch.end_s - 1e-12, (after.t0_s, catch.end_s)  # not before the move back ends
+    t = np.arange(left + 0.03, after.end_s, 1e-4)
+    p = np.array([timeline.state(x)[0] for x in t])
+    speed = np.abs(np.diff(p, axis=0)).max(axis=0) / 1e-4
+    assert np.all(speed <= limits.max_velocity_rad_s * 1.001), np.degrees(speed)  # no jump anywhere
