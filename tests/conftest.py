@@ -47,12 +47,3 @@ def emulator_tests_are_marked_realtime(request: pytest.FixtureRequest, monkeypat
         raise AssertionError(f"{request.node.nodeid} starts the emulator: mark it @pytest.mark.realtime")
 
     monkeypatch.setattr(Emulator, "__enter__", refuse)
-
-
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """With pytest-xdist (``-n 2 --dist loadgroup``), the real-time tests run one after another on
-    one worker, never two at once, while the other worker takes the rest: each real-time test
-    has at most one busy test beside it, less than the two CPU burners they are made to bear."""
-    for item in items:
-        if item.get_closest_marker("realtime") is not None:
-            item.add_marker(pytest.mark.xdist_group("realtime"))
