@@ -211,7 +211,7 @@ def shipped(name: str = "") -> Path:
     if not isinstance(root, Path):  # installed in a zip: no file to hand a loader
         raise InputError(f"the shipped profiles are not files on disk here ({root}); install motionkit unzipped")
     found = root / name
-    if not found.exists() or any(part in ("..", "") for part in Path(name).parts):
+    if not found.exists() or ".." in Path(name).parts:
         robots = ", ".join(sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_")))
         raise InputError(f"no shipped file {name!r}; the shipped robots are {robots}")
     return found

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from motionkit.profiles import AnyMotion
 
 # the defaults: files shipped with motionkit, so every benchmark runs wherever it is installed
-_HEXAPOD, _WALK, _TRIPOD = (shipped(f"hexapod/{name}.toml") for name in ("robot", "walk", "tripod"))
+# (resolved when a command runs: finding them at start-up would cost every command 13 ms)
 _SHOWN = "the shipped %s"
 
 
@@ -83,9 +83,9 @@ def bench_import(
 @bench_app.command("bus")
 def bench_bus(
     robot: Annotated[
-        Path,
+        Path | None,
         typer.Option("--robot", help="Robot whose chain to emulate.", show_default=_SHOWN % "hexapod/robot.toml"),
-    ] = _HEXAPOD,
+    ] = None,
     seconds: Annotated[
         float, typer.Option(parser=Number(0.2, 3600, "s"), help="Seconds of cycles per measurement.")
     ] = 2.0,
@@ -96,6 +96,7 @@ def bench_bus(
 ) -> None:
     """Sync write, and sync write + fast sync read, on the emulated chain, beside the wire ceiling;
     the host's own work per cycle; one bus of all the servos against two buses of half each."""
+    robot = robot or shipped("hexapod/robot.toml")
     import tempfile
 
     from motionkit.bench.bus import SPLIT_TARGET, bus_rows, render_bus, render_split, split_met, split_robot, split_rows
@@ -127,13 +128,14 @@ def bench_bus(
 @bench_app.command("moves")
 def bench_moves(
     robot: Annotated[
-        Path,
+        Path | None,
         typer.Option("--robot", help="Robot whose limits to plan within.", show_default=_SHOWN % "hexapod/robot.toml"),
-    ] = _HEXAPOD,
+    ] = None,
     plans: Annotated[int, typer.Option(min=10, max=1_000_000, help="Plans of each kind of move.")] = 500,
     seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
 ) -> None:
     """The move generator beside Ruckig alone: plan time and move duration for the same random states."""
+    robot = robot or shipped("hexapod/robot.toml")
     from motionkit.bench.moves import move_rows, render_moves
     from motionkit.profiles import load_robot
 
@@ -150,15 +152,16 @@ def bench_retime(
     motions: Annotated[int, typer.Option(min=1, max=1000, help="Random motions to retime.")] = 30,
     seed: Annotated[int, typer.Option(help="Seed of the first random motion.")] = 1,
     robot: Annotated[
-        Path,
+        Path | None,
         typer.Option(
             "--robot", help="Robot whose limits the long motion keeps.", show_default=_SHOWN % "hexapod/robot.toml"
         ),
-    ] = _HEXAPOD,
+    ] = None,
 ) -> None:
     """fit_to_limits beside uniform scaling, the lower bound and TOPP-RA's optimum of the same
     path (with toppra installed), on the same random motions; and one retiming of 60 keyframes
     x 18 joints, timed."""
+    robot = robot or shipped("hexapod/robot.toml")
     from motionkit.bench.retime import TIME_TARGET_S, render_retime, retime_met, retime_rows, time_big
     from motionkit.profiles import load_robot
 
@@ -180,12 +183,13 @@ def bench_retime(
 @bench_app.command("preview")
 def bench_preview(
     motion: Annotated[
-        Path, typer.Argument(help="The motion to render.", show_default=_SHOWN % "hexapod/walk.toml")
-    ] = _WALK,
+        Path | None, typer.Argument(help="The motion to render.", show_default=_SHOWN % "hexapod/walk.toml")
+    ] = None,
     fps: Annotated[float, typer.Option(parser=Number(1, 120, "frames/s"), help="Frames a second.")] = 30.0,
 ) -> None:
     """How long `motionkit preview` takes to render a motion (GIF, and MP4 with the video extra),
     beside matplotlib's FuncAnimation + PillowWriter drawing the same figure, in the same run."""
+    motion = motion or shipped("hexapod/walk.toml")
     from motionkit.bench.preview import REAL_TIME_TARGET, preview_met, preview_rows, render_preview
 
     loaded = load(motion)
@@ -274,8 +278,8 @@ def bench_emulator(
 @bench_app.command("play")
 def bench_play(
     motion: Annotated[
-        Path, typer.Option(help="A looping motion to play.", show_default=_SHOWN % "hexapod/tripod.toml")
-    ] = _TRIPOD,
+        Path | None, typer.Option(help="A looping motion to play.", show_default=_SHOWN % "hexapod/tripod.toml")
+    ] = None,
     seconds: Annotated[
         float, typer.Option(parser=Number(0.5, 3600, "s"), help="Seconds at each rate of the table.")
     ] = 10.0,
@@ -290,6 +294,7 @@ def bench_play(
     """The player's tick lateness (jitter) and missed deadlines: at each rate on the emulated
     chain and on SimBus, beside the clock alone (the machine's floor, measured in the same run);
     the 200 Hz targets over a minute; and the highest rate kept, beside the bus's ceiling."""
+    motion = motion or shipped("hexapod/tripod.toml")
     from motionkit.errors import BenchError
 
     rates = tuple(rate or (100.0, 200.0, 500.0))
