@@ -368,7 +368,7 @@ class LiveRobot:
         if self._fault is not None:
             raise self._fault
         if self._closed is not None:
-            raise MotionkitError("the live robot is closed")
+            raise MotionkitError(f"the live robot is closed ({self._closed.message})")
         code = self._process.poll()
         if code is not None:
             self._pump(0.0)  # what it said before it ended comes first

@@ -129,6 +129,8 @@ def serve(conn: Connection, shared: Any, start: Start) -> None:
             if start.log is not None:  # written in place, line by line, so it can be followed as the robot plays
                 log = stack.enter_context(files.output_target(Path(start.log)).open("w", encoding="utf-8"))
             server = _Server(conn, shared, bus, robot, start.rate_hz, every, log, start.log_header)
+            for number in (signal.SIGTERM, signal.SIGHUP):  # a stop asked of the whole group, a closed terminal
+                signal.signal(number, lambda number, _frame: server.requests.put(signal.Signals(number).name))
             conn.send(Ready(where, notes, every))
             server.run()
     except MotionkitError as err:
@@ -186,7 +188,9 @@ class _Server:
         self.cancelled: set[int] = set()  # moves whose stop ramp is theirs: they end cancelled
         self.pending_stop: int | None = None  # a stop waiting for a ramp that fits
         self.fault_sent = False
-        self.requests: queue.SimpleQueue[Stop | Close | None] = queue.SimpleQueue()  # None: the script is gone
+        # None: the script is gone; a signal's name: this process was asked to end (put by its
+        # handler: a SimpleQueue's put may be called from one)
+        self.requests: queue.SimpleQueue[Stop | Close | str | None] = queue.SimpleQueue()
         self.offer: _Offer | None = None  # a plan for the loop to take or turn down
         self.outbox: queue.SimpleQueue[Reply] = queue.SimpleQueue()
         self.finished = threading.Event()
@@ -225,6 +229,11 @@ class _Server:
                 break
             if request is None:  # the script is gone: stop smoothly and let go
                 self.stop_request("the script ended")
+            elif isinstance(request, str):  # SIGTERM or SIGHUP: stop smoothly, report, end
+                said = f"the loop's process received {request}"
+                self.stop_request(said)
+                if self.session.outcome != "fault":
+                    self.session.outcome, self.session.message = "stopped", said
             elif isinstance(request, Close):
                 self.torque_off = request.torque_off
                 self.stop_request("closed by the script")

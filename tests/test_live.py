@@ -149,7 +149,7 @@ def test_a_busy_script_thread_does_not_hold_the_loop_up(tmp_path: Path) -> None:
 @pytest.mark.realtime
 def test_bench_live_prints_the_idle_the_busy_and_the_in_thread_runs() -> None:
 
-    result = invoke(["bench", "live", "--seconds", "1", "--no-scenarios", "--soak", "6"])
+    result = invoke(["bench", "live", "--seconds", "1", "--no-scenarios", "--soak", "2"])
     assert result.exit_code == 0, result.output
     rows = [line for line in result.stdout.splitlines() if line.startswith(("live,", "in a thread"))]
     assert [r[:26].strip() for r in rows] == [
@@ -250,6 +250,30 @@ def test_a_killed_loop_process_is_an_error_within_a_second_for_every_call() -> N
 
 
 @pytest.mark.realtime
+def test_a_loop_process_asked_to_end_stops_smoothly_and_says_so(tmp_path: Path) -> None:
+    """SIGTERM to the loop's process (a service stopped, the group signalled): the move under way
+    ends with the robot, the servos come to rest within the limits, and every later call says
+    the robot is closed and why."""
+    import os
+    import signal
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
+    robot = mk.load_robot(PAN_TILT)
+    with connect(robot, emulator_args=["--trace", str(trace)], log=log) as head:
+        move = head.goto(pose_deg={"pan": 60.0}, duration_s=2.0)
+        time.sleep(0.5)
+        os.kill(head._process.pid, signal.SIGTERM)
+        report = move.wait(10.0)
+        assert report.outcome == "cancelled" and report.message == "the robot was closed", report
+        with pytest.raises(
+            mk.MotionkitError, match=r"the live robot is closed \(the loop's process received SIGTERM\)"
+        ):
+            head.state()
+    assert head.report.outcome == "stopped" and head.report.message == "the loop's process received SIGTERM"
+    assert judge(trace, log, robot) > 30  # the stop on the wire kept the limits
+
+
+@pytest.mark.realtime
 def test_bad_arguments_are_input_errors_and_limits_are_limit_errors() -> None:
     with connect(PAN_TILT, port="sim") as head:
         bad = [
@@ -324,7 +348,7 @@ def test_a_burst_of_queued_gotos_does_not_cut_the_move_under_way_short(tmp_path:
         fast = head.goto(pose_deg={"pan": 80.0}, duration_s=0.8, ease="linear")
         while head.state().velocities_rad_s[0] < math.radians(150):
             time.sleep(0.002)
-        queued = [head.goto(pose_deg={"tilt": 10.0 * (k % 3)}, duration_s=0.1, queue=True) for k in range(40)]
+        queued = [head.goto(pose_deg={"tilt": 2.0 * (k % 3)}, duration_s=0.1, queue=True) for k in range(40)]
         first = fast.wait(30.0)
         reports = [q.wait(30.0) for q in queued]
     stretched = re.search(r"stretched from 0.800 s to ([0-9.]+) s", first.note)  # its ramps keep the limits

@@ -202,12 +202,12 @@ def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tm
     approach, and the motion starts at once."""
     scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
     log = tmp_path / "play.csv"
-    done = run_play("--log", str(log), motion=scan)
+    done = run_play("--log", str(log), "--speed", "2", motion=scan)
     assert done.returncode == 0, done.stderr
     assert "completed: the motion ran to its end" in done.stderr
     assert "Traceback" not in done.stderr and "Warning" not in done.stderr
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
-    assert float(rows[-1][1]) >= 8.0  # one whole loop of the scan
+    assert float(rows[-1][1]) >= 4.0  # one whole loop of the scan, twice as fast
 
 
 @pytest.mark.realtime
@@ -243,22 +243,25 @@ def wait_for_lines(log: Path, lines: int, timeout_s: float = 60.0) -> None:
         time.sleep(0.1)
 
 
-def start_playing_forever(log: Path, trace: Path) -> subprocess.Popen[str]:
-    """``motionkit play --forever`` on the tripod, logging and tracing, its output piped."""
-    command = play_command("--forever", "--log", str(log), "--trace", str(trace))
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def start_playing_forever(log: Path, trace: Path, group: bool = False) -> subprocess.Popen[str]:
+    """``motionkit play --forever`` on the tripod at 100 Hz (the rate is not what these tests are
+    about, and half the default's CPU keeps them clear of the overload fault on a machine that
+    slows for a while), logging and tracing, its output piped; in a process group of its own
+    with ``group``, as a shell starts a command."""
+    command = play_command("--forever", "--rate", "100", "--log", str(log), "--trace", str(trace))
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=group)
 
 
 @pytest.mark.realtime
 def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     process = start_playing_forever(log, trace)
-    wait_for_lines(log, 300)  # well into the gait, judged by what it logged
+    wait_for_lines(log, 150)  # well into the gait, judged by what it logged
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     assert "stopped: SIGINT received" in err
-    assert quantised_limits_hold(trace, log) > 300
+    assert quantised_limits_hold(trace, log) > 150
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
     data = np.array(rows, dtype=np.float64)
     goals, t = np.radians(data[:, 3 : 3 + 18]), data[:, 1]
@@ -267,6 +270,35 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     limits = mk.load_motion(TRIPOD).limits
     dt = t[-1] - t[-2]
     assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))
+
+
+@pytest.mark.realtime
+def test_sigterm_to_the_whole_group_stops_smoothly_and_exits_143(tmp_path: Path) -> None:
+    """``timeout``, systemd and a closing session signal the command's whole process group, the
+    loop's process too: it stops the servos smoothly and reports, as the command does. Once, the
+    loop's process died at once and the command crashed ("internal error: AttributeError")."""
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    process = start_playing_forever(log, trace, group=True)
+    wait_for_lines(log, 150)  # well into the gait
+    os.killpg(process.pid, signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGTERM, err
+    assert "stopped: SIGTERM received" in err and "internal error" not in err, err
+    assert quantised_limits_hold(trace, log) > 150  # the stop on the wire kept every limit
+    last = goals_in(trace)[-2:]
+    assert last[0] == last[1]  # and ended at rest
+
+
+@pytest.mark.realtime
+def test_a_loop_process_killed_under_play_is_one_line_and_exit_1(tmp_path: Path) -> None:
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    process = start_playing_forever(log, trace)
+    wait_for_lines(log, 150)
+    os.kill(loop_process_of(process.pid), signal.SIGKILL)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 1, err
+    assert "motionkit: the live robot's loop process died (killed by SIGKILL)" in err, err
+    assert "internal error" not in err and "Traceback" not in err, err
 
 
 def loop_process_of(pid: int) -> int:
@@ -297,13 +329,13 @@ def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_pat
     stopped themselves, and playback ends."""
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
     process = start_playing_forever(log, trace)
-    wait_for_lines(log, 300)  # well into the gait
+    wait_for_lines(log, 150)  # well into the gait
     loop = loop_process_of(process.pid)
     os.kill(loop, signal.SIGSTOP)
     time.sleep(stall_s)
     os.kill(loop, signal.SIGCONT)
     if stall_s < 0.5:
-        wait_for_lines(log, logged_rows(log) + 200)  # the gait goes on
+        wait_for_lines(log, logged_rows(log) + 100)  # the gait goes on
         process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     if stall_s < 0.5:
@@ -312,7 +344,7 @@ def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_pat
     else:
         assert process.returncode == 1, err
         assert "longer than the servos' bus watchdog (0.5 s): they stopped by themselves" in err
-    assert quantised_limits_hold(trace, log) > 300
+    assert quantised_limits_hold(trace, log) > 150
     arrived = np.array([w["t_s"] for w in goal_writes(trace)])
     assert np.diff(arrived).max() >= 0.9 * stall_s  # the stall was real, and is in the trace
 
@@ -495,7 +527,7 @@ def play_with_a_stalled_emulator(
 ) -> tuple[mk.PlayReport, Path, Path]:
     """The tripod on an emulated chain that is stopped (SIGSTOP) for ``stall_s`` (by default
     half as long again as the SDK waits for an answer): 1.5 s into the gait (which stops at
-    4 s), or just after a stop was asked for 1.5 s in. Returns the report, the trace and the log."""
+    3 s), or just after a stop was asked for 1.5 s in. Returns the report, the trace and the log."""
     import threading
 
     from dynamixel_sdk import port_handler
@@ -523,7 +555,7 @@ def play_with_a_stalled_emulator(
                 stalled.append(t)
                 os.kill(pid, signal.SIGSTOP)
                 threading.Timer(stall_s, os.kill, (pid, signal.SIGCONT)).start()
-            if t > 4.0:
+            if t > 3.0:
                 stop("the stall is over")
 
         report = play(motion, bus, rate_hz=100.0, loops=None, stop=stop, log=out, progress=progress)
@@ -539,7 +571,7 @@ def test_a_chain_that_stalls_past_the_timeout_mid_gait_is_waited_out_and_the_gai
     report, trace, log = play_with_a_stalled_emulator(tmp_path, during_the_stop=False)
     assert report.outcome == "stopped" and report.message == "the stall is over", report.message
     assert report.stats.missed >= 10  # the stall was real: a dozen deadlines and more went by
-    assert quantised_limits_hold(trace, log) > 300  # and every goal on the wire kept the limits
+    assert quantised_limits_hold(trace, log) > 200  # and every goal on the wire kept the limits
 
 
 def test_where_no_stop_fits_yet_the_motion_goes_on_until_one_does(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -589,16 +621,18 @@ def test_the_chain_gone_mid_gait_is_a_fault_report_not_a_crash(tmp_path: Path) -
     assert "the port failed" in report.message and "is the adapter still connected" in report.message
 
 
-@pytest.mark.realtime
 def test_the_loop_runs_with_the_heap_frozen_and_gives_it_back() -> None:
     """Full collections would walk every object of the process (12-14 ms, three deadlines at
     200 Hz): during playback the objects alive before it are frozen out of them."""
     import gc
 
     frozen: list[int] = []
+    cycles: list[float] = []
 
     def progress(t: float, stats: object, worst: float) -> None:
-        frozen.append(gc.get_freeze_count())
+        cycles.append(t)
+        if len(cycles) % 50 == 1:  # counting the frozen walks them all: a few times is enough
+            frozen.append(gc.get_freeze_count())
 
     motion = mk.load_motion(TRIPOD)
     clock = FakeClock()

@@ -32,6 +32,7 @@ from motionkit.cli.app import (
 
 if TYPE_CHECKING:
     from motionkit.curve import PiecewisePolynomial
+    from motionkit.errors import MotionkitError
     from motionkit.live import LiveRobot, Move, MoveReport
     from motionkit.player import PlayReport
     from motionkit.profiles import AnyMotion, Robot
@@ -77,7 +78,8 @@ def _player_header(loaded: AnyMotion, rate: float) -> list[str]:
 
 
 def _report_play(report: PlayReport) -> None:
-    typer.echo(f"\n{report.outcome}: {report.message}", err=True)
+    lead = "\n" if sys.stderr.isatty() else ""  # ends the progress line rewritten in place
+    typer.echo(f"{lead}{report.outcome}: {report.message}", err=True)
     typer.echo(f"{report.goals_sent} goals in {report.duration_s:.2f} s; {report.stats.summary()}", err=True)
     if report.gaps:
         typer.echo(
@@ -164,7 +166,10 @@ def play(
             )
         move = robot.play(JointCurve(curve, loaded.joints), loops=None if forever else loops)
         done = _wait_saying_how_far(robot, move, curve.duration_s, None if forever else loops, signalled)
-    report = _ended(robot.report, done, signalled)
+    if robot.report is None:  # the loop's process ended without a report: killed, say
+        say(done if isinstance(done, Exception) else "the live robot's loop process ended without a report")
+        raise typer.Exit(EXIT_LIMIT)
+    report = _ended(robot.report, done if not isinstance(done, Exception) else None, signalled)
     _report_play(report)
     if signalled:
         raise typer.Exit(EXIT_INTERRUPTED if signalled[0] == signal.SIGINT else EXIT_SIGNALLED + signalled[0])
@@ -186,24 +191,28 @@ def _emulator_args(port: str | None, trace: Path | None, start_deg: str | None, 
 
 def _wait_saying_how_far(
     robot: LiveRobot, move: Move, period_s: float, loops: int | None, signalled: list[int]
-) -> MoveReport | None:
-    """Wait for ``move`` to end (its report), a signal or a fault (None), a progress line on
-    stderr every half second."""
+) -> MoveReport | MotionkitError | None:
+    """Wait for ``move`` to end (its report), a signal (None) or a fault (the error), a progress
+    line on stderr every half second: rewritten in place on a terminal, one after another in a
+    file or a pipe."""
     from motionkit.errors import MotionkitError
 
+    terminal = sys.stderr.isatty()
+    lead = "\r" if terminal else ""
     while not signalled:
         try:
             return move.wait(0.5)
         except TimeoutError:
             t, worst, cycles, _ = robot.progress()
             typer.echo(
-                f"\rt {t:7.2f} s  loop {min(t / period_s, math.inf if loops is None else loops) + 1:5.1f}  "
+                f"{lead}t {t:7.2f} s  loop "
+                f"{min(t / period_s, math.inf if loops is None else loops) + 1:5.1f}  "
                 f"cycles {cycles:7d}  worst tracking {math.degrees(worst):5.1f} deg",
                 err=True,
-                nl=False,
+                nl=not terminal,
             )
-        except MotionkitError:
-            return None  # a fault: the loop has stopped smoothly; its report says what
+        except MotionkitError as err:
+            return err  # a fault (the loop has stopped smoothly; its report says what), or the loop gone
     return None
 
 
