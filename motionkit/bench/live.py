@@ -316,7 +316,7 @@ def _rss_mb(pid: int) -> float:
 def soak_row(seconds: float, rate_hz: float = 200.0) -> SoakRow:
     """The tripod forever on the emulated hexapod for ``seconds``, the script sending a target
     every 20 ms to the first coxa beside it (so moves are planned all the while); RSS sampled
-    each second."""
+    each second (eight times in all in a soak shorter than 8 s)."""
     import os
 
     from motionkit.live import connect
@@ -332,7 +332,7 @@ def soak_row(seconds: float, rate_hz: float = 200.0) -> SoakRow:
         while (now := time.monotonic()) - began < seconds:
             if now >= next_sample:
                 samples.append((now - began, _rss_mb(robot._process.pid), _rss_mb(os.getpid())))
-                next_sample += 1.0
+                next_sample += min(1.0, seconds / 8)
             if k % 250 == 249:  # every 5 s the gait again, blended in
                 robot.play(loaded, loops=None)
             else:

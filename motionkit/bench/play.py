@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -150,25 +152,40 @@ def play_for(
     return _row(name, rate, every, seconds, report.stats, start)
 
 
-def emulated_row(
-    motion: AnyMotion, rate: float, seconds: float, every: int | None = None, ticks: list[float] | None = None
-) -> PlayRow:
-    """The player on the emulated chain, through the SDK; reading every ``every``-th cycle
-    (default: as :func:`read_every_for` chooses, as ``motionkit play`` does)."""
+@contextmanager
+def emulated_chain(motion: AnyMotion) -> Iterator[ServoBus]:
+    """The motion's robot on an emulated chain, through the SDK, open for several runs."""
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.emulator import Emulator
 
     with Emulator(motion.robot.path) as emu, DynamixelBus(motion.robot, emu.port) as bus:
-        k = every or read_every_for(len(motion.joints), bus.baud, rate, motion.robot.protocol)
-        return play_for(bus, motion, "emulated chain", rate, seconds, k, ticks)
+        yield bus
 
 
-def flat_out_cycle_s(motion: AnyMotion, ceiling_hz: float, seconds: float) -> float:
+def emulated_row(
+    motion: AnyMotion,
+    rate: float,
+    seconds: float,
+    every: int | None = None,
+    ticks: list[float] | None = None,
+    chain: ServoBus | None = None,
+) -> PlayRow:
+    """The player on the emulated chain (``chain``, or one of its own), through the SDK; reading
+    every ``every``-th cycle (default: as :func:`read_every_for` chooses, as ``motionkit play``
+    does)."""
+    if chain is None:
+        with emulated_chain(motion) as own:
+            return emulated_row(motion, rate, seconds, every, ticks, own)
+    k = every or read_every_for(len(motion.joints), motion.robot.baud, rate, motion.robot.protocol)
+    return play_for(chain, motion, "emulated chain", rate, seconds, k, ticks)
+
+
+def flat_out_cycle_s(motion: AnyMotion, ceiling_hz: float, seconds: float, chain: ServoBus | None = None) -> float:
     """The player's cycle when asked for twice the bus's ceiling (so each cycle starts as soon as
     the last one's answer is in), reading every cycle: the median time from one cycle's end to the
     next's. The median leaves out the machine's stalls, which the no-miss search cannot."""
     ticks: list[float] = []
-    emulated_row(motion, 2 * ceiling_hz, seconds, every=1, ticks=ticks)
+    emulated_row(motion, 2 * ceiling_hz, seconds, every=1, ticks=ticks, chain=chain)
     return float(np.median(np.diff(ticks))) if len(ticks) > 2 else math.nan
 
 
@@ -186,19 +203,30 @@ def play_rows(motion: AnyMotion, rates: tuple[float, ...], seconds: float) -> li
     return rows
 
 
-def sustained_rate(motion: AnyMotion, ceiling_hz: float, seconds: float = 5.0) -> list[PlayRow]:
+def sustained_rate(
+    motion: AnyMotion,
+    ceiling_hz: float,
+    seconds: float = 5.0,
+    chain: ServoBus | None = None,
+    flat_out_hz: float = math.inf,
+) -> list[PlayRow]:
     """The highest rate the player keeps on the emulated chain with no missed deadline, reading
-    every cycle (so the bus's ceiling is one write and one position read per period): bisection between
-    100 Hz and the ceiling, to 2 %. A rate is kept when one of two trials misses nothing: a
-    machine that stalls now and then (the clock alone shows how often) can spoil one trial, but
-    a rate out of reach fails both. Returns every trial, in the order run."""
+    every cycle (so the bus's ceiling is one write and one position read per period): bisection
+    between 100 Hz and the lower of the ceiling and ``flat_out_hz`` (the rate of the median cycle
+    flat out: a shorter period is overrun by most cycles, so it misses), to 2 % of the ceiling.
+    A rate is kept when one of two trials misses nothing: a machine that stalls now and then (the
+    clock alone shows how often) can spoil one trial, but a rate out of reach fails both. All
+    trials on one chain (``chain``, or one of its own). Returns every trial, in the order run."""
+    if chain is None:
+        with emulated_chain(motion) as own:
+            return sustained_rate(motion, ceiling_hz, seconds, own, flat_out_hz)
     trials: list[PlayRow] = []
-    low, high = 100.0, ceiling_hz
+    low, high = 100.0, min(ceiling_hz, flat_out_hz) if flat_out_hz > 100.0 else ceiling_hz
     while high - low > 0.02 * ceiling_hz:
         middle = round(0.5 * (low + high))
-        trials.append(emulated_row(motion, middle, seconds, every=1))
+        trials.append(emulated_row(motion, middle, seconds, every=1, chain=chain))
         if trials[-1].missed:
-            trials.append(emulated_row(motion, middle, seconds, every=1))
+            trials.append(emulated_row(motion, middle, seconds, every=1, chain=chain))
         low, high = (middle, high) if trials[-1].missed == 0 else (low, middle)
     return trials
 

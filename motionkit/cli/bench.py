@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -315,6 +316,7 @@ def _bench_play(
     """The benchmark's output; whether every target it ran was met."""
     from motionkit.bench.play import (
         clock_alone,
+        emulated_chain,
         emulated_row,
         flat_out_cycle_s,
         play_rows,
@@ -349,8 +351,12 @@ def _bench_play(
         if trials > 0:
             ceiling = 1 / ceiling_s(len(loaded.joints), loaded.robot.baud, 4)  # positions, as the player reads
             typer.echo("\nthe highest-rate search ...", err=True)
-            typer.echo(render_flat_out(flat_out_cycle_s(loaded, ceiling, trials), ceiling))
-            searched = sustained_rate(loaded, ceiling, trials)
+            with emulated_chain(loaded) as chain:  # one chain for the flat-out run and every trial
+                cycle = flat_out_cycle_s(loaded, ceiling, trials, chain)
+                typer.echo(render_flat_out(cycle, ceiling))
+                searched = sustained_rate(
+                    loaded, ceiling, trials, chain, flat_out_hz=1 / cycle if cycle > 0 else math.inf
+                )
             typer.echo(render_sustained(searched, ceiling))
             met = met and sustained_met(searched, ceiling)
         if trials > 0 and len(loaded.robot.buses) == 1:
