@@ -47,3 +47,26 @@ def emulator_tests_are_marked_realtime(request: pytest.FixtureRequest, monkeypat
         raise AssertionError(f"{request.node.nodeid} starts the emulator: mark it @pytest.mark.realtime")
 
     monkeypatch.setattr(Emulator, "__enter__", refuse)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    from tests.lanes import lower_the_batch_workers_priority
+
+    lower_the_batch_workers_priority(config)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every real-time test in the group the clock lane runs (tests/lanes.py)."""
+    for item in items:
+        if item.get_closest_marker("realtime") is not None:
+            item.add_marker(pytest.mark.xdist_group("realtime"))
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log: object) -> object | None:
+    """With ``--dist loadgroup``, the two lanes of tests/lanes.py."""
+    if config.getoption("dist", None) != "loadgroup":
+        return None
+    from tests.lanes import RealtimeLane
+
+    return RealtimeLane(config, log)
