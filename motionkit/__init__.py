@@ -40,6 +40,7 @@ from motionkit.limits import JointLimits, LimitReport, Violation, check_limits
 from motionkit.stream import Samples, Setpoint, sample, stream
 
 if TYPE_CHECKING:
+    from motionkit import compose
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.bus.sim import SimBus
     from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
@@ -74,6 +75,10 @@ _LAZY = {
 
 
 def __getattr__(name: str) -> Any:
+    if name == "compose":  # the composition functions, as a module: mk.compose.crossfade(...)
+        import importlib
+
+        return importlib.import_module("motionkit.compose")
     if name in _LAZY:
         import importlib
 
@@ -84,7 +89,7 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+    return sorted({*globals(), *_LAZY, "compose"})
 
 
 __all__ = [
@@ -119,6 +124,7 @@ __all__ = [
     "StopRequest",
     "Violation",
     "check_limits",
+    "compose",
     "connect",
     "continuity_report",
     "fit_to_limits",

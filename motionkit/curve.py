@@ -246,6 +246,25 @@ class PiecewisePolynomial:
         factorials = np.cumprod(np.concatenate(([1.0], np.arange(1.0, self.order + 1))))
         return PiecewisePolynomial(breaks, taylor / factorials[:, None, None], self.periodic)
 
+    def coefficients_on(self, breaks_s: ArrayLike) -> FloatArray:
+        """The curve's coefficients on another grid, shape (order + 1, len(breaks_s) - 1, joints).
+
+        ``breaks_s`` is increasing, inside the span (a loop's may run over several periods) and
+        holds the curve's own breakpoints there, so each new piece lies in one segment: the one
+        under its middle (never a neighbour a rounded breakpoint would pick), re-expanded about
+        the piece's start.
+        """
+        b = np.asarray(float_array(breaks_s, "breaks_s"), dtype=np.float64)
+        starts, mids = b[:-1], 0.5 * (b[:-1] + b[1:])
+        segment, u = self._locate(mids)
+        d = u - (mids - starts)  # the piece's start in its segment's local time
+        c = self.coeffs[:, segment, :]
+        out = np.zeros_like(c)
+        for i in range(c.shape[0]):  # c_i (d + w)^i, expanded in w
+            for k in range(i + 1):
+                out[k] += c[i] * (math.comb(i, k) * d ** (i - k))[:, None]
+        return out
+
     def reversed(self) -> PiecewisePolynomial:
         """The curve played backwards on the same span: ``q_new(t) = q(start + end - t)``.
 
