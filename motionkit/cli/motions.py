@@ -147,6 +147,34 @@ def export(
 
 
 @app.command()
+def mirror(
+    motion: MotionArg,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
+) -> None:
+    """Mirror a keyframe motion left for right: each joint takes its counterpart's keys (robot.toml's
+    mirror = ...), negated where the pair's mirror_flips says. The file written loads, and its
+    curve is the mirrored curve exactly."""
+    from motionkit.files import output_target, resolve
+    from motionkit.profiles import Motion, load_any, write_motion
+    from motionkit.profiles.mirroring import mirrored_motion
+
+    with bad_input_exits():
+        target = output_target(output) if output is not None else None
+    loaded = load(motion)
+    outputs(output)  # not a file it read
+    if not isinstance(loaded, Motion):
+        bad_input(f"{motion} is not a keyframe motion: mirror its parts, or mirror = true on a sequence's part")
+    with bad_input_exits():
+        text = mirrored_motion(loaded, target or resolve(loaded.path), loaded.robot.mirroring())
+        if target is None:
+            load_any(loaded.path, text=text)  # what is printed loads, from where the motion is
+            typer.echo(text, nl=False)
+            return
+        written = write_motion(target, text)
+    typer.echo(f"wrote {target}: {written.name}, {len(written.joints)} joints mirrored", err=True)
+
+
+@app.command()
 def retime(
     motion: MotionArg,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Where to write (default: print).")] = None,
@@ -158,7 +186,7 @@ def retime(
     own path on its time-optimal timing (a [timing] table). A sequence: its parts, each retimed
     and written beside the new sequence file."""
     from motionkit.files import output_target, resolve
-    from motionkit.profiles import Motion, load_any, write_motion
+    from motionkit.profiles import LayeredMotion, Motion, load_any, write_motion
     from motionkit.profiles.retiming import retimed_motion, retimed_sequence, same_poses
     from motionkit.profiles.sequence import SequenceMotion
 
@@ -170,6 +198,8 @@ def retime(
             check_output(plot)
     loaded = load(motion)
     outputs(output, plot)  # none of them a file it read
+    if isinstance(loaded, LayeredMotion):
+        bad_input(f"{motion} is layered: retime its base and its layers' motions, and the layers follow")
     if not isinstance(loaded, Motion) and target is None:
         bad_input(f"{motion} is a sequence: its parts are written beside it, so give -o NEW.sequence.toml")
     with bad_input_exits():

@@ -5,13 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from motionkit.files import output_target, resolve, write_text
+from motionkit.profiles.layered import LayeredMotion, load_layered
 from motionkit.profiles.motion import Motion, load_keyframe_motion
 from motionkit.profiles.robot import Joint, Robot, load_robot
 from motionkit.profiles.schema import Section, parse_toml, read_toml
 from motionkit.profiles.sequence import SequenceMotion, load_sequence
 
-AnyMotion = Motion | SequenceMotion
-TOP_KEYS = ("motion", "keyframe", "sequence", "timing")
+AnyMotion = Motion | SequenceMotion | LayeredMotion
+TOP_KEYS = ("motion", "keyframe", "sequence", "timing", "layer")
 
 
 def load_any(
@@ -28,11 +29,18 @@ def load_any(
         return memo[key]
     data = read_toml(path, "motion file") if text is None else parse_toml(text, str(path))
     top = Section(data, str(path), "the motion file", TOP_KEYS)
-    if top.has("keyframe") and top.has("sequence"):
-        top.fail("a motion has [[keyframe]] tables or [[sequence]] tables, not both")
-    loaded: AnyMotion = (
-        load_sequence(path, top, stack, memo) if top.has("sequence") else load_keyframe_motion(path, top)
-    )
+    kinds = [k for k in ("keyframe", "sequence", "layer") if top.has(k)]
+    if len(kinds) > 1:
+        top.fail(
+            f"a motion has [[keyframe]], [[sequence]] or [[layer]] tables, one kind: this has {' and '.join(kinds)}"
+        )
+    loaded: AnyMotion
+    if top.has("sequence"):
+        loaded = load_sequence(path, top, stack, memo)
+    elif top.has("layer"):
+        loaded = load_layered(path, top, stack, memo)
+    else:
+        loaded = load_keyframe_motion(path, top)
     if key is not None:
         memo[key] = loaded
     return loaded
@@ -68,6 +76,7 @@ __all__ = [
     "TOP_KEYS",
     "AnyMotion",
     "Joint",
+    "LayeredMotion",
     "Motion",
     "Robot",
     "Section",

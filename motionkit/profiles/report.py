@@ -12,7 +12,7 @@ import numpy as np
 
 from motionkit.continuity import continuity_report
 from motionkit.limits import UNITS_DEG, LimitReport, Violation, check_limits
-from motionkit.profiles import AnyMotion, Motion, Robot
+from motionkit.profiles import AnyMotion, LayeredMotion, Motion, Robot, SequenceMotion
 
 
 def _deg(value: float) -> float:
@@ -86,7 +86,9 @@ def check_document(motion: AnyMotion) -> dict[str, Any]:
         "file": str(motion.path),
         "name": motion.name,
         "robot": str(motion.robot.path),
-        "method": motion.method if isinstance(motion, Motion) else "sequence",
+        "method": motion.method
+        if isinstance(motion, Motion)
+        else ("sequence" if isinstance(motion, SequenceMotion) else "layered"),
         "loop": motion.loop,
         "duration_s": curve.duration_s,
         "ok": report.ok,
@@ -103,7 +105,17 @@ def check_document(motion: AnyMotion) -> dict[str, Any]:
             for k, t in enumerate(continuity.knots_s)
         ],
         "continuity_class": continuity.label(),
+        # a layered motion: the first of its layers whose addition breaks a limit (None: none, or
+        # the base itself), found by checking the base, then each layer added in turn
+        "breaking_layer": _breaking_layer(motion) if not report.ok else None,
     }
+
+
+def _breaking_layer(motion: AnyMotion) -> str | None:
+    if not isinstance(motion, LayeredMotion):
+        return None
+    layered = motion.layer_report()
+    return None if layered.breaking is None else layered.name
 
 
 def _fmt(value: float | str, digits: int = 1) -> str:
@@ -145,6 +157,13 @@ def render_check(doc: dict[str, Any]) -> str:
     else:
         lines.append(f"LIMITS VIOLATED ({len(doc['violations'])}):")
         lines += [f"  {render_violation(v)}" for v in doc["violations"]]
+        if doc.get("breaking_layer") == "the base":
+            lines.append("the base motion breaks a limit already, before any layer")
+        elif doc.get("breaking_layer"):
+            lines.append(
+                f"the first layer that breaks a limit: {doc['breaking_layer']} (the base, then each layer "
+                "added in turn, checked exactly)"
+            )
     return "\n".join(lines)
 
 
@@ -213,6 +232,11 @@ def render_motion(motion: AnyMotion) -> str:
     if isinstance(motion, Motion):
         shape = f"loop, period {motion.period_s:g} s" if motion.loop else f"{curve.duration_s:g} s, rest to rest"
         lines.append(f"method {motion.method}, {motion.times_s.size} keyframes, {shape}")
+    elif isinstance(motion, LayeredMotion):
+        lines.append(f"base {motion.base.path.name} with {len(motion.layers)} layer(s), {curve.duration_s:.3f} s:")
+        for layer in motion.layers:
+            mask = f" on {', '.join(layer.mask)}" if layer.mask else ""
+            lines.append(f"  {layer.name}: {layer.mode}{mask}, weight {layer.weight:g}, from {layer.offset_s:g} s")
     else:
         lines.append(f"sequence of {len(motion.parts)} parts, {curve.duration_s:.3f} s in all:")
         for part in motion.parts:

@@ -12,6 +12,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -107,7 +108,7 @@ def _unique_name(source: Path, taken: set[str]) -> str:
     return f"{source.stem}-{k}-retimed.toml"
 
 
-def same_poses(before: SequenceMotion, after: Motion | SequenceMotion) -> None:
+def same_poses(before: SequenceMotion, after: Any) -> None:
     """ProfileError unless ``after`` plays the same parts as ``before``, in the same order, each
     through the same poses (only their timing may differ): a retimed sequence is proven so."""
     if not isinstance(after, SequenceMotion):
@@ -136,7 +137,7 @@ def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[RetimedFile]:
     parts are planned again when it loads). Parts that are sequences themselves are refused."""
     files: dict[Path, RetimedFile] = {}
     names: dict[Path, str] = {}  # each part's source file -> the name of its retimed file
-    parts: list[tuple[str, int, float | None]] = []
+    parts: list[tuple[str, int, float | None, bool]] = []
     for index, part in enumerate(loaded.parts):
         if not isinstance(part.motion, Motion):
             raise ProfileError(str(loaded.path), f"sequence entry {index} is a sequence; retime it on its own first")
@@ -147,7 +148,7 @@ def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[RetimedFile]:
         place = target.parent / name
         if place not in files:
             files[place] = retimed_motion(part.motion, place, part.motion.path.name)
-        parts.append((name, part.loops, part.transition_s))
+        parts.append((name, part.loops, part.transition_s, part.mirror))
     comments = [f"Retimed by `motionkit retime` from {loaded.path.name}: its parts, each fitted to its limits."]
     text = SequenceText(loaded.name, _relative(loaded.robot.path, target.parent), parts, comments).render()
     return [*files.values(), RetimedFile(target, text, loaded.curve().duration_s, None)]

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,6 +19,9 @@ from motionkit.files import beside
 from motionkit.limits import JointLimits
 from motionkit.profiles.schema import Section, parse_toml, read_toml, suggest
 from motionkit.servo_models import ServoModel, lookup
+
+if TYPE_CHECKING:
+    from motionkit.compose import MirrorMap
 
 JOINT_KEYS = (
     "name",
@@ -31,6 +35,8 @@ JOINT_KEYS = (
     "offset_deg",
     "direction",
     "bus",
+    "mirror",
+    "mirror_flips",
 )
 BUS_KEYS = ("name", "protocol", "baud", "port")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
@@ -53,6 +59,8 @@ class Joint:
     direction: int  # +1: joint and servo turn the same way; -1: opposite
     offset_deg: float = 0.0  # offset_rad as the file gave it, for exact degree conversions
     bus: str = "bus"  # the name of the bus its servo is on
+    mirror: str | None = None  # its counterpart on the other side (itself: a centre joint), as declared
+    mirror_flips: bool | None = None  # whether its angle changes sign on the other side, as declared
 
     @cached_property
     def codec(self) -> JointCodec:
@@ -233,6 +241,23 @@ class Robot:
                 return joint
         raise InputError(f"{self.path}: no joint {name!r}{suggest(name, self.names)}")
 
+    def mirroring(self) -> MirrorMap:
+        """Each joint's counterpart and whether its angle flips, from the ``mirror`` and
+        ``mirror_flips`` keys (a pair declared on either side); joints that declare none are
+        left out (a motion that drives them cannot be mirrored)."""
+        from motionkit.compose import MirrorMap
+
+        partner: dict[str, str] = {}
+        flips: dict[str, bool] = {}
+        for j in self.joints:
+            if j.mirror is not None:
+                partner[j.name], partner[j.mirror] = j.mirror, j.name
+        for j in self.joints:
+            if j.name in partner:
+                other = self.joint(partner[j.name])
+                flips[j.name] = bool(j.mirror_flips if j.mirror_flips is not None else other.mirror_flips)
+        return MirrorMap(partner, flips)
+
     def limits(self, names: tuple[str, ...] | None = None) -> JointLimits:
         """Limits of the named joints (all, in robot order, by default)."""
         joints = [self.joint(n) for n in names] if names is not None else list(self.joints)
@@ -297,6 +322,8 @@ def _joint(section: Section, buses: dict[str, Bus]) -> Joint:
         direction=direction,
         offset_deg=offset_deg,
         bus=bus_name,
+        mirror=section.string("mirror") if section.has("mirror") else None,
+        mirror_flips=section.boolean("mirror_flips") if section.has("mirror_flips") else None,
     )
     for key, value in (("min_deg", joint.min_rad), ("max_deg", joint.max_rad)):
         servo = float(joint.servo_rad(value))
@@ -369,7 +396,34 @@ def load_robot(path: str | Path, text: str | None = None) -> Robot:
     idle = [name for name in buses if not any(j.bus == name for j in joints)]
     if idle:
         top.fail(f"bus {idle[0]!r} has no joints")
+    _check_mirrors(top, joints)
     return Robot(robot.string("name"), path, tuple(buses.values()), tuple(joints), urdf)
+
+
+def _check_mirrors(top: Section, joints: list[Joint]) -> None:
+    """Each pair declared once or twice alike: a counterpart that exists, taken by no other
+    joint, with one sign rule."""
+    names = [j.name for j in joints]
+    by_name = {j.name: j for j in joints}
+    for j in joints:
+        if j.mirror_flips is not None and j.mirror is None:
+            top.fail("mirror_flips needs mirror = the counterpart's name (its own for a centre joint)", joint=j.name)
+        if j.mirror is None:
+            continue
+        if j.mirror not in by_name:
+            top.fail(f"mirror {j.mirror!r} is not a joint of the file{suggest(j.mirror, names)}", joint=j.name)
+        other = by_name[j.mirror]
+        if other.mirror is not None and other.mirror != j.name:
+            top.fail(
+                f"mirror {j.mirror!r}, whose own mirror is {other.mirror!r}: a pair names each other", joint=j.name
+            )
+        claimed = [k.name for k in joints if k.mirror == j.mirror and k.name != j.name and k.name != j.mirror]
+        if claimed:
+            top.fail(f"mirror {j.mirror!r} is the counterpart of {claimed[0]!r} too", joint=j.name)
+        if None not in (j.mirror_flips, other.mirror_flips) and j.mirror_flips != other.mirror_flips:
+            top.fail(
+                f"mirror_flips differs from its counterpart {other.name!r}'s: a pair has one sign rule", joint=j.name
+            )
 
 
 def robot_toml(robot: Robot) -> str:
@@ -408,4 +462,8 @@ def robot_toml(robot: Robot) -> str:
             lines.append(f"direction = {j.direction}")
         if several:
             lines.append(f"bus = {string(j.bus)}")
+        if j.mirror is not None:
+            lines.append(f"mirror = {string(j.mirror)}")
+        if j.mirror_flips is not None:
+            lines.append(f"mirror_flips = {'true' if j.mirror_flips else 'false'}")
     return "\n".join(lines) + "\n"

@@ -14,16 +14,17 @@ from typing import Any
 
 import numpy as np
 
+from motionkit.compose import mirror
 from motionkit.curve import JointCurve, PiecewisePolynomial, join
-from motionkit.errors import LimitError, ProfileError
+from motionkit.errors import InputError, LimitError, ProfileError
 from motionkit.files import beside, resolve
 from motionkit.limits import JointLimits
 from motionkit.moves import JointState, MoveGenerator
-from motionkit.profiles.motion import Motion, Named, Playable, resolve_robot
+from motionkit.profiles.motion import Named, Playable, resolve_robot
 from motionkit.profiles.schema import Section
 
 SEQUENCE_MOTION_KEYS = ("name", "robot")
-PART_KEYS = ("motion", "loops", "transition_s")
+PART_KEYS = ("motion", "loops", "transition_s", "mirror")
 _SAME_STATE = 1e-9
 MAX_NESTING = 32  # sequence files that may lead, one naming the next, to a motion
 MAX_SEGMENTS = 100_000  # a sequence's curve, loops unrolled: bounds the memory and the exact check's time
@@ -34,9 +35,15 @@ class Part:
     """One part of a sequence: a motion (or sequence), its loops, and the transition into it (seconds; None:
     planned)."""
 
-    motion: Motion | SequenceMotion
+    motion: Any  # a loaded motion: keyframes, a sequence or layered
     loops: int
     transition_s: float | None
+    mirror: bool = False  # played left for right (robot.toml's mirror pairs)
+    mirrored: PiecewisePolynomial | None = field(default=None, repr=False)
+
+    def curve(self) -> PiecewisePolynomial:
+        """The part's curve, mirrored where it says so."""
+        return self.mirrored if self.mirrored is not None else self.motion.curve()
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +61,7 @@ def _part_curves(parts: list[Part], joints: tuple[str, ...]) -> list[PiecewisePo
     that part starts it (so it moves only in the transitions, and only where a part asks)."""
     named = []
     for part in parts:
-        curve = part.motion.curve()
+        curve = part.curve()
         named.append((part.motion.joints, curve.unrolled(part.loops) if curve.periodic else curve))
     hold: dict[str, float] = {}
     for names, curve in reversed(named):  # before any part names a joint: where the first one starts it
@@ -139,10 +146,16 @@ def load_sequence(
         inner = load_any(target, (*stack, resolve(path)), memo=memo)
         if resolve(inner.robot.path) != resolve(robot.path):
             entry.fail(f"{entry.string('motion')} is for robot {inner.robot.path}, this sequence for {robot.path}")
-        parts.append(Part(inner, loops, entry.optional_positive("transition_s")))
+        mirrored = None
+        if entry.has("mirror") and entry.boolean("mirror"):
+            try:
+                mirrored = mirror(inner.named(), robot.mirroring()).curve
+            except InputError as err:
+                entry.fail(str(err.args[0]))
+        parts.append(Part(inner, loops, entry.optional_positive("transition_s"), mirrored is not None, mirrored))
     if not parts:
         motion.fail("a sequence needs at least one [[sequence]] table")
-    segments = sum((part.motion.curve().breakpoints_s.size - 1) * part.loops for part in parts)
+    segments = sum((part.curve().breakpoints_s.size - 1) * part.loops for part in parts)
     if segments > MAX_SEGMENTS:
         motion.fail(
             f"the sequence would be {segments:,} curve segments long, more than {MAX_SEGMENTS:,}; "

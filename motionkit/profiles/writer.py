@@ -117,18 +117,21 @@ class MotionText:
 
 @dataclass
 class SequenceText:
-    """A sequence file being written; ``parts`` rows are (motion file, loops, transition_s)."""
+    """A sequence file being written; ``parts`` rows are (motion file, loops, transition_s,
+    mirrored)."""
 
     name: str
     robot: str
-    parts: list[tuple[str, int, float | None]]
+    parts: list[tuple[str, int, float | None, bool]]
     comments: list[str] = field(default_factory=list)
 
     def render(self) -> str:
         """The sequence file's text."""
         lines = _head(self.comments, self.name, self.robot)
-        for motion, loops, transition in self.parts:
+        for motion, loops, transition, mirrored in self.parts:
             lines += ["", "[[sequence]]", f"motion = {string(motion)}", f"loops = {loops}"]
             if transition is not None:
                 lines.append(f"transition_s = {number(transition)}")
+            if mirrored:
+                lines.append("mirror = true")
         return "\n".join(lines) + "\n"

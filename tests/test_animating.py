@@ -1,0 +1,226 @@
+"""Composition in files and at the command line: mirror pairs in robot.toml, `motionkit mirror`,
+mirrored sequence parts and layered motion files, through the real loaders."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import motionkit as mk
+from motionkit import compose as cp
+from tests.clirun import invoke
+from tests.paths import HEXAPOD, copy_files
+
+HEX = HEXAPOD.parent  # the shipped hexapod's folder
+TRIPOD = HEX / "tripod.toml"
+WALK = ("robot.toml", "ripple.toml", "tripod.toml", "hexapod.urdf")
+
+ARM_ROBOT = """[robot]
+name = "two-arms"
+
+[bus]
+protocol = 2
+baud = 1000000
+{joints}
+"""
+JOINT = """
+[[joint]]
+name = "{name}"
+id = {id}
+model = "XL430-W250"
+min_deg = -120.0
+max_deg = 120.0
+max_velocity_deg_s = 400.0
+max_acceleration_deg_s2 = 8000.0
+{extra}"""
+
+
+def two_arms(folder: Path, extras: dict[str, str] | None = None) -> Path:
+    """A robot of two arms and a waist: l_shoulder/r_shoulder flip, l_elbow/r_elbow do not, the
+    waist (a centre joint) flips."""
+    extras = extras or {
+        "l_shoulder": 'mirror = "r_shoulder"\nmirror_flips = true',
+        "l_elbow": 'mirror = "r_elbow"',
+        "waist": 'mirror = "waist"\nmirror_flips = true',
+    }
+    names = ["l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "waist"]
+    joints = "".join(JOINT.format(name=n, id=k + 1, extra=extras.get(n, "")) for k, n in enumerate(names))
+    path = folder / "robot.toml"
+    path.write_text(ARM_ROBOT.format(joints=joints), encoding="utf-8")
+    return path
+
+
+def keyframe_file(folder: Path, method: str, options: str = "", keyframe_options: list[str] | None = None) -> Path:
+    poses = [[10, -20, 30, 5, 0], [40, 10, -30, 25, 15], [-20, 35, 60, -10, -25], [5, -5, 10, 20, 8]]
+    lines = [
+        "[motion]",
+        f'name = "{method}"',
+        'robot = "robot.toml"',
+        f'method = "{method}"',
+        'joints = ["l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "waist"]',
+        options,
+    ]
+    for k, pose in enumerate(poses):
+        lines += ["", "[[keyframe]]", f"t_s = {k * 0.8}", f"pose_deg = {pose}"]
+        if keyframe_options:
+            lines.append(keyframe_options[k])
+    path = folder / f"{method}.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+FAMILIES = [
+    ("natural", "", None),
+    ("catmull-rom", "tension = 0.2", None),
+    ("kochanek-bartels", "", ["bias = 0.3", "bias = -0.2", "tension = 0.1", "continuity = 0.0"]),
+    ("bezier", "clamp_overshoot = true", None),
+    (
+        "clamped",
+        "end_velocities_deg_s = [{ l_shoulder = 10.0, r_elbow = -5.0, r_shoulder = 0.0, l_elbow = 0.0, waist = 3.0 }, 0.0]",
+        None,
+    ),
+    (
+        "hermite",
+        "",
+        ["velocity_deg_s = 0.0", "velocity_deg_s = [10, -5, 0, 20, 4]", "velocity_deg_s = 3.0", "velocity_deg_s = 0.0"],
+    ),
+    ("quintic", "", None),
+    ("monotone", "", None),
+    ("lagrange", "", None),
+    ("b-spline", "", None),
+    ("linear", "", None),
+]
+
+
+@pytest.mark.parametrize(("method", "options", "per_key"), FAMILIES, ids=[f[0] for f in FAMILIES])
+def test_a_mirrored_file_is_the_mirrored_curve_exactly_for_every_family(
+    tmp_path: Path, method: str, options: str, per_key: list[str] | None
+) -> None:
+    robot = mk.load_robot(two_arms(tmp_path))
+    source = keyframe_file(tmp_path, method, options, per_key)
+    out = tmp_path / "out" / "mirrored.toml"
+    out.parent.mkdir()
+    result = invoke(["mirror", str(source), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert f"wrote {out}: {method}-mirrored, 5 joints mirrored" in result.stderr
+    mirrored = mk.load_motion(out)
+    expected = cp.mirror(mk.load_motion(source), robot.mirroring()).curve
+    t = np.linspace(0.0, expected.end_s, 3001)
+    assert np.abs(mirrored.curve()(t) - expected(t)).max() < 1e-12
+    twice = invoke(["mirror", str(out), "-o", str(tmp_path / "twice.toml")])
+    assert twice.exit_code == 0, twice.output
+    back = mk.load_motion(tmp_path / "twice.toml").curve()
+    assert np.abs(back(t) - mk.load_motion(source).curve()(t)).max() < 1e-12  # twice: the motion itself
+
+
+def test_the_mirrored_tripod_is_the_tripod_half_a_stride_on(tmp_path: Path) -> None:
+    """The shipped hexapod declares its pairs: left for right, the tripod's two tripods swap,
+    which is the same gait half a stride (0.6 s) later."""
+    out = tmp_path / "tripod-mirrored.toml"
+    result = invoke(["mirror", str(TRIPOD), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    tripod, mirrored = mk.load_motion(TRIPOD).curve(), mk.load_motion(out).curve()
+    t = np.linspace(0.0, 2.4, 2001)
+    assert np.abs(mirrored(t) - tripod(t + 0.6)).max() < 1e-12
+    assert invoke(["check", str(out)]).exit_code == 0
+
+
+@pytest.mark.parametrize(
+    ("extras", "message"),
+    [
+        (
+            {"l_shoulder": 'mirror = "r_shoulderr"'},
+            "mirror 'r_shoulderr' is not a joint of the file (did you mean 'r_shoulder'?)",
+        ),
+        ({"l_shoulder": 'mirror = "r_shoulder"', "r_shoulder": 'mirror = "l_elbow"'}, "whose own mirror is 'l_elbow'"),
+        ({"l_shoulder": 'mirror = "r_shoulder"', "l_elbow": 'mirror = "r_shoulder"'}, "is the counterpart of"),
+        (
+            {
+                "l_shoulder": 'mirror = "r_shoulder"\nmirror_flips = true',
+                "r_shoulder": 'mirror = "l_shoulder"\nmirror_flips = false',
+            },
+            "a pair has one sign rule",
+        ),
+        ({"waist": "mirror_flips = true"}, "mirror_flips needs mirror = the counterpart's name"),
+    ],
+)
+def test_bad_mirror_pairs_are_one_line_naming_the_joint(tmp_path: Path, extras: dict[str, str], message: str) -> None:
+    with pytest.raises(mk.ProfileError, match=message.replace("(", r"\(").replace(")", r"\)").replace("?", r"\?")):
+        mk.load_robot(two_arms(tmp_path, extras))
+
+
+def test_mirror_refuses_a_motion_whose_joints_have_no_counterpart(tmp_path: Path) -> None:
+    two_arms(tmp_path, {"l_shoulder": 'mirror = "r_shoulder"'})
+    source = keyframe_file(tmp_path, "natural")
+    result = invoke(["mirror", str(source), "-o", str(tmp_path / "m.toml")])
+    assert result.exit_code == 2 and "no mirror declared for 'l_elbow', 'r_elbow', 'waist'" in result.stderr
+    assert not (tmp_path / "m.toml").exists()
+
+
+def test_a_sequence_plays_a_part_mirrored(tmp_path: Path) -> None:
+    copy_files(tmp_path, HEX, "robot.toml", "tripod.toml", "stand-up.toml", "hexapod.urdf")
+    (tmp_path / "kick.toml").write_text(
+        '[motion]\nname = "both"\nrobot = "robot.toml"\n\n[[sequence]]\nmotion = "tripod.toml"\n\n'
+        '[[sequence]]\nmotion = "tripod.toml"\nmirror = true\n',
+        encoding="utf-8",
+    )
+    both = mk.load_motion(tmp_path / "kick.toml")
+    tripod = mk.load_motion(TRIPOD).curve()
+    t = np.linspace(0.0, 1.2, 601)
+    curve = both.curve()
+    assert np.abs(curve(t) - tripod(t)).max() < 1e-12  # the first part as it is
+    last = curve.end_s - 1.2  # the second part, after the move into it: mirrored, half a stride on
+    assert np.abs(curve(t + last) - tripod(t + 0.6)).max() < 1e-9
+    result = invoke(["info", str(tmp_path / "kick.toml")])
+    assert result.exit_code == 0, result.output
+
+
+LAYERED = """[motion]
+name = "ripple-and-sway"
+robot = "robot.toml"
+base = "ripple.toml"
+
+[[layer]]
+oscillator = {{ joints = ["coxa_lf", "coxa_rf"], amplitude_deg = {amplitude}, period_s = 1.2 }}
+
+[[layer]]
+motion = "tripod.toml"
+mode = "override"
+mask = ["tibia_lm"]
+weight = 0.5
+"""
+
+
+def test_a_layered_file_composes_exactly_and_checks(tmp_path: Path) -> None:
+    copy_files(tmp_path, HEX, *WALK)
+    path = tmp_path / "sway.toml"
+    path.write_text(LAYERED.format(amplitude=3.0), encoding="utf-8")
+    loaded = mk.load_motion(path)
+    base = cp.as_joint_curve(mk.load_motion(HEX / "ripple.toml"))
+    tripod = cp.as_joint_curve(mk.load_motion(TRIPOD))
+    expected = cp.compose(
+        base,
+        [
+            cp.Layer(cp.oscillator(("coxa_lf", "coxa_rf"), math.radians(3.0), 1.2)),
+            cp.Layer(tripod, "override", 0.5, ["tibia_lm"]),
+        ],
+    )
+    assert loaded.curve().periodic and loaded.curve().duration_s == pytest.approx(3.6)
+    t = np.linspace(0.0, base.curve.end_s, 4001)
+    assert np.abs(loaded.curve()(t) - expected.curve(t)).max() < 1e-12
+    check = invoke(["check", str(path)])
+    assert check.exit_code == 0, check.output
+    info = invoke(["info", str(path)])
+    assert "base ripple.toml with 2 layer(s)" in info.stdout and "override on tibia_lm, weight 0.5" in info.stdout
+
+
+def test_a_layer_that_breaks_a_limit_is_named_by_check(tmp_path: Path) -> None:
+    copy_files(tmp_path, HEX, *WALK)
+    path = tmp_path / "sway.toml"
+    path.write_text(LAYERED.format(amplitude=60.0), encoding="utf-8")  # past the coxa's 60 deg
+    check = invoke(["check", str(path)])
+    assert check.exit_code == 1, check.output
+    assert "the first layer that breaks a limit: [[layer]] 0 (oscillator)" in check.output
