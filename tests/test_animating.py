@@ -224,3 +224,81 @@ def test_a_layer_that_breaks_a_limit_is_named_by_check(tmp_path: Path) -> None:
     check = invoke(["check", str(path)])
     assert check.exit_code == 1, check.output
     assert "the first layer that breaks a limit: [[layer]] 0 (oscillator)" in check.output
+
+
+def test_crossfade_writes_a_sequence_that_blends_c2_into_the_second_motion(tmp_path: Path) -> None:
+    copy_files(tmp_path, HEX, "robot.toml", "stand-up.toml", "sit-down.toml", "hexapod.urdf")
+    out = tmp_path / "out" / "fade.toml"
+    out.parent.mkdir()
+    result = invoke(
+        [
+            "crossfade",
+            str(tmp_path / "stand-up.toml"),
+            str(tmp_path / "sit-down.toml"),
+            "--overlap",
+            "0.4",
+            "-o",
+            str(out),
+        ]
+    )
+    assert result.exit_code == 0, result.output
+    faded = mk.load_motion(out).curve()
+    stand, sit = (cp.as_joint_curve(mk.load_motion(tmp_path / n)) for n in ("stand-up.toml", "sit-down.toml"))
+    expected = cp.crossfade(stand, sit, 0.4).curve
+    assert faded.end_s == pytest.approx(expected.end_s)
+    t = np.linspace(0.0, expected.end_s, 2001)
+    assert np.abs(faded(t) - expected(t)).max() < 1e-12
+    assert "crossfade_s = 0.4" in out.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize(
+    ("parts", "message"),
+    [
+        ('motion = "stand-up.toml"\ncrossfade_s = 0.3', "the first part has none"),
+        (
+            'motion = "stand-up.toml"\n\n[[sequence]]\nmotion = "sit-down.toml"\ncrossfade_s = 0.3\ntransition_s = 1.0',
+            "not both",
+        ),
+        (
+            'motion = "stand-up.toml"\n\n[[sequence]]\nmotion = "sit-down.toml"\ncrossfade_s = 99.0',
+            "is longer than a motion it joins",
+        ),
+    ],
+)
+def test_bad_crossfades_in_a_sequence_are_one_line(tmp_path: Path, parts: str, message: str) -> None:
+    copy_files(tmp_path, HEX, "robot.toml", "stand-up.toml", "sit-down.toml", "hexapod.urdf")
+    path = tmp_path / "s.toml"
+    path.write_text(f'[motion]\nname = "s"\nrobot = "robot.toml"\n\n[[sequence]]\n{parts}\n', encoding="utf-8")
+    result = invoke(["check", str(path)])
+    assert result.exit_code == 2 and message in result.stderr, result.output
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_layer_writes_a_layered_file_equal_to_the_composition(tmp_path: Path) -> None:
+    copy_files(tmp_path, HEX, *WALK)
+    out = tmp_path / "layered.toml"
+    result = invoke(
+        [
+            "layer",
+            str(tmp_path / "ripple.toml"),
+            str(tmp_path / "tripod.toml"),
+            "--mode",
+            "override",
+            "--mask",
+            "tibia_lm,tibia_rm",
+            "--weight",
+            "0.25",
+            "-o",
+            str(out),
+        ]
+    )
+    assert result.exit_code == 0, result.output
+    expected = cp.override(
+        mk.load_motion(HEX / "ripple.toml"), mk.load_motion(TRIPOD), mask=["tibia_lm", "tibia_rm"], weight=0.25
+    )
+    t = np.linspace(0.0, 3.6, 1801)
+    assert np.abs(mk.load_motion(out).curve()(t) - expected.curve(t)).max() < 1e-12
+    refused = invoke(
+        ["layer", str(tmp_path / "ripple.toml"), str(tmp_path / "tripod.toml"), "--fade-in", "0.2", "-o", str(out)]
+    )
+    assert refused.exit_code == 2 and "--fade-in and --fade-out go with --mode override" in refused.stderr

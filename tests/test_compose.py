@@ -14,6 +14,7 @@ from motionkit import compose as cp
 from motionkit.continuity import continuity_report
 from motionkit.curve import JointCurve, PiecewisePolynomial
 from motionkit.limits import JointLimits, check_limits
+from tests.clirun import invoke
 from tests.paths import ROOT
 
 TRIPOD = ROOT / "profiles" / "hexapod" / "tripod.toml"
@@ -216,3 +217,13 @@ def test_a_layer_on_the_shipped_tripod_is_proven_exactly() -> None:
 def test_bad_compositions_are_input_errors_that_say_what(call: object, message: str) -> None:
     with pytest.raises(mk.InputError, match=message.replace("(", r"\(").replace(")", r"\)")):
         call()  # type: ignore[operator]
+
+
+def test_bench_compose_prints_the_proof_and_the_cycle_beside_their_references() -> None:
+    result = invoke(["bench", "compose", "--repeat", "2"])
+    rows = [line for line in result.stdout.splitlines() if line.startswith(("compose 5", "one cycle"))]
+    assert len(rows) == 3, result.output
+    assert "prove the base alone" in rows[0] and "the base curve alone" in rows[1] and "6 curves apart" in rows[2]
+    verdicts = [v for v in ("met", "MISSED") for r in rows[:2] if r.endswith(v)]
+    assert len(verdicts) == 2  # each target says met or missed
+    assert result.exit_code == (1 if "MISSED" in verdicts else 0), result.output

@@ -148,6 +148,21 @@ def bench_moves(
     finish(all(r.passed for r in rows))
 
 
+@bench_app.command("compose")
+def bench_compose(
+    repeat: Annotated[int, typer.Option(min=1, max=10_000, help="Runs of the proof; the median is shown.")] = 20,
+) -> None:
+    """Five layers on the 18-joint tripod: composed into one exact curve and proven (target <= 50 ms),
+    and one loop cycle's evaluation of it (target <= 50 us), beside the base alone and beside the six
+    curves evaluated apart and summed."""
+    from motionkit.bench.compose import compose_rows, render_compose
+
+    typer.echo("composing and proving five layers on the tripod...", err=True)
+    rows = compose_rows(repeat)
+    typer.echo(render_compose(rows))
+    finish(all(r.met is not False for r in rows))
+
+
 @bench_app.command("retime")
 def bench_retime(
     motions: Annotated[int, typer.Option(min=1, max=1000, help="Random motions to retime.")] = 30,

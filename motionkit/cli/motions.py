@@ -10,6 +10,7 @@ import typer
 
 from motionkit.cli.app import (
     RATE,
+    SECONDS,
     MotionArg,
     Number,
     app,
@@ -21,7 +22,7 @@ from motionkit.cli.app import (
 )
 
 if TYPE_CHECKING:
-    from motionkit.profiles import Motion
+    from motionkit.profiles import AnyMotion, Motion
     from motionkit.retime import Retiming
 
 
@@ -172,6 +173,114 @@ def mirror(
             return
         written = write_motion(target, text)
     typer.echo(f"wrote {target}: {written.name}, {len(written.joints)} joints mirrored", err=True)
+
+
+def _relative_to(path: Path, folder: Path) -> str:
+    import os
+
+    from motionkit.files import resolve
+
+    return os.path.relpath(resolve(path), resolve(folder))
+
+
+def _same_robot(first: AnyMotion, second: AnyMotion) -> None:
+    from motionkit.files import resolve
+
+    if resolve(first.robot.path) != resolve(second.robot.path):
+        bad_input(f"{second.path} is for robot {second.robot.path}, {first.path} for {first.robot.path}")
+
+
+@app.command()
+def crossfade(
+    first: MotionArg,
+    second: Annotated[Path, typer.Argument(help="The motion faded into.", show_default=False)],
+    overlap: Annotated[
+        float, typer.Option("--overlap", parser=SECONDS, help="Seconds the two overlap, eased (minjerk).")
+    ] = 0.5,
+    output: Annotated[Path, typer.Option("-o", "--output", help="The sequence file to write.")] = Path(
+        "crossfade.toml"
+    ),
+) -> None:
+    """Fade one motion into another: a sequence of the two whose second part starts OVERLAP seconds
+    before the first ends, the two mixed by a minimum-jerk ease (C2 at both seams)."""
+    from motionkit.files import output_target
+    from motionkit.profiles import write_motion
+    from motionkit.profiles.writer import SequenceText
+
+    with bad_input_exits():
+        target = output_target(output)
+    a, b = load(first), load(second)
+    outputs(output)
+    _same_robot(a, b)
+    folder = target.parent
+    parts: list[tuple[str, int, float | None, bool, float | None]] = [
+        (_relative_to(a.path, folder), 1, None, False, None),
+        (_relative_to(b.path, folder), 1, None, False, overlap),
+    ]
+    comments = [f"Written by `motionkit crossfade`: {a.path.name} into {b.path.name} over {overlap:g} s."]
+    text = SequenceText(f"{a.name}-to-{b.name}", _relative_to(a.robot.path, folder), parts, comments).render()
+    with bad_input_exits():
+        written = write_motion(target, text)
+    typer.echo(f"wrote {target}: {written.duration_s:.3f} s, {a.name} into {b.name} over {overlap:g} s", err=True)
+
+
+@app.command()
+def layer(
+    base: MotionArg,
+    layers: Annotated[list[Path], typer.Argument(help="The motions layered on top, in order.", show_default=False)],
+    mode: Annotated[
+        str, typer.Option("--mode", help="add (offsets from each layer's first pose) or override.")
+    ] = "add",
+    mask: Annotated[
+        str | None, typer.Option("--mask", help="Only these joints of each layer, comma-separated.")
+    ] = None,
+    weight: Annotated[float, typer.Option("--weight", parser=Number(-10, 10), help="Each layer's weight.")] = 1.0,
+    offset: Annotated[
+        float, typer.Option("--offset", parser=SECONDS, help="Seconds into the base each layer starts.")
+    ] = 0.0,
+    fade_in: Annotated[float, typer.Option("--fade-in", parser=SECONDS, help="override: seconds to ease in.")] = 0.0,
+    fade_out: Annotated[float, typer.Option("--fade-out", parser=SECONDS, help="override: seconds to ease out.")] = 0.0,
+    output: Annotated[Path, typer.Option("-o", "--output", help="The layered file to write.")] = Path("layered.toml"),
+) -> None:
+    """Layer motions on a base motion, exactly: a layered motion file (docs/formats.md) that check,
+    plot, preview and play take as they take any motion."""
+    from motionkit.files import output_target
+    from motionkit.profiles import write_motion
+    from motionkit.profiles.writer import string, value
+
+    if mode not in ("add", "override"):
+        bad_input(f"--mode is add or override, got {mode!r}")
+    if mode == "add" and (fade_in or fade_out):
+        bad_input("--fade-in and --fade-out go with --mode override")
+    with bad_input_exits():
+        target = output_target(output)
+    loaded = load(base)
+    on_top = [load(p) for p in layers]
+    outputs(output)
+    for other in on_top:
+        _same_robot(loaded, other)
+    folder = target.parent
+    names = [n.strip() for n in mask.split(",")] if mask else None
+    lines = [
+        f"# Written by `motionkit layer`: {', '.join(p.name for p in layers)} on {loaded.path.name}.",
+        "[motion]",
+        f"name = {string(loaded.name + '-layered')}",
+        f"robot = {string(_relative_to(loaded.robot.path, folder))}",
+        f"base = {string(_relative_to(loaded.path, folder))}",
+    ]
+    for other in on_top:
+        lines += ["", "[[layer]]", f"motion = {string(_relative_to(other.path, folder))}", f"mode = {string(mode)}"]
+        if names:
+            lines.append(f"mask = {value(names)}")
+        lines += [
+            f"{key} = {value(v)}"
+            for key, v in (("weight", weight), ("offset_s", offset))
+            if v != (1.0 if key == "weight" else 0.0)
+        ]
+        lines += [f"{key} = {value(v)}" for key, v in (("fade_in_s", fade_in), ("fade_out_s", fade_out)) if v]
+    with bad_input_exits():
+        written = write_motion(target, "\n".join(lines) + "\n")
+    typer.echo(f"wrote {target}: {len(on_top)} layer(s) on {loaded.name}, {written.duration_s:.3f} s", err=True)
 
 
 @app.command()

@@ -300,7 +300,7 @@ def _chain(mtn: MtnFile, first: Page, written: dict[int, Path], out: Path, robot
     """The sequence file (path and text) that follows NEXT from ``first`` until it ends or
     returns to a page already in the chain."""
     pages = {p.number: p for p in mtn.pages}
-    parts: list[tuple[str, int, float | None, bool]] = []
+    parts: list[tuple[str, int, float | None, bool, float | None]] = []
     comments = [f"Page {first.number} ({first.name}) of {mtn.path.name} and the pages its NEXT links lead to."]
     seen: set[int] = set()
     page: Page | None = first
@@ -310,7 +310,7 @@ def _chain(mtn: MtnFile, first: Page, written: dict[int, Path], out: Path, robot
             break
         seen.add(page.number)
         transition = page.steps[0].play_s / page.speed_rate if parts else None
-        parts.append((written[page.number].name, max(page.repeat, 1), transition or None, False))
+        parts.append((written[page.number].name, max(page.repeat, 1), transition or None, False, None))
         page = pages.get(page.next_page) if page.next_page else None
     if page is not None and page.number in seen:
         comments.append(

@@ -137,7 +137,7 @@ def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[RetimedFile]:
     parts are planned again when it loads). Parts that are sequences themselves are refused."""
     files: dict[Path, RetimedFile] = {}
     names: dict[Path, str] = {}  # each part's source file -> the name of its retimed file
-    parts: list[tuple[str, int, float | None, bool]] = []
+    parts: list[tuple[str, int, float | None, bool, float | None]] = []
     for index, part in enumerate(loaded.parts):
         if not isinstance(part.motion, Motion):
             raise ProfileError(str(loaded.path), f"sequence entry {index} is a sequence; retime it on its own first")
@@ -148,7 +148,7 @@ def retimed_sequence(loaded: SequenceMotion, target: Path) -> list[RetimedFile]:
         place = target.parent / name
         if place not in files:
             files[place] = retimed_motion(part.motion, place, part.motion.path.name)
-        parts.append((name, part.loops, part.transition_s, part.mirror))
+        parts.append((name, part.loops, part.transition_s, part.mirror, part.crossfade_s))
     comments = [f"Retimed by `motionkit retime` from {loaded.path.name}: its parts, each fitted to its limits."]
     text = SequenceText(loaded.name, _relative(loaded.robot.path, target.parent), parts, comments).render()
     return [*files.values(), RetimedFile(target, text, loaded.curve().duration_s, None)]

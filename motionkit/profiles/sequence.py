@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from motionkit.compose import mirror
+from motionkit.compose import crossfade, mirror
 from motionkit.curve import JointCurve, PiecewisePolynomial, join
 from motionkit.errors import InputError, LimitError, ProfileError
 from motionkit.files import beside, resolve
@@ -24,7 +24,7 @@ from motionkit.profiles.motion import Named, Playable, resolve_robot
 from motionkit.profiles.schema import Section
 
 SEQUENCE_MOTION_KEYS = ("name", "robot")
-PART_KEYS = ("motion", "loops", "transition_s", "mirror")
+PART_KEYS = ("motion", "loops", "transition_s", "mirror", "crossfade_s")
 _SAME_STATE = 1e-9
 MAX_NESTING = 32  # sequence files that may lead, one naming the next, to a motion
 MAX_SEGMENTS = 100_000  # a sequence's curve, loops unrolled: bounds the memory and the exact check's time
@@ -40,6 +40,7 @@ class Part:
     transition_s: float | None
     mirror: bool = False  # played left for right (robot.toml's mirror pairs)
     mirrored: PiecewisePolynomial | None = field(default=None, repr=False)
+    crossfade_s: float | None = None  # blended in over this long before the part before ends
 
     def curve(self) -> PiecewisePolynomial:
         """The part's curve, mirrored where it says so."""
@@ -106,7 +107,15 @@ def _assemble(path: Path, parts: list[Part], joints: tuple[str, ...], limits: Jo
     generator = MoveGenerator(limits)
     for index, (part, curve) in enumerate(zip(parts, _part_curves(parts, joints), strict=True)):
         repeats = 1 if part.motion.loop else part.loops
-        for _ in range(repeats):
+        for repeat in range(repeats):
+            if pieces and part.crossfade_s is not None and repeat == 0:
+                so_far = join(pieces)
+                try:
+                    faded = crossfade(JointCurve(so_far, joints), JointCurve(curve, joints), part.crossfade_s)
+                except InputError as err:
+                    raise ProfileError(str(path), f"sequence entry {index}: {err.args[0]}") from None
+                pieces = [faded.curve]
+                continue
             if pieces:
                 before, after = JointState.of(pieces[-1], pieces[-1].end_s), JointState.of(curve, curve.start_s)
                 if np.abs(before.as_array() - after.as_array()).max() > _SAME_STATE:
@@ -152,7 +161,12 @@ def load_sequence(
                 mirrored = mirror(inner.named(), robot.mirroring()).curve
             except InputError as err:
                 entry.fail(str(err.args[0]))
-        parts.append(Part(inner, loops, entry.optional_positive("transition_s"), mirrored is not None, mirrored))
+        fade = entry.optional_positive("crossfade_s")
+        if fade is not None and entry.has("transition_s"):
+            entry.fail("a part is reached by a transition_s move or a crossfade_s blend, not both")
+        if fade is not None and not parts:
+            entry.fail("crossfade_s blends a part into the one before it: the first part has none")
+        parts.append(Part(inner, loops, entry.optional_positive("transition_s"), mirrored is not None, mirrored, fade))
     if not parts:
         motion.fail("a sequence needs at least one [[sequence]] table")
     segments = sum((part.curve().breakpoints_s.size - 1) * part.loops for part in parts)

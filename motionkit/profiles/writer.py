@@ -118,20 +118,22 @@ class MotionText:
 @dataclass
 class SequenceText:
     """A sequence file being written; ``parts`` rows are (motion file, loops, transition_s,
-    mirrored)."""
+    mirrored, crossfade_s)."""
 
     name: str
     robot: str
-    parts: list[tuple[str, int, float | None, bool]]
+    parts: list[tuple[str, int, float | None, bool, float | None]]
     comments: list[str] = field(default_factory=list)
 
     def render(self) -> str:
         """The sequence file's text."""
         lines = _head(self.comments, self.name, self.robot)
-        for motion, loops, transition, mirrored in self.parts:
+        for motion, loops, transition, mirrored, fade in self.parts:
             lines += ["", "[[sequence]]", f"motion = {string(motion)}", f"loops = {loops}"]
             if transition is not None:
                 lines.append(f"transition_s = {number(transition)}")
             if mirrored:
                 lines.append("mirror = true")
+            if fade is not None:
+                lines.append(f"crossfade_s = {number(fade)}")
         return "\n".join(lines) + "\n"
