@@ -12,6 +12,7 @@ that form; limits, continuity, streams and plots read it too.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -158,6 +159,8 @@ class PiecewisePolynomial:
         orders = [int(d) for d in derivatives]
         if any(d < 0 for d in orders):
             raise InputError(f"derivative orders must be >= 0, got {orders}")
+        if isinstance(t_s, float | int | np.floating | np.integer) and not isinstance(t_s, bool):
+            return self._evaluate_one(float(t_s), orders)  # a loop's cycle: one time, a tenth of the cost
         segment, u = self._locate(np.atleast_1d(float_array(t_s, "t_s")).ravel())
         size = self.order + 1
         powers = np.empty((size, u.size))  # U: row k holds u**k
@@ -181,6 +184,37 @@ class PiecewisePolynomial:
                 continue
             for lo, hi in zip(starts, stops, strict=True):
                 np.matmul(basis[:, lo:hi].T, blocks[segment[lo]], out=out[row, lo:hi])
+        return out
+
+    @cached_property
+    def _break_list(self) -> list[float]:
+        return [float(b) for b in self.breakpoints_s]
+
+    def _evaluate_one(self, t: float, orders: list[int]) -> FloatArray:
+        """:meth:`evaluate` at one time: the same segment and the same products, without the
+        array machinery (bisect on the breakpoints, one small product per derivative)."""
+        if not math.isfinite(t):
+            raise InputError("t_s must be finite")
+        breaks = self._break_list
+        if self.periodic:
+            t = breaks[0] + float(np.mod(t - breaks[0], self.duration_s))
+        else:
+            slack = 1e-9 * max(1.0, abs(breaks[-1]), abs(breaks[0]))
+            if t < breaks[0] - slack or t > breaks[-1] + slack:
+                raise InputError(f"t_s={t:g} is outside the curve's span [{self.start_s:g}, {self.end_s:g}] s")
+        segment = min(max(bisect.bisect_right(breaks, t) - 1, 0), self.segments - 1)
+        u = t - breaks[segment]
+        size = self.order + 1
+        powers = np.empty(size)
+        powers[0] = 1.0
+        for k in range(1, size):
+            powers[k] = powers[k - 1] * u
+        out = np.empty((len(orders), 1, self.joints))
+        for row, d in enumerate(orders):
+            if d >= size:
+                out[row] = 0.0
+                continue
+            np.matmul(powers[: size - d], self._blocks(d)[segment], out=out[row, 0])
         return out
 
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:

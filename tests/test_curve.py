@@ -7,6 +7,8 @@ import pytest
 from hypothesis import given
 
 import motionkit as mk
+from motionkit.errors import InputError
+from tests.paths import PROFILES
 from tests.strategies import Case, cases
 
 
@@ -118,3 +120,21 @@ def test_a_refined_curve_is_the_same_function_with_more_breakpoints(case: Case) 
     scale = 1.0 + np.abs(curve.evaluate(t, (0, 1, 2, 3))).max()
     assert np.allclose(finer.evaluate(t, (0, 1, 2, 3)), curve.evaluate(t, (0, 1, 2, 3)), rtol=0, atol=1e-9 * scale)
     assert curve.refined([curve.start_s, curve.end_s]) is curve  # nothing inside: the curve itself
+
+
+def test_one_time_is_evaluated_as_the_array_path_evaluates_it_to_the_last_bit() -> None:
+    """A loop's cycle asks one time at a time: that path (bisect, one product a derivative) gives
+    exactly what the array path gives, at knots and at the span's ends too, and refuses alike."""
+    for name in ("hexapod/tripod.toml", "hexapod/stand-up.toml", "pan-tilt/scan.toml"):
+        curve = mk.load_motion(PROFILES / name).curve()
+        rng = np.random.default_rng(7)
+        span = (curve.start_s - 3.0, curve.end_s + 3.0) if curve.periodic else (curve.start_s, curve.end_s)
+        times = np.concatenate([rng.uniform(*span, 500), curve.breakpoints_s])
+        for t in times:
+            for derivatives in ((0, 1, 2), (3, 0), (curve.order + 1,)):
+                assert np.array_equal(curve.evaluate(float(t), derivatives), curve.evaluate([t], derivatives))
+        if not curve.periodic:
+            with pytest.raises(InputError, match="outside the curve's span"):
+                curve.evaluate(curve.end_s + 1.0)
+        with pytest.raises(InputError, match="t_s must be finite"):
+            curve.evaluate(float("nan"))
