@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from motionkit.curve import FloatArray
+from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import InputError, PlotUnavailable
 from motionkit.files import output_target, replace
 from motionkit.limits import check_limits
@@ -116,12 +116,19 @@ def plot_motion(
         1: (-np.degrees(limits.max_velocity_rad_s), np.degrees(limits.max_velocity_rad_s)),
         2: (-np.degrees(limits.max_acceleration_rad_s2), np.degrees(limits.max_acceleration_rad_s2)),
     }
+    stages = [(label, np.degrees(stage(t))) for label, stage in layer_stages(motion)]
     for col, name in enumerate(chosen):
         j = motion.joints.index(name)
         for row, (quantity, unit, d) in enumerate(_ROWS):
             ax = axes[row][col]
             series = values[d][:, j]
-            ax.plot(t, series, color="tab:blue", linewidth=1.2)
+            if d == 0:  # a layered motion: the base and each layer's step on the way to the sum
+                for k, (label, stage) in enumerate(stages):
+                    style = {"color": "0.55", "linestyle": "--"} if k == 0 else {"color": f"C{k + 1}", "alpha": 0.7}
+                    ax.plot(t, stage[:, j], linewidth=0.9, label=label, **style)
+            ax.plot(t, series, color="tab:blue", linewidth=1.2, label="the sum" if stages else None)
+            if d == 0 and stages and col == 0:
+                ax.legend(fontsize=7, loc="best")
             _shade_limits(ax, float(bounds[d][0][j]), float(bounds[d][1][j]), series)
             if d == 0 and isinstance(motion, Motion):
                 _mark_keyframes(ax, motion, j)
@@ -141,6 +148,21 @@ def plot_motion(
     _tight(fig)
     _save(plt, fig, out, dpi)
     return chosen
+
+
+def layer_stages(motion: AnyMotion) -> list[tuple[str, PiecewisePolynomial]]:
+    """For a layered motion, the curves to draw beneath the sum: the base, then the base with
+    each layer added in turn but the last (whose stage is the sum); for any other motion, none."""
+    from motionkit.compose import compose
+    from motionkit.profiles import LayeredMotion
+
+    if not isinstance(motion, LayeredMotion):
+        return []
+    base = motion.base.named()
+    stages = [("the base", base.curve)]
+    for k in range(1, len(motion.layers)):
+        stages.append((f"+ {motion.layers[k - 1].name}", compose(base, motion.layers[:k]).curve))
+    return stages
 
 
 def _shade_limits(ax, low: float, high: float, series: FloatArray) -> None:  # type: ignore[no-untyped-def]

@@ -302,3 +302,28 @@ def test_layer_writes_a_layered_file_equal_to_the_composition(tmp_path: Path) ->
         ["layer", str(tmp_path / "ripple.toml"), str(tmp_path / "tripod.toml"), "--fade-in", "0.2", "-o", str(out)]
     )
     assert refused.exit_code == 2 and "--fade-in and --fade-out go with --mode override" in refused.stderr
+
+
+def test_plot_draws_a_layered_motion_with_its_base_and_each_layers_stage(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from motionkit.plot import layer_stages
+
+    copy_files(tmp_path, HEX, *WALK)
+    path = tmp_path / "sway.toml"
+    path.write_text(LAYERED.format(amplitude=3.0), encoding="utf-8")
+    loaded = mk.load_motion(path)
+    stages = layer_stages(loaded)
+    assert [label for label, _ in stages] == ["the base", "+ [[layer]] 0 (oscillator)"]
+    t = np.linspace(0.0, 3.6, 721)
+    assert np.array_equal(stages[0][1](t), mk.load_motion(HEX / "ripple.toml").curve()(t))
+    assert layer_stages(mk.load_motion(TRIPOD)) == []
+    out = tmp_path / "sway.png"
+    result = invoke(["plot", str(path), "--joints", "coxa_lf", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_retime_refuses_a_layered_motion_saying_what_to_retime() -> None:
+    result = invoke(["retime", str(HEX / "ripple-and-sway.toml")])
+    assert result.exit_code == 2
+    assert "is layered: retime its base and its layers' motions instead" in result.stderr

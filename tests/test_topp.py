@@ -96,9 +96,11 @@ def test_the_retimed_path_is_within_1_15_of_toppra_on_the_same_clamped_path(seed
 
 # ------------------------------------------------------------------ motion files and the CLI
 SHIPPED = sorted(p for p in PROFILES.glob("*/*.toml") if p.name != "robot.toml")
+# retime works on keyframes and sequences; a layered motion is refused (its parts are retimed)
+RETIMABLE = [p for p in SHIPPED if "[[layer]]" not in p.read_text(encoding="utf-8")]
 
 
-@pytest.mark.parametrize("source", SHIPPED, ids=lambda p: f"{p.parent.name}/{p.stem}")
+@pytest.mark.parametrize("source", RETIMABLE, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_every_shipped_profile_retimes_to_a_file_that_passes_check(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, source: Path
 ) -> None:

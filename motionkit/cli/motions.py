@@ -308,7 +308,7 @@ def retime(
     loaded = load(motion)
     outputs(output, plot)  # none of them a file it read
     if isinstance(loaded, LayeredMotion):
-        bad_input(f"{motion} is layered: retime its base and its layers' motions, and the layers follow")
+        bad_input(f"{motion} is layered: retime its base and its layers' motions instead")
     if not isinstance(loaded, Motion) and target is None:
         bad_input(f"{motion} is a sequence: its parts are written beside it, so give -o NEW.sequence.toml")
     with bad_input_exits():
