@@ -223,6 +223,24 @@ def slice(motion: Any, t0_s: float, t1_s: float) -> JointCurve:
     return JointCurve(PiecewisePolynomial(breaks - t0, coeffs), m.joints)
 
 
+def starting_at(motion: Any, start_s: float) -> JointCurve:
+    """The motion from ``start_s`` on, as a motion of its own starting at 0: the rest of an
+    open one, or a loop turned to begin there (still a loop, seam and all)."""
+    m = as_joint_curve(motion)
+    curve = m.curve
+    start = float(start_s)
+    if not math.isfinite(start):
+        raise InputError(f"start_s must be finite, got {start_s!r}")
+    if start == 0.0 and curve.start_s == 0.0:
+        return m
+    if not curve.periodic:
+        if not curve.start_s <= start < curve.end_s:
+            raise InputError(f"start_s {start:g} is outside the motion's span [{curve.start_s:g}, {curve.end_s:g}) s")
+        return slice(m, start, curve.end_s)
+    clip = slice(m, start, start + curve.duration_s).curve
+    return JointCurve(PiecewisePolynomial(clip.breakpoints_s, clip.coeffs, periodic=True), m.joints)
+
+
 def concat(*motions: Any) -> JointCurve:
     """The motions one after another, each starting where the one before ends; a seam where the
     pose jumps is refused (crossfade those instead)."""
@@ -567,5 +585,6 @@ __all__ = [
     "override",
     "reverse",
     "slice",
+    "starting_at",
     "time_scale",
 ]

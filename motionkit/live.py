@@ -64,6 +64,7 @@ from motionkit.messages import (
     Stop,
     Target,
 )
+from motionkit.numbers import real
 from motionkit.profiles.motion import Playable
 from motionkit.profiles.robot import Robot
 from motionkit.stream import check_loops
@@ -219,13 +220,23 @@ class LiveRobot:
         self._send(Goto(move.id, target, duration_s, ease, bool(queue), bool(strict), amount))
         return move
 
-    def play(self, motion: str | Path | Playable | JointCurve, *, loops: int | None = 1, queue: bool = False) -> Move:
+    def play(
+        self,
+        motion: str | Path | Playable | JointCurve,
+        *,
+        loops: int | None = 1,
+        queue: bool = False,
+        speed: float = 1.0,
+        start_s: float = 0.0,
+    ) -> Move:
         """Play a motion (a file, a loaded motion, or a :class:`~motionkit.curve.JointCurve`:
         a curve with the names of its joints): blended in from the present commanded state,
         never a jump. Each column drives the joint it names; the joints it does not name hold
         their present target. ``loops=None``: forever (until a newer move or ``cancel``).
-        Returns at once."""
-        named = self._curve(motion)
+        ``start_s`` starts it that far in (a loop turned to begin there), ``speed`` plays it
+        that many times as fast (0.01..100); the result is proven within the limits before
+        anything moves (LimitError naming the breach otherwise). Returns at once."""
+        named = self._curve(motion, speed, start_s)
         check_loops(named.curve.periodic, loops)
         move = self._new_move()
         self._send(Play(move.id, named, loops, bool(queue)))
@@ -330,10 +341,17 @@ class LiveRobot:
             )
         return target
 
-    def _curve(self, motion: str | Path | Playable | JointCurve) -> JointCurve:
-        """The motion with the names of its joints, each a joint of this robot, proven within
-        their limits."""
+    def _curve(
+        self, motion: str | Path | Playable | JointCurve, speed: float = 1.0, start_s: float = 0.0
+    ) -> JointCurve:
+        """The motion with the names of its joints, each a joint of this robot, from ``start_s``
+        at ``speed``, proven within their limits."""
+        from motionkit.compose import starting_at, time_scale
         from motionkit.profiles import load_motion
+
+        pace = real(speed, "speed")
+        if not (math.isfinite(pace) and 0.01 <= pace <= 100.0):
+            raise InputError(f"speed must be within 0.01..100, got {speed!r}")
 
         if isinstance(motion, str | Path):
             motion = load_motion(motion)
@@ -347,9 +365,14 @@ class LiveRobot:
         stray = next((n for n in motion.joints if n not in self.names), None)
         if stray is not None:
             raise InputError(f"the motion moves joint {stray!r}; the joints are {', '.join(self.names)}")
+        if real(start_s, "start_s") != 0.0:
+            motion = starting_at(motion, real(start_s, "start_s"))
+        if pace != 1.0:
+            motion = time_scale(motion, 1.0 / pace)
         report = check_limits(motion.curve, self.limits.select(motion.joints))
         if not report.ok:
-            raise LimitError(f"the motion breaks the robot's limits: {report.violations[0]}")
+            at = f" at speed {pace:g}" if pace != 1.0 else ""
+            raise LimitError(f"the motion breaks the robot's limits{at}: {report.violations[0]}")
         return motion
 
     def _send(self, message: Command) -> None:

@@ -227,3 +227,17 @@ def test_bench_compose_prints_the_proof_and_the_cycle_beside_their_references() 
     verdicts = [v for v in ("met", "MISSED") for r in rows[:2] if r.endswith(v)]
     assert len(verdicts) == 2  # each target says met or missed
     assert result.exit_code == (1 if "MISSED" in verdicts else 0), result.output
+
+
+def test_starting_at_gives_the_rest_of_a_motion_or_a_loop_turned() -> None:
+    m, loop = motion(13), motion(14, loop=True)
+    rest = cp.starting_at(m, 0.7)
+    t = np.linspace(0.0, m.curve.end_s - 0.7, 400)
+    assert rest.curve.start_s == 0.0 and np.allclose(rest.curve(t), m.curve(t + 0.7), atol=1e-12)
+    turned = cp.starting_at(loop, 1.3)
+    assert turned.curve.periodic and turned.curve.duration_s == pytest.approx(loop.curve.duration_s)
+    t = np.linspace(0.0, 3 * loop.curve.duration_s, 900)  # several periods: the seam moved too
+    assert np.allclose(turned.curve(t), loop.curve(t + 1.3), atol=1e-12)
+    assert continuity_report(turned.curve).overall == 2
+    with pytest.raises(mk.InputError, match="start_s 99 is outside the motion's span"):
+        cp.starting_at(m, 99.0)

@@ -560,3 +560,21 @@ def test_a_strict_timed_move_is_refused_where_the_limits_need_more_time_and_the_
         assert -12.5 < lowest < -11.0  # 30 % of the 40 deg back first (the default is 8 %: -3.2)
         with pytest.raises(mk.InputError, match=r"amount is the cartoon ease's"):
             head.goto(pose_deg={"pan": 0.0}, duration_s=1.0, amount=0.3)
+
+
+@pytest.mark.realtime
+def test_play_at_a_speed_from_a_start_time_is_proven_first_and_keeps_the_limits(tmp_path: Path) -> None:
+    """The 8 s scan turned to start 2 s in, at twice the speed: one period of it is about 4 s,
+    judged on the wire; too fast for the limits is a LimitError before anything moves."""
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
+    robot = mk.load_robot(PAN_TILT)
+    scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
+    with connect(robot, emulator_args=["--trace", str(trace)], log=log) as head:
+        with pytest.raises(mk.LimitError, match=r"breaks the robot's limits at speed 50"):
+            head.play(scan, speed=50.0)
+        with pytest.raises(mk.InputError, match=r"speed must be within 0.01..100, got 0"):
+            head.play(scan, speed=0)
+        report = head.play(scan, speed=2.0, start_s=2.0).wait(30.0)
+    assert report.outcome == "completed", report
+    assert 3.9 <= report.duration_s < 6.0, report  # 8 s of scan at double speed, and the blend in
+    assert judge(trace, log, robot) > 200
