@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import motionkit as mk
 from motionkit import compose as cp
@@ -327,3 +329,50 @@ def test_retime_refuses_a_layered_motion_saying_what_to_retime() -> None:
     result = invoke(["retime", str(HEX / "ripple-and-sway.toml")])
     assert result.exit_code == 2
     assert "is layered: retime its base and its layers' motions instead" in result.stderr
+
+
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.5, 0.1, 0.01]), st.booleans())
+def test_reduced_keyframes_pass_within_their_tolerance_of_every_sample(
+    seed: int, tolerance_deg: float, loop: bool
+) -> None:
+    from motionkit.families.reduction import reduce_keyframes
+
+    rng = np.random.default_rng(seed)
+    period = 4.0
+    t = np.arange(0.0, period, 0.01)
+    amplitude, phase = rng.uniform(0.1, 0.6, (3, 1, 2)), rng.uniform(0.0, 6.0, (3, 1, 2))
+    harmonic = np.arange(1, 4)[:, None, None]
+    poses = (amplitude * np.sin(2 * np.pi * harmonic * t[None, :, None] / period + phase)).sum(axis=0)  # a smooth loop
+    if not loop:
+        t, poses = t[:300], poses[:300]
+    tolerance = math.radians(tolerance_deg)
+    kept = reduce_keyframes(t, poses, tolerance, "natural", loop, period if loop else None)
+    curve = mk.interpolate(t[kept], poses[kept], "natural", periodic=loop, period_s=period if loop else None)
+    assert np.abs(curve(t) - poses).max() <= tolerance
+    assert kept.size < t.size // 4  # a smooth recording needs few of its samples
+
+
+def test_import_csv_keeps_the_rows_a_dense_recording_needs(tmp_path: Path) -> None:
+    scan = mk.load_motion(HEX.parent / "pan-tilt" / "scan.toml")
+    t = np.arange(0.0, 8.0, 0.02)
+    rows = np.degrees(scan.curve()(t))
+    csv = tmp_path / "recorded.csv"
+    csv.write_text(
+        "t_s,pan,tilt\n" + "".join(f"{a:.4f},{p:.6f},{q:.6f}\n" for a, (p, q) in zip(t, rows, strict=True)),
+        encoding="utf-8",
+    )
+    out = tmp_path / "reduced.toml"
+    robot = HEX.parent / "pan-tilt" / "robot.toml"
+    result = invoke(
+        ["import", "csv", str(csv), "--robot", str(robot), "-o", str(out), "--period", "8", "--tolerance-deg", "0.5"]
+    )
+    assert result.exit_code == 0, result.output
+    reduced = mk.load_motion(out)
+    kept = int(result.stdout.split(": ")[1].split(" of ")[0])
+    assert (
+        kept == reduced.times_s.size
+        and kept < 40
+        and f"{kept} of 400 rows as keyframes, within 0.5 deg" in result.stdout
+    )
+    assert np.abs(np.degrees(reduced.curve()(t)) - rows).max() <= 0.5
+    assert invoke(["check", str(out)]).exit_code == 0

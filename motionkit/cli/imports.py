@@ -74,23 +74,39 @@ def import_csv(
     period: Annotated[
         float | None, typer.Option(parser=Number(1e-3, 1e6, "s"), help="Make it a loop with this period, s.")
     ] = None,
+    tolerance: Annotated[
+        float | None,
+        typer.Option(
+            "--tolerance-deg",
+            parser=Number(0, 360, "deg", above=True),
+            help="Keep only the rows the curve needs to pass within this of every row (a dense recording).",
+        ),
+    ] = None,
 ) -> None:
     """A motion file from a CSV of keyframes; it is checked by loading before it is written."""
     from motionkit.families import METHODS
     from motionkit.files import output_target
     from motionkit.profiles import load_robot, write_motion
-    from motionkit.profiles.csv_import import lines_of, motion_from_csv, read_columns
+    from motionkit.profiles.csv_import import lines_of, motion_from_csv, read_columns, reduced
 
     if method not in METHODS:
         bad_input(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
     with bad_input_exits():
         bot = load_robot(robot)
         columns = read_columns(source, bot)
+        rows = len(columns.times_s)
         target = output_target(output)  # after the inputs are read: never one of them
+        if tolerance is not None:
+            columns = reduced(columns, tolerance, method, period)
         text = motion_from_csv(columns, source, bot, target, method, period is not None, period).render()
         with lines_of(source, target, columns):
             write_motion(output, text)
-    typer.echo(f"wrote {output}: {len(columns.times_s)} keyframes of {len(columns.joints)} joints")
+    kept = (
+        f"{len(columns.times_s)} of {rows} rows as keyframes, within {tolerance:g} deg of every row"
+        if tolerance
+        else f"{rows} keyframes"
+    )
+    typer.echo(f"wrote {output}: {kept}, {len(columns.joints)} joints")
 
 
 @import_app.command("urdf")

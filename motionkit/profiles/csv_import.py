@@ -16,6 +16,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from motionkit.errors import ProfileError
 from motionkit.families.keyframes import MIN_SPACING_S
 from motionkit.files import read_text, resolve
@@ -134,6 +136,23 @@ def motion_from_csv(
         period_s=period_s,
         comments=[f"Imported from {source.name}: {len(columns.times_s)} keyframes of {len(columns.joints)} joints."],
         keyframes=[(t, pose, {}) for t, pose in zip(columns.times_s, columns.poses_deg, strict=True)],
+    )
+
+
+def reduced(columns: Columns, tolerance_deg: float, method: str, period_s: float | None) -> Columns:
+    """The rows a curve of ``method`` needs to pass within ``tolerance_deg`` of every row (see
+    :func:`motionkit.families.reduction.reduce_keyframes`)."""
+    from motionkit.families.reduction import reduce_keyframes
+
+    poses = np.radians(np.array(columns.poses_deg, dtype=np.float64))
+    kept = reduce_keyframes(
+        columns.times_s, poses, math.radians(tolerance_deg), method, period_s is not None, period_s
+    ).tolist()
+    return Columns(
+        columns.joints,
+        [columns.times_s[k] for k in kept],
+        [columns.poses_deg[k] for k in kept],
+        [columns.lines[k] for k in kept],
     )
 
 
