@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike
 
 from motionkit.curve import FloatArray, JointCurve
 from motionkit.errors import InputError, LimitError, MotionkitError, PlayError
-from motionkit.limits import JointLimits, check_limits
+from motionkit.limits import RETIME_MARGIN, JointLimits, check_limits
 from motionkit.messages import (
     Cancel,
     Close,
@@ -90,6 +90,95 @@ class LiveState:
     accelerations_rad_s2: FloatArray
     measured_positions_rad: FloatArray
     rate_hz: float = math.nan
+
+
+class LiveRecording:
+    """The samples of a live session (see :meth:`LiveRobot.record`): ``times_s`` (loop time,
+    from the first sample) and ``positions_rad`` (samples, joints)."""
+
+    def __init__(self, robot: LiveRobot, rate_hz: float, measured: bool) -> None:
+        import threading
+
+        self._robot, self._period_s, self._measured = robot, 1.0 / rate_hz, measured
+        self._times: list[float] = []
+        self._poses: list[FloatArray] = []
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._sample, name="motionkit-record", daemon=True)
+
+    def __enter__(self) -> LiveRecording:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._done.set()
+        self._thread.join(5.0)
+
+    def _sample(self) -> None:
+        robot = self._robot
+        while not self._done.wait(self._period_s):
+            shared = robot._layout.read(robot._shared)
+            t = shared.measured_t_s if self._measured else shared.t_s
+            pose = shared.measured_positions_rad if self._measured else shared.positions_rad
+            if (self._times and t < self._times[-1] + 0.5 * self._period_s) or not np.all(np.isfinite(pose)):
+                continue  # the loop has not moved on far (a thread wakes late, then early), or no reading yet
+            self._times.append(float(t))
+            self._poses.append(np.array(pose, dtype=np.float64))
+
+    @property
+    def times_s(self) -> FloatArray:
+        t = np.array(self._times, dtype=np.float64)
+        return t - t[0] if t.size else t
+
+    @property
+    def positions_rad(self) -> FloatArray:
+        return np.array(self._poses, dtype=np.float64).reshape(-1, len(self._robot.names))
+
+    def save(self, output: str | Path, tolerance_deg: float = 0.5, method: str = "natural") -> dict[str, Any]:
+        """The samples written as the motion file ``output`` (its robot named relative to it),
+        keyframes reduced to those ``method`` needs to pass within ``tolerance_deg`` of every
+        sample, and the samples around any limit the reduced curve breaks where the session kept
+        it; then checked exactly: the check document (``ok``, ``violations``...). Where the curve
+        still breaks a limit (a spline rounds a time-optimal stop's corner with more acceleration
+        than the stop had), the recording is slowed uniformly until it passes: ``stretched_by``
+        says by how much (1: not at all)."""
+        import os
+
+        from motionkit.families import interpolate
+        from motionkit.families.reduction import reduce_keyframes
+        from motionkit.files import output_target, resolve
+        from motionkit.profiles import write_motion
+        from motionkit.profiles.report import check_document
+        from motionkit.profiles.writer import MotionText
+
+        t, poses = self.times_s, self.positions_rad
+        if t.size < 2:
+            raise InputError(f"a motion needs 2 samples or more, {t.size} recorded: nothing written")
+        kept = reduce_keyframes(t, poses, math.radians(real(tolerance_deg, "tolerance_deg")), method)
+        limits = self._robot.limits
+        for _ in range(16):  # a curve near the error may still overshoot a limit the session kept:
+            report = check_limits(interpolate(t[kept], poses[kept], method), limits)
+            if report.ok:  # keep the samples around each breach too, and check again
+                break
+            at = np.searchsorted(t, [v.t_s for v in report.violations])
+            kept = np.union1d(kept, np.clip((at[:, None] + np.arange(-2, 3)).ravel(), 0, t.size - 1))
+        stretch = max(1.0, report.stretch(limits) * (1.0 + RETIME_MARGIN)) if not report.ok else 1.0
+        times = t * stretch  # where the spline still rounds a stop's corner too sharply: slower, uniformly
+        target = output_target(Path(output))
+        text = MotionText(
+            name=target.stem,
+            robot=os.path.relpath(resolve(self._robot.robot.path), target.parent),
+            joints=self._robot.names,
+            method=method,
+            comments=[
+                f"Recorded live: {t.size} samples of the {'measured' if self._measured else 'commanded'} "
+                f"positions, {kept.size} kept as keyframes (within {tolerance_deg:g} deg of every sample)"
+                + ("." if stretch == 1.0 else f", slowed {stretch:.3f} x to keep the limits the spline would break."),
+            ],
+            keyframes=[(float(times[k]), np.degrees(poses[k]).tolist(), {}) for k in kept],
+        ).render()
+        document = check_document(write_motion(target, text))
+        document["stretched_by"] = stretch
+        return document
 
 
 class Move:
@@ -241,6 +330,17 @@ class LiveRobot:
         move = self._new_move()
         self._send(Play(move.id, named, loops, bool(queue)))
         return move
+
+    def record(self, rate_hz: float = 50.0, measured: bool = False) -> LiveRecording:
+        """A recording of the session, as a context manager: every ``1/rate_hz`` the commanded
+        positions (or, with ``measured``, the last measured ones) until the block ends; then
+        :meth:`LiveRecording.save` writes them as a motion file, keyframes reduced to a stated
+        error. Read from the shared state beside the script: it costs the loop nothing."""
+        pace = real(rate_hz, "rate_hz")
+        if not (math.isfinite(pace) and 1.0 <= pace <= 1000.0):
+            raise InputError(f"rate_hz must be within 1..1000, got {rate_hz!r}")
+        self._check()
+        return LiveRecording(self, pace, bool(measured))
 
     def set_target(self, positions_rad: Mapping[str, float] | ArrayLike | None = None, *, pose_deg: Any = None) -> None:
         """A new target to go to as fast as the limits allow, from the present commanded state:

@@ -578,3 +578,26 @@ def test_play_at_a_speed_from_a_start_time_is_proven_first_and_keeps_the_limits(
     assert report.outcome == "completed", report
     assert 3.9 <= report.duration_s < 6.0, report  # 8 s of scan at double speed, and the blend in
     assert judge(trace, log, robot) > 200
+
+
+@pytest.mark.realtime
+def test_a_recorded_session_saves_reduced_keyframes_that_load_check_and_replay(tmp_path: Path) -> None:
+    """The scan played at twice the speed, recorded at 100 Hz: the file keeps the keyframes a
+    natural spline needs to pass within 0.5 deg of every sample, checks, and plays back."""
+    robot = mk.load_robot(PAN_TILT)
+    scan = ROOT / "profiles" / "pan-tilt" / "scan.toml"
+    out = tmp_path / "recorded.toml"
+    with connect(robot) as head:
+        with head.record(rate_hz=100.0) as recording:
+            head.play(scan, speed=2.0).wait(30.0)
+        document = recording.save(out, tolerance_deg=0.5)
+        t, samples = recording.times_s, recording.positions_rad
+        assert document["ok"], document["violations"]
+        saved = mk.load_motion(out)
+        assert 2 <= saved.times_s.size < t.size // 3  # a smooth session needs few of its samples
+        stretch = document["stretched_by"]  # > 1 where the spline rounded a stop's corner too sharply
+        assert stretch >= 1.0
+        assert np.abs(saved.curve()(t * stretch) - samples).max() <= math.radians(0.5)
+        assert head.play(out).wait(30.0).outcome == "completed"
+    with pytest.raises(mk.InputError, match=r"rate_hz must be within 1..1000, got 0"):
+        head.record(rate_hz=0)
