@@ -193,7 +193,8 @@ def write_text(path: Path, text: str) -> None:
         temporary.write_text(text, encoding="utf-8")
 
 
-SHIPPED_PACKAGE = "motionkit.shipped"  # profiles/ of the checkout, installed as package data
+SHIPPED_PACKAGE = "motionkit._profiles"  # profiles/ of the checkout, installed as package data (not
+# "motionkit.shipped": importing a package of that name would put it over the function motionkit.shipped)
 
 
 def shipped(name: str = "") -> Path:

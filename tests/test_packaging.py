@@ -20,7 +20,7 @@ from tests.paths import PROFILES, ROOT
 def test_the_package_list_is_every_package_in_the_tree() -> None:
     listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     on_disk = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "motionkit").rglob("__init__.py")} | {
-        "motionkit.shipped"
+        "motionkit._profiles"
     }
     assert listed == on_disk
 
@@ -122,3 +122,16 @@ def test_import_motionkit_loads_no_files_player_live_robot_or_bus_until_asked() 
     )
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
     assert done.stdout.splitlines() == ["[]", "True True"], done.stdout
+
+
+def test_motionkit_shipped_stays_the_function_after_it_has_found_a_file() -> None:
+    """The data package was named motionkit.shipped: finding a file imported it, and the module
+    took the place of the function, so a second mk.shipped(...) was "'module' object is not
+    callable" (the README's example, run after another test, found it)."""
+    import importlib
+
+    import motionkit as mk
+
+    first = mk.shipped("hexapod/tripod.toml")
+    importlib.import_module("motionkit._profiles")
+    assert callable(mk.shipped) and mk.shipped("hexapod/tripod.toml") == first

@@ -189,7 +189,9 @@ class ScenarioRow:
 
 def _worst_acceleration(log: Path, robot: Robot, gap_s: float) -> float:
     """The largest |second difference| of the logged goals over the limit, by planned times,
-    leaving out the triples that span a gap (the servos stood still there)."""
+    leaving out the triples that span a gap (the servos stood still there), less what the log's
+    rounding of angles and times can make of it. A second divided difference of a C2 curve is
+    its acceleration somewhere between, so above the limit only where the goals broke it."""
     rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
     n = len(robot.joints)
     data = np.array([[float(r[-1]), *(float(v) for v in r[3 : 3 + n])] for r in rows if len(r) == 4 + 2 * n])
@@ -199,8 +201,11 @@ def _worst_acceleration(log: Path, robot: Robot, gap_s: float) -> float:
     a = 2 * np.diff(v, axis=0) / (t[2:] - t[:-2])[:, None]
     steady = (dt[:-1] <= gap_s) & (dt[1:] <= gap_s)
     rounding = math.radians(0.5e-4)  # the log writes degrees to 4 decimals: the goals are off by that
+    late = 0.5e-6  # and times to 6: a goal moving at v is off by v * 0.5 us in time
+    speed = np.maximum(np.abs(v[:-1]), np.abs(v[1:]))[steady]
     limit = robot.limits().max_acceleration_rad_s2
-    excess = np.abs(a[steady]) / limit - 4 * rounding / (dt[:-1][steady, None] ** 2) / limit
+    short = dt[:-1][steady, None] ** 2  # the difference divides by it: a short cycle magnifies rounding
+    excess = (np.abs(a[steady]) - 4 * rounding / short - 4 * speed * late / short) / limit
     return float(max(excess.max(initial=0.0), 0.0))
 
 
