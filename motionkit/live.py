@@ -497,6 +497,8 @@ class LiveRobot:
             self._pump(0.0)  # what it said before it ended comes first
             if self._fault is not None:
                 raise self._fault
+            if self._closed is not None:  # it reported, then ended: closed, not dead
+                raise MotionkitError(f"the live robot is closed ({self._closed.message})")
             how = f"killed by {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
             raise PlayError(
                 f"the live robot's loop process died ({how}); its servos' watchdog stops them where they are"

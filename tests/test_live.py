@@ -265,10 +265,15 @@ def test_a_loop_process_asked_to_end_stops_smoothly_and_says_so(tmp_path: Path) 
         os.kill(head._process.pid, signal.SIGTERM)
         report = move.wait(10.0)
         assert report.outcome == "cancelled" and report.message == "the robot was closed", report
-        with pytest.raises(
-            mk.MotionkitError, match=r"the live robot is closed \(the loop's process received SIGTERM\)"
-        ):
-            head.state()
+        said = ""  # the loop's last word (Closed) follows the move's report: on a loaded machine, later
+        deadline = time.monotonic() + 10.0
+        while not said and time.monotonic() < deadline:
+            try:
+                head.state()
+                time.sleep(0.05)
+            except mk.MotionkitError as err:
+                said = str(err)
+        assert said == "the live robot is closed (the loop's process received SIGTERM)", said
     assert head.report.outcome == "stopped" and head.report.message == "the loop's process received SIGTERM"
     assert judge(trace, log, robot) > 30  # the stop on the wire kept the limits
 
