@@ -44,6 +44,13 @@ def test_the_head_follows_a_moving_target() -> None:
 
 
 @pytest.mark.realtime
+def test_the_head_breathes_under_its_scan_then_scans_mirrored() -> None:
+    out = run("04_breathing_under_a_scan.py")
+    assert "scan with breathing: within limits True, tilt at most 22.0 deg" in out
+    assert "breathing scan: completed; mirrored scan: completed" in out
+
+
+@pytest.mark.realtime
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
 def test_every_example_is_tested_here(script: str) -> None:
     tested = Path(__file__).read_text(encoding="utf-8")
