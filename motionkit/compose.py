@@ -38,6 +38,7 @@ from motionkit.families import interpolate
 from motionkit.families.keyframes import Keyframes
 from motionkit.families.quintic import quintic_segments
 from motionkit.limits import JointLimits, LimitReport, check_limits
+from motionkit.numbers import real
 
 _SAME_S = 1e-9  # breakpoints closer than this (s, relative to the span) are one
 _SEAM_RAD = 1e-9  # concat: a seam that moves more than this is a jump
@@ -135,14 +136,14 @@ def _ease(ease: str, start_s: float, length_s: float) -> PiecewisePolynomial:
 
 
 def _seconds(value: float, name: str, positive: bool = False) -> float:
-    number = float(value)
+    number = real(value, name)
     if not math.isfinite(number) or number < 0 or (positive and number == 0):
         raise InputError(f"{name} must be a finite number of seconds {'> 0' if positive else '>= 0'}, got {value!r}")
     return number
 
 
 def _weight(value: float, name: str = "weight") -> float:
-    number = float(value)
+    number = real(value, name)
     if not math.isfinite(number):
         raise InputError(f"{name} must be finite, got {value!r}")
     return number
@@ -174,7 +175,7 @@ def _shifted(curve: PiecewisePolynomial, offset_s: float) -> PiecewisePolynomial
     return PiecewisePolynomial(curve.breakpoints_s + offset_s, curve.coeffs, curve.periodic)
 
 
-def _result_span(base: PiecewisePolynomial, layers: Sequence[PiecewisePolynomial]) -> bool:
+def _loops(base: PiecewisePolynomial, layers: Sequence[PiecewisePolynomial]) -> bool:
     """Whether the result loops: a looping base stays a loop when every layer loops with a
     period that divides the base's; a one-shot layer on a loop is refused (unroll the base)."""
     if not base.periodic:
@@ -211,7 +212,7 @@ def slice(motion: Any, t0_s: float, t1_s: float) -> JointCurve:
     """The motion between ``t0_s`` and ``t1_s`` (a loop's may wrap), as a clip starting at 0."""
     m = as_joint_curve(motion)
     curve = m.curve
-    t0, t1 = float(t0_s), float(t1_s)
+    t0, t1 = real(t0_s, "t0_s"), real(t1_s, "t1_s")
     if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
         raise InputError(f"slice needs t0_s < t1_s, both finite, got {t0_s!r} and {t1_s!r}")
     if not curve.periodic and (t0 < curve.start_s - _SAME_S or t1 > curve.end_s + _SAME_S):
@@ -228,7 +229,7 @@ def starting_at(motion: Any, start_s: float) -> JointCurve:
     open one, or a loop turned to begin there (still a loop, seam and all)."""
     m = as_joint_curve(motion)
     curve = m.curve
-    start = float(start_s)
+    start = real(start_s, "start_s")
     if not math.isfinite(start):
         raise InputError(f"start_s must be finite, got {start_s!r}")
     if start == 0.0 and curve.start_s == 0.0:
@@ -403,7 +404,18 @@ def _envelope(layer: Layer, curve: PiecewisePolynomial) -> PiecewisePolynomial |
     return PiecewisePolynomial(breaks, _trimmed(env))
 
 
-def _layered(base: Any, layers: list[Layer]) -> JointCurve:
+def _widened(coeffs: FloatArray, size: int) -> FloatArray:
+    """``coeffs`` with room for ``size`` powers (zeros above its own)."""
+    if coeffs.shape[0] >= size:
+        return coeffs
+    out = np.zeros((size, *coeffs.shape[1:]))
+    out[: coeffs.shape[0]] = coeffs
+    return out
+
+
+def stages(base: Any, layers: Sequence[Layer]) -> list[JointCurve]:
+    """The base with its first layer applied, then its first two, ... up to all of them: one
+    composition, each step kept (``check_layers`` and ``plot`` look at every step)."""
     b = as_joint_curve(base)
     placed: list[tuple[Layer, PiecewisePolynomial, list[int], PiecewisePolynomial | None]] = []
     for layer in layers:
@@ -415,38 +427,36 @@ def _layered(base: Any, layers: list[Layer]) -> JointCurve:
         curve = _shifted(_columns_of(m.curve, m.joints, names), _seconds(layer.offset_s, "offset_s"))
         envelope = _envelope(layer, curve) if layer.mode == "override" else None
         placed.append((layer, curve, columns, envelope))
-    loop = _result_span(b.curve, [c for _, c, _, _ in placed])
+    loop = _loops(b.curve, [c for _, c, _, _ in placed])
     lo, hi = b.curve.start_s, b.curve.end_s
     breaks = _union(lo, hi, b.curve, *(c for _, c, _, _ in placed), *(e for *_, e in placed if e is not None))
     total = _on(b.curve, breaks, b.curve.order + 1)
+    steps = []
     for layer, curve, columns, envelope in placed:
         values = _on(curve, breaks, curve.order + 1)
-        size = max(total.shape[0], values.shape[0] + (envelope.order if envelope is not None else 0))
-        grown = np.zeros((size, *total.shape[1:]))
-        grown[: total.shape[0]] = total
-        total = grown
         if layer.mode == "add":
+            total = _widened(total, values.shape[0])
             total[: values.shape[0], :, columns] += layer.weight * values
-            continue
-        below = total[:, :, columns]
-        if envelope is None:
-            w = np.zeros((1, breaks.size - 1, 1))
-            w[0] = layer.weight
         else:
-            w = layer.weight * _on(envelope, breaks, envelope.order + 1)
-            starts = breaks[:-1]
-            outside = (starts < curve.start_s - _SAME_S) | (starts >= curve.end_s - _SAME_S)
-            w[:, outside] = 0.0
-        one_minus = -w
-        one_minus[0] += 1.0
-        mixed = _plus(_times(one_minus, below), _times(w, values))
-        if mixed.shape[0] > total.shape[0]:
-            grown = np.zeros((mixed.shape[0], *total.shape[1:]))
-            grown[: total.shape[0]] = total
-            total = grown
-        total[:, :, columns] = 0.0
-        total[: mixed.shape[0], :, columns] = mixed
-    return JointCurve(PiecewisePolynomial(breaks, _trimmed(total), loop), b.joints)
+            if envelope is None:
+                w = np.full((1, breaks.size - 1, 1), layer.weight)
+            else:
+                w = layer.weight * _on(envelope, breaks, envelope.order + 1)
+                starts = breaks[:-1]
+                w[:, (starts < curve.start_s - _SAME_S) | (starts >= curve.end_s - _SAME_S)] = 0.0
+            one_minus = -w
+            one_minus[0] += 1.0
+            mixed = _plus(_times(one_minus, total[:, :, columns]), _times(w, values))
+            total = _widened(total, mixed.shape[0])
+            total[:, :, columns] = 0.0
+            total[: mixed.shape[0], :, columns] = mixed
+        steps.append(JointCurve(PiecewisePolynomial(breaks, _trimmed(total), loop), b.joints))
+    return steps
+
+
+def _layered(base: Any, layers: list[Layer]) -> JointCurve:
+    composed = stages(base, layers)
+    return composed[-1] if composed else as_joint_curve(base)
 
 
 @dataclass(frozen=True)
@@ -465,8 +475,7 @@ def check_layers(base: Any, layers: Sequence[Layer], limits: JointLimits) -> Lay
     breaks a limit is named (its 1-based place, or its ``name``)."""
     b = as_joint_curve(base)
     chosen = limits.select(b.joints)
-    for k in range(len(layers) + 1):
-        composed = _layered(b, list(layers[:k])) if k else b
+    for k, composed in enumerate([b, *stages(b, layers)]):
         report = check_limits(composed.curve, chosen)
         if not report.ok:
             name = "the base" if k == 0 else (layers[k - 1].name or f"layer {k}")
@@ -499,7 +508,7 @@ def oscillator(
     period = _seconds(period_s, "period_s", positive=True)
     amp = np.broadcast_to(np.asarray(amplitude_rad, dtype=np.float64), (len(names),))
     phase = np.broadcast_to(np.asarray(phase_rad, dtype=np.float64), (len(names),))
-    tol = float(tolerance_rad)
+    tol = real(tolerance_rad, "tolerance_rad")
     if not (np.all(np.isfinite(amp)) and np.all(np.isfinite(phase)) and math.isfinite(tol) and tol > 0):
         raise InputError("amplitude_rad, phase_rad and tolerance_rad must be finite, the tolerance > 0")
     top = float(np.max(np.abs(amp)))
@@ -585,6 +594,7 @@ __all__ = [
     "override",
     "reverse",
     "slice",
+    "stages",
     "starting_at",
     "time_scale",
 ]

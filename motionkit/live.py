@@ -465,8 +465,9 @@ class LiveRobot:
         stray = next((n for n in motion.joints if n not in self.names), None)
         if stray is not None:
             raise InputError(f"the motion moves joint {stray!r}; the joints are {', '.join(self.names)}")
-        if real(start_s, "start_s") != 0.0:
-            motion = starting_at(motion, real(start_s, "start_s"))
+        start = real(start_s, "start_s")
+        if start != 0.0:
+            motion = starting_at(motion, start)
         if pace != 1.0:
             motion = time_scale(motion, 1.0 / pace)
         report = check_limits(motion.curve, self.limits.select(motion.joints))

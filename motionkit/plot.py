@@ -153,16 +153,15 @@ def plot_motion(
 def layer_stages(motion: AnyMotion) -> list[tuple[str, PiecewisePolynomial]]:
     """For a layered motion, the curves to draw beneath the sum: the base, then the base with
     each layer added in turn but the last (whose stage is the sum); for any other motion, none."""
-    from motionkit.compose import compose
+    from motionkit.compose import stages
     from motionkit.profiles import LayeredMotion
 
     if not isinstance(motion, LayeredMotion):
         return []
     base = motion.base.named()
-    stages = [("the base", base.curve)]
-    for k in range(1, len(motion.layers)):
-        stages.append((f"+ {motion.layers[k - 1].name}", compose(base, motion.layers[:k]).curve))
-    return stages
+    steps = stages(base, motion.layers)[:-1]  # the last step is the sum, drawn as the motion
+    named = zip(motion.layers[:-1], steps, strict=True)
+    return [("the base", base.curve), *((f"+ {layer.name}", step.curve) for layer, step in named)]
 
 
 def _shade_limits(ax, low: float, high: float, series: FloatArray) -> None:  # type: ignore[no-untyped-def]

@@ -212,6 +212,8 @@ def test_a_layer_on_the_shipped_tripod_is_proven_exactly() -> None:
         (lambda: cp.override(motion(1), motion(2), fade_in_s=9.0, fade_out_s=9.0), "is longer than the layer"),
         (lambda: cp.oscillator(("a",), 1.0, 0.0), "period_s must be a finite number of seconds > 0"),
         (lambda: cp.add(motion(1).curve, motion(2)), "a composition needs joint names"),
+        (lambda: cp.add(motion(1), motion(2), weight="half"), "weight must be a number, got 'half'"),  # type: ignore[arg-type]
+        (lambda: cp.slice(motion(1), None, 1.0), "t0_s must be a number, got None"),  # type: ignore[arg-type]
     ],
 )
 def test_bad_compositions_are_input_errors_that_say_what(call: object, message: str) -> None:

@@ -96,6 +96,7 @@ def compose_rows(repeat: int = 20, cycles: int = 2000) -> list[ComposeRow]:
                 else:
                     total[:, :, columns] = (1.0 - weight) * total[:, :, columns] + weight * values
 
+    cycle = per_cycle(composed)  # measured once, beside each of its two references
     return [
         ComposeRow(
             "compose 5 layers and prove",
@@ -105,19 +106,9 @@ def compose_rows(repeat: int = 20, cycles: int = 2000) -> list[ComposeRow]:
             PROOF_TARGET_S,
         ),
         ComposeRow(
-            "one cycle: the composed curve",
-            per_cycle(composed),
-            "the base curve alone",
-            per_cycle(base.curve),
-            CYCLE_TARGET_S,
+            "one cycle: the composed curve", cycle, "the base curve alone", per_cycle(base.curve), CYCLE_TARGET_S
         ),
-        ComposeRow(
-            "one cycle: the composed curve",
-            per_cycle(composed),
-            "6 curves apart, summed",
-            best_of(summed, 3) / cycles,
-            None,
-        ),
+        ComposeRow("one cycle: the composed curve", cycle, "6 curves apart, summed", best_of(summed, 3) / cycles, None),
     ]
 
 
