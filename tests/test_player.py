@@ -343,7 +343,13 @@ def test_the_player_stopped_mid_gait_goes_on_from_where_the_servos_stand(tmp_pat
         assert "gap(s) in the goals" in err
     else:
         assert process.returncode == 1, err
-        assert "longer than the servos' bus watchdog (0.5 s): they stopped by themselves" in err
+        # which of the two says so depends on where the stop caught the loop: asleep between
+        # cycles (its clock saw the silence) or inside a bus call (the silence ended when the
+        # call returned, so the servos' own watchdog, read back, tells)
+        assert (
+            "longer than the servos' bus watchdog (0.5 s): they stopped by themselves" in err
+            or "the servos' bus watchdog tripped (" in err
+        ), err
     assert quantised_limits_hold(trace, log) > 150
     arrived = np.array([w["t_s"] for w in goal_writes(trace)])
     assert np.diff(arrived).max() >= 0.9 * stall_s  # the stall was real, and is in the trace
