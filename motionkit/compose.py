@@ -12,7 +12,8 @@ layer that ends leaves its last offset, and a crossfade's outgoing motion is hel
 fade. A looping motion (``periodic``) takes part as one period where a composition is open;
 :meth:`PiecewisePolynomial.unrolled` makes it several.
 
-- :func:`reverse`, :func:`time_scale`, :func:`slice`, :func:`concat`: time.
+- :func:`reverse`, :func:`time_scale`, :func:`warp` (a timing curve: slow in, a pause, double
+  speed), :func:`slice`, :func:`concat`: time.
 - :func:`blend` (a fixed mix), :func:`crossfade` (eased over an overlap: C2 at both seams when
   the ease is C2 and the motions are).
 - :func:`add` (an additive layer: a nod on top of a walk; :func:`delta` makes a posed motion an
@@ -37,7 +38,7 @@ from motionkit.errors import InputError
 from motionkit.families import interpolate
 from motionkit.families.keyframes import Keyframes
 from motionkit.families.quintic import quintic_segments
-from motionkit.limits import JointLimits, LimitReport, check_limits
+from motionkit.limits import JointLimits, LimitReport, check_limits, position_range
 from motionkit.numbers import real
 
 _SAME_S = 1e-9  # breakpoints closer than this (s, relative to the span) are one
@@ -240,6 +241,111 @@ def starting_at(motion: Any, start_s: float) -> JointCurve:
         return slice(m, start, curve.end_s)
     clip = slice(m, start, start + curve.duration_s).curve
     return JointCurve(PiecewisePolynomial(clip.breakpoints_s, clip.coeffs, periodic=True), m.joints)
+
+
+def speed_timing(
+    speeds: Sequence[tuple[float, float]], ramp_s: float = 0.25, reach_s: float = 0.0
+) -> PiecewisePolynomial:
+    """A timing curve ``tau(t)`` (one column, from ``tau(0) = 0``): the motion's own time as
+    playing time goes on, from speed keys ``(at_s, speed)`` in playing time. Before the first
+    key the speed is 1; at each key it goes to the key's speed over ``ramp_s`` (two parabolas,
+    so the speed is C1 and ``tau`` C2: piecewise cubic). Speed 0 is a pause, 2 double speed; a
+    speed is never negative (play backwards with :func:`reverse`) and the last is not 0. The
+    curve's last piece, at the last speed, runs a second past where ``tau`` reaches ``reach_s``."""
+    ramp = _seconds(ramp_s, "ramp_s", positive=True)
+    if not all(isinstance(k, Sequence) and not isinstance(k, str) and len(k) == 2 for k in speeds):
+        raise InputError(f"speed keys are (at_s, speed) pairs, got {speeds!r}")
+    keys = [(real(at, "a speed key's time"), real(v, "a speed")) for at, v in speeds]
+    if not keys:
+        raise InputError("a timing needs at least one speed key (at_s, speed)")
+    for k, (at, v) in enumerate(keys):
+        if not (math.isfinite(at) and at >= 0 and math.isfinite(v) and v >= 0):
+            raise InputError(f"speed key {k + 1} ({at:g} s, speed {v:g}): times and speeds are finite and >= 0")
+        if k and at < keys[k - 1][0] + ramp - _SAME_S:
+            raise InputError(
+                f"speed key {k + 1} at {at:g} s comes before key {k}'s ramp ({keys[k - 1][0]:g} s + {ramp:g} s) ends"
+            )
+    if keys[-1][1] == 0:
+        raise InputError("the last speed is 0: the motion would never end")
+    breaks, pieces = [0.0], []  # pieces: (speed at start, acceleration at start, jerk) of each
+    speed = 1.0
+    for at, target in keys:
+        if at > breaks[-1] + _SAME_S:
+            breaks.append(at)
+            pieces.append((speed, 0.0, 0.0))
+        change = target - speed
+        jerk = 4.0 * change / ramp**2
+        breaks += [at + ramp / 2, at + ramp]
+        pieces += [(speed, 0.0, jerk), (speed + change / 2, 2.0 * change / ramp, -jerk)]
+        speed = target
+    pieces.append((speed, 0.0, 0.0))
+    coeffs = np.zeros((4, len(pieces), 1))
+    tau, reach = 0.0, _seconds(reach_s, "reach_s")
+    for i, (v, a, j) in enumerate(pieces):
+        if i == len(pieces) - 1:
+            breaks.append(breaks[-1] + max(0.0, reach - tau) / v + 1.0)
+        h = breaks[i + 1] - breaks[i]
+        coeffs[:, i, 0] = tau, v, a / 2, j / 6
+        tau += v * h + a * h**2 / 2 + j * h**3 / 6
+    return PiecewisePolynomial(np.array(breaks), coeffs)
+
+
+def _time_of(timing: PiecewisePolynomial, values: FloatArray, tau: float) -> float:
+    """Where the non-decreasing ``timing`` first reaches ``tau`` (``values``: it at its breakpoints)."""
+    i = int(np.clip(np.searchsorted(values, tau, side="left") - 1, 0, timing.segments - 1))
+    h = timing.breakpoints_s[i + 1] - timing.breakpoints_s[i]
+    c = timing.coeffs[:, i, 0].copy()
+    c[0] -= tau
+    lo, hi = 0.0, h  # bisection on a monotone cubic: 60 halvings reach the last bit of h
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if np.polynomial.polynomial.polyval(mid, c) < 0:
+            lo = mid
+        else:
+            hi = mid
+    return float(timing.breakpoints_s[i] + 0.5 * (lo + hi))
+
+
+def warp(motion: Any, timing: Sequence[tuple[float, float]] | PiecewisePolynomial, ramp_s: float = 0.25) -> JointCurve:
+    """The motion played on a timing curve: ``q(start + tau(t))``, from ``t = 0`` until ``tau``
+    reaches the motion's end. ``timing`` is speed keys for :func:`speed_timing` (slow in, a
+    pause, double speed) or a one-column curve ``tau(t)`` of its own that never decreases and
+    starts at 0. The result is exact: each piece the motion's polynomial of ``tau``'s, so a C2
+    motion on a C2 timing stays C2 (a cubic timing on a quintic motion: degree 15)."""
+    m = as_joint_curve(motion)
+    curve = _open(m.curve)
+    length = curve.duration_s
+    tau = timing if isinstance(timing, PiecewisePolynomial) else speed_timing(timing, ramp_s, length)
+    if tau.joints != 1 or tau.periodic:
+        raise InputError("a timing curve has one column and does not loop")
+    values = tau(tau.breakpoints_s)[:, 0]
+    slowest = float(np.min(_position_min(tau.derivative())))
+    if abs(values[0]) > _SAME_S or slowest < -1e-9:
+        raise InputError("a timing curve starts at 0 and never decreases (tau(start) = 0, tau' >= 0)")
+    if values[-1] < length - _SAME_S * max(1.0, length):
+        raise InputError(
+            f"the timing reaches {values[-1]:g} s of the motion by its end, short of the motion's {length:g} s"
+        )
+    end = _time_of(tau, values, length) if values[-1] > length else tau.end_s
+    inside = (curve.breakpoints_s[1:-1] - curve.start_s).tolist()
+    times = [_time_of(tau, values, b) for b in inside]
+    lo = tau.start_s
+    knots = PiecewisePolynomial(np.array([lo, *times, end]), np.zeros((1, len(times) + 1, 1)))
+    grid = _union(lo, end, tau, knots)  # tau's pieces, cut where tau crosses the motion's knots
+    t_coeffs = tau.coefficients_on(grid)[:, :, 0]  # tau on each piece: (4, pieces)
+    mids = tau(0.5 * (grid[:-1] + grid[1:]))[:, 0] + curve.start_s
+    segment = np.clip(np.searchsorted(curve.breakpoints_s, mids, side="right") - 1, 0, curve.segments - 1)
+    u = t_coeffs.copy()
+    u[0] -= curve.breakpoints_s[segment] - curve.start_s  # tau - the segment's start: its local time
+    q = curve.coeffs[:, segment, :]  # (order + 1, pieces, joints)
+    result = q[-1:]
+    for k in range(q.shape[0] - 2, -1, -1):  # Horner: result * u + q_k
+        result = _plus(_times(result, u[:, :, None]), q[k : k + 1])
+    return JointCurve(PiecewisePolynomial(grid - lo, _trimmed(result)), m.joints)
+
+
+def _position_min(curve: PiecewisePolynomial) -> FloatArray:
+    return position_range(curve)[0]
 
 
 def concat(*motions: Any) -> JointCurve:
@@ -594,7 +700,9 @@ __all__ = [
     "override",
     "reverse",
     "slice",
+    "speed_timing",
     "stages",
     "starting_at",
     "time_scale",
+    "warp",
 ]

@@ -214,6 +214,12 @@ def test_a_layer_on_the_shipped_tripod_is_proven_exactly() -> None:
         (lambda: cp.add(motion(1).curve, motion(2)), "a composition needs joint names"),
         (lambda: cp.add(motion(1), motion(2), weight="half"), "weight must be a number, got 'half'"),  # type: ignore[arg-type]
         (lambda: cp.slice(motion(1), None, 1.0), "t0_s must be a number, got None"),  # type: ignore[arg-type]
+        (lambda: cp.warp(motion(1), [(0.5, -1.0)]), "times and speeds are finite and >= 0"),
+        (lambda: cp.warp(motion(1), [(0.5, 0.0)]), "the last speed is 0: the motion would never end"),
+        (lambda: cp.warp(motion(1), [(0.5, 2.0), (0.6, 1.0)]), "speed key 2 at 0.6 s comes before key 1's ramp"),
+        (lambda: cp.warp(motion(1), [0.5, 2.0]), "speed keys are (at_s, speed) pairs"),  # type: ignore[list-item]
+        (lambda: cp.warp(motion(1), cp.speed_timing([(0.0, 1.0)]).reversed()), "never decreases"),
+        (lambda: cp.warp(motion(1), cp.speed_timing([(0.0, 0.1)])), "short of the motion's"),
     ],
 )
 def test_bad_compositions_are_input_errors_that_say_what(call: object, message: str) -> None:
@@ -243,3 +249,34 @@ def test_starting_at_gives_the_rest_of_a_motion_or_a_loop_turned() -> None:
     assert continuity_report(turned.curve).overall == 2
     with pytest.raises(mk.InputError, match="start_s 99 is outside the motion's span"):
         cp.starting_at(m, 99.0)
+
+
+@given(st.integers(0, 2**32 - 1))
+def test_a_warp_at_speed_one_is_the_motion_and_at_a_steady_speed_a_time_scale(seed: int) -> None:
+    m = motion(seed)
+    same = cp.warp(m, [(0.0, 1.0)])
+    t, q = dense(m.curve)
+    assert same.curve.end_s == pytest.approx(m.curve.end_s) and np.allclose(same.curve(t), q, atol=1e-12)
+    double = cp.warp(m, [(0.0, 2.0)], ramp_s=1e-4)  # all but the first 0.1 ms at double speed
+    t2 = np.linspace(1e-4, double.curve.end_s, 500)
+    twice = cp.time_scale(m, 0.5).curve
+    assert np.allclose(double.curve(t2), twice(t2 - 2.5e-5), atol=1e-9)  # the ramp costs a quarter of itself
+
+
+@given(st.integers(0, 2**32 - 1))
+def test_a_warp_with_a_slow_in_a_pause_and_double_speed_stays_c2_and_is_checked_exactly(seed: int) -> None:
+    m = motion(seed)
+    keys = [(0.2, 0.5), (0.8, 0.0), (1.3, 2.0)]
+    warped = cp.warp(m, keys, ramp_s=0.2)
+    assert continuity_report(warped.curve).overall == 2  # a C2 motion on a C2 timing
+    tau = cp.speed_timing(keys, ramp_s=0.2, reach_s=m.curve.duration_s)
+    pause = np.linspace(1.0, 1.3, 50)  # the speed is 0 from 1.0 s (the ramp's end) to 1.3 s
+    assert np.allclose(warped.curve(pause, 1), 0.0, atol=1e-12)
+    assert np.allclose(warped.curve(pause), m.curve(tau(1.0)[0, 0]), atol=1e-12)
+    t = np.linspace(0.0, warped.curve.end_s, 3001)
+    assert np.allclose(warped.curve(t), m.curve(np.minimum(tau(t)[:, 0], m.curve.end_s)), atol=1e-10)
+    report = check_limits(warped.curve, limits_of(m.joints, 100.0, 1000.0))
+    for derivative, peak in ((1, report.max_abs_velocity_rad_s), (2, report.max_abs_acceleration_rad_s2)):
+        _, sampled = dense(warped.curve, derivative, 40001)
+        top = np.abs(sampled).max(axis=0)
+        assert np.all(top <= peak + 1e-9) and np.allclose(top, peak, rtol=1e-3)
