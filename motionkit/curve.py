@@ -217,6 +217,39 @@ class PiecewisePolynomial:
             np.matmul(powers[: size - d], self._blocks(d)[segment], out=out[row, 0])
         return out
 
+    @cached_property
+    def _state_table(self) -> FloatArray:
+        """Per segment, the block that takes the powers of ``u`` to p, v and a of every joint at
+        once: (segments, order + 1, 3 * joints)."""
+        size = self.order + 1
+        table = np.zeros((self.segments, size, 3, self.joints))
+        for d in range(min(3, size)):
+            table[:, : size - d, d, :] = self._blocks(d)
+        return np.ascontiguousarray(table.reshape(self.segments, size, 3 * self.joints))
+
+    def state_at(self, t_s: float) -> FloatArray:
+        """(3, joints): position, velocity and acceleration at one time, in one product (a
+        loop's cycle: the cheapest way to the state). A loop wraps; an open curve's time is
+        clamped to its span (its end's velocity and acceleration there, as they are)."""
+        breaks = self._break_list
+        t = float(t_s)
+        if not math.isfinite(t):
+            raise InputError("t_s must be finite")
+        if self.periodic:
+            t = breaks[0] + math.fmod(t - breaks[0], breaks[-1] - breaks[0])
+            if t < breaks[0]:
+                t += breaks[-1] - breaks[0]
+        else:
+            t = min(max(t, breaks[0]), breaks[-1])
+        segment = min(max(bisect.bisect_right(breaks, t) - 1, 0), self.segments - 1)
+        u = t - breaks[segment]
+        size = self.order + 1
+        powers = [1.0] * size
+        for k in range(1, size):
+            powers[k] = powers[k - 1] * u
+        result: FloatArray = (np.array(powers) @ self._state_table[segment]).reshape(3, self.joints)
+        return result
+
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         """Segment index and local time for each time; wraps periodic curves."""
         if not np.all(np.isfinite(t)):

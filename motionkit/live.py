@@ -32,7 +32,7 @@ import subprocess
 import sys
 import time
 import weakref
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from multiprocessing import shared_memory
 from multiprocessing.connection import Connection
@@ -54,6 +54,8 @@ from motionkit.messages import (
     Failed,
     Fault,
     Goto,
+    LayerChange,
+    LayerStart,
     MoveReport,
     Outcome,
     Play,
@@ -212,6 +214,33 @@ class Move:
         return f"Move({self.id}, {'done' if self.id in self.robot._reports else 'running'})"
 
 
+class Layer(Move):
+    """A layer running on a live robot (see :meth:`LiveRobot.layer`): ``wait()`` until it is
+    over (faded out, played to its end, or ended by a stop), ``done``; its weight eased to a
+    new one, or out. Each change returns a :class:`Move` that ends as the change gets under way
+    (its message says over how long: longer than asked where faster would break a limit), or
+    is refused (LimitError from its ``wait``)."""
+
+    def set_weight(self, weight: float, over_s: float | None = None) -> Move:
+        """Ease the weight to ``weight`` over ``over_s`` (None: as fast as the limits allow)."""
+        return self.robot._layer_change(self.id, weight, over_s, end=False)
+
+    def fade_out(self, over_s: float | None = None) -> Move:
+        """Ease the weight to 0 over ``over_s`` (None: as fast as the limits allow); then it is over."""
+        return self.robot._layer_change(self.id, 0.0, over_s, end=True)
+
+    def stop(self) -> Move:
+        """Fade out as fast as the limits allow."""
+        return self.fade_out(None)
+
+    def cancel(self) -> None:
+        """As :meth:`stop` (a layer is never cut: its offset would jump)."""
+        self.stop()
+
+    def __repr__(self) -> str:
+        return f"Layer({self.id}, {'done' if self.id in self.robot._reports else 'running'})"
+
+
 class LiveRobot:
     """A robot under a real-time loop of its own: see the module docstring. Use
     :func:`connect` to make one, as a context manager (leaving it stops smoothly and holds, or
@@ -329,6 +358,77 @@ class LiveRobot:
         check_loops(named.curve.periodic, loops)
         move = self._new_move()
         self._send(Play(move.id, named, loops, bool(queue)))
+        return move
+
+    def layer(
+        self,
+        motion: str | Path | Playable | JointCurve,
+        *,
+        weight: float = 1.0,
+        mask: Sequence[str] | None = None,
+        fade_in_s: float = 0.5,
+    ) -> Layer:
+        """Add a motion on top of whatever the robot does (a breath under a look-around, a nod
+        on a walk): each cycle its angles times the weight are added to the goals of the joints
+        it names (``mask``: only these). The weight fades in from 0 over ``fade_in_s`` (eased,
+        so the sum stays C2). A loop (an :func:`~motionkit.compose.oscillator`, say) runs until
+        faded out; a one-shot plays once, ends at rest, and holds its last offset until faded
+        out (or is over at its end if that offset is 0). Proven before it starts: the moves on
+        the timeline and every layer, each at its peak, within the limits (``wait`` raises
+        LimitError naming the joint and the amounts otherwise); moves planned while layers run
+        keep within what the layers leave. A stop to rest ends every layer. Returns at once."""
+        from motionkit.compose import as_joint_curve
+        from motionkit.layers import SHORTEST_FADE_S
+        from motionkit.profiles import load_motion
+
+        if isinstance(motion, str | Path):
+            motion = load_motion(motion)
+        try:
+            named = as_joint_curve(motion)
+        except InputError:
+            raise InputError(
+                "a layer is a motion file, a loaded motion, or motionkit.JointCurve(curve, joints=(...))"
+            ) from None
+        stray = next((n for n in named.joints if n not in self.names), None)
+        if stray is not None:
+            raise InputError(f"the layer moves joint {stray!r}; the joints are {', '.join(self.names)}")
+        if mask is not None:
+            keep = [str(m) for m in mask]
+            unknown = [m for m in keep if m not in named.joints]
+            if unknown or not keep:
+                raise InputError(f"mask must name joints the layer drives ({', '.join(named.joints)}), got {mask!r}")
+            columns = [named.joints.index(m) for m in keep]
+            curve = named.curve
+            named = JointCurve(
+                type(curve)(curve.breakpoints_s, curve.coeffs[:, :, columns], curve.periodic), tuple(keep)
+            )
+        w = real(weight, "weight")
+        fade = real(fade_in_s, "fade_in_s")
+        if not math.isfinite(w):
+            raise InputError(f"weight must be finite, got {weight!r}")
+        if not (math.isfinite(fade) and SHORTEST_FADE_S <= fade <= _LONGEST_MOVE_S):
+            raise InputError(
+                f"fade_in_s must be a number of seconds in {SHORTEST_FADE_S:g}..{_LONGEST_MOVE_S:g}, got {fade_in_s!r}"
+            )
+        move = self._new_move()
+        self._send(LayerStart(move.id, named, w, fade))
+        return Layer(self, move.id)
+
+    def _layer_change(self, layer_id: int, weight: float, over_s: float | None, end: bool) -> Move:
+        from motionkit.layers import SHORTEST_FADE_S
+
+        w = real(weight, "weight")
+        if not math.isfinite(w):
+            raise InputError(f"weight must be finite, got {weight!r}")
+        if over_s is not None:
+            over = real(over_s, "over_s")
+            if not (math.isfinite(over) and SHORTEST_FADE_S <= over <= _LONGEST_MOVE_S):
+                raise InputError(
+                    f"over_s must be None or seconds in {SHORTEST_FADE_S:g}..{_LONGEST_MOVE_S:g}, got {over_s!r}"
+                )
+            over_s = over
+        move = self._new_move()
+        self._send(LayerChange(layer_id, move.id, w, over_s, end))
         return move
 
     def record(self, rate_hz: float = 50.0, measured: bool = False) -> LiveRecording:
@@ -602,4 +702,4 @@ def connect(
     return LiveRobot(loaded, port, rate_hz, torque_off_at_exit, log, read_every, emulator_args, log_header)
 
 
-__all__ = ["LiveRobot", "LiveState", "Move", "MoveReport", "connect"]
+__all__ = ["Layer", "LiveRobot", "LiveState", "Move", "MoveReport", "connect"]

@@ -31,7 +31,7 @@ import numpy as np
 
 from motionkit import files
 from motionkit.bus.base import ServoBus
-from motionkit.errors import MotionkitError, PlayError
+from motionkit.errors import LimitError, MotionkitError, PlayError
 from motionkit.messages import (
     Cancel,
     Close,
@@ -41,6 +41,8 @@ from motionkit.messages import (
     Failed,
     Fault,
     Goto,
+    LayerChange,
+    LayerStart,
     MoveReport,
     Outcome,
     Play,
@@ -248,6 +250,9 @@ class _Server:
             self._take(offer)
         self._publish()  # first: a script told of a move's end then reads the state it ended in
         self._fault_out()
+        endings, self.session.layer_endings = self.session.layer_endings, []
+        for owner, completed, why, at in endings:
+            self._report(owner, Outcome.COMPLETED if completed else Outcome.CANCELLED, why, at)
         self._completions(self.session.last_t)  # by the last goal sent: the state just published
 
     def _take(self, offer: _Offer) -> None:
@@ -255,7 +260,19 @@ class _Server:
         made on the timeline as it is; say either way."""
         plan, session = offer.plan, self.session
         fresh = plan.version == self.timeline.version and plan.switch_s > session.last_t
+        if plan.layers is not None:
+            fresh = fresh and plan.layers_version == session.layers_version
         if fresh and session.outcome != "fault" and not self.stop_request.requested:
+            if plan.layers is not None:
+                session.layers, session.layers_version = plan.layers, session.layers_version + 1
+                for layer in plan.layers:
+                    self.began.setdefault(layer.owner, plan.switch_s)
+                    self.live.add(layer.owner)
+                for ending in plan.endings:
+                    self._report(ending.move_id, ending.outcome, ending.message, plan.switch_s)
+                offer.taken = True
+                offer.verdict.set()
+                return
             self.timeline.replace(plan.pieces)
             session.stopping, self.pending_stop = False, None
             for ending in plan.endings:
@@ -441,10 +458,18 @@ class _Worker(threading.Thread):
         if server.session.outcome == "fault":
             self.pending = []  # the script hears of the fault from its next call
             return
-        batch, self.pending = self.pending, []
+        layered = [isinstance(c, LayerStart | LayerChange) for c in self.pending]
+        cut = 1 if layered[0] else (layered.index(True) if True in layered else len(layered))
+        batch, self.pending = self.pending[:cut], self.pending[cut:]  # a layer's command is planned alone
         began = time.monotonic()
         try:
-            plan = self.planner.plan(server.timeline, batch, now + self.lead_s, between=self._loop_asleep)
+            if layered[0]:
+                plan = self._plan_layer(batch[0], now + self.lead_s)
+                if plan is None:
+                    return
+            else:
+                self.planner.beside(server.session.layers)
+                plan = self.planner.plan(server.timeline, batch, now + self.lead_s, between=self._loop_asleep)
         except NotYet:
             self.pending = batch + self.pending
             self.lead_s = min(2.0 * self.lead_s, _LONGEST_LEAD_S)
@@ -453,6 +478,22 @@ class _Worker(threading.Thread):
         self.plan_s = took if self.plan_s == 0.0 else max(took, 0.8 * self.plan_s + 0.2 * took)
         self.flight = _Offer(plan, batch)
         server.offer = self.flight
+
+    def _plan_layer(self, command: Command, switch_s: float) -> Plan | None:
+        """A layer's command planned (None: refused, or its layer is over: said to the script)."""
+        assert isinstance(command, LayerStart | LayerChange)
+        session = self.server.session
+        layers, version = session.layers, session.layers_version  # read as one: a tuple replaced whole
+        try:
+            return self.planner.plan_layer(self.server.timeline, layers, version, command, switch_s)
+        except KeyError:  # over already: its report is on its way (or has gone)
+            assert isinstance(command, LayerChange)
+            self._never_began(command.change_id, "the layer is over")
+            return None
+        except LimitError as err:
+            said = command.layer_id if isinstance(command, LayerStart) else command.change_id
+            self.server.outbox.put(Ended(said, MoveReport(Outcome.REFUSED, str(err), 0.0)))
+            return None
 
     def _loop_asleep(self) -> None:
         """Wait (a period at most) while a cycle's work is under way: planning then would make

@@ -110,13 +110,37 @@ class Stop:
 
 
 @dataclass(frozen=True)
+class LayerStart:
+    """A layer added on top of whatever the robot does: ``motion``'s columns (joints by name)
+    times a weight that fades in from 0 to ``weight`` over ``fade_in_s``."""
+
+    layer_id: int
+    motion: JointCurve
+    weight: float
+    fade_in_s: float
+
+
+@dataclass(frozen=True)
+class LayerChange:
+    """A running layer's weight eased to ``weight`` over ``over_s`` (None: as fast as the limits
+    allow); ``end``: to 0, and the layer is over. ``change_id`` is the change's own report: it
+    ends as the change gets under way, or is refused."""
+
+    layer_id: int
+    change_id: int
+    weight: float
+    over_s: float | None
+    end: bool
+
+
+@dataclass(frozen=True)
 class Close:
     """Stop smoothly, hold (or torque off), close the bus, end the process."""
 
     torque_off: bool
 
 
-Command = Goto | Play | Target | Cancel | Stop | Close
+Command = Goto | Play | Target | Cancel | Stop | Close | LayerStart | LayerChange
 
 
 # ------------------------------------------------------------------ loop -> script
@@ -249,6 +273,8 @@ __all__ = [
     "Failed",
     "Fault",
     "Goto",
+    "LayerChange",
+    "LayerStart",
     "MoveReport",
     "Outcome",
     "Play",

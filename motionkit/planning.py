@@ -17,6 +17,7 @@ the move under way stops it smoothly and plans the queue from where it comes to 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -25,8 +26,22 @@ import numpy as np
 from motionkit.curve import FloatArray
 from motionkit.eases import eased
 from motionkit.errors import LimitError
+from motionkit.layers import (
+    AT_REST,
+    LiveLayer,
+    Peaks,
+    contribution_peaks,
+    curve_peaks,
+    eased_weight,
+    fade_time,
+    headroom,
+    joined,
+    prove,
+    reserved,
+    timeline_peaks,
+)
 from motionkit.limits import JointLimits
-from motionkit.messages import Cancel, Command, Goto, Outcome, Play, Target
+from motionkit.messages import Cancel, Command, Goto, LayerChange, LayerStart, Outcome, Play, Target
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.timeline import Piece, Timeline, hold
 
@@ -57,6 +72,9 @@ class Plan:
     notes: dict[int, str] = field(default_factory=dict)
     cancelled: set[int] = field(default_factory=set)
     commands: dict[int, Planned] = field(default_factory=dict)
+    # a layer's plan: every layer from switch_s on, made on the layers of ``layers_version``
+    layers: tuple[LiveLayer, ...] | None = None
+    layers_version: int = -1
 
 
 class NotYet(LimitError):
@@ -74,10 +92,93 @@ class Planner:
     is not shared across threads)."""
 
     def __init__(self, limits: JointLimits) -> None:
-        self.limits = limits
+        self.full = self.limits = limits  # the robot's; and what the layers leave of them
         self.names = limits.names or ()
         self.generator = MoveGenerator(limits)
         self.commands: dict[int, Planned] = {}  # of the moves on the timeline (as last taken)
+        self.taken = Peaks.none(limits.joints)  # what the layers running take of the limits
+        self._beside: tuple[LiveLayer, ...] = ()  # the layers the limits were last reduced for
+
+    def beside(self, layers: tuple[LiveLayer, ...]) -> None:
+        """Plan the moves that follow within what ``layers`` leave of the limits (the robot's
+        own without layers): their sum with the layers then keeps the robot's limits."""
+        if len(layers) == len(self._beside) and all(a is b for a, b in zip(layers, self._beside, strict=True)):
+            return
+        self._beside = layers
+        self.taken = reserved(layers, self.full.joints)
+        self.limits = headroom(self.full, self.taken) if layers else self.full
+        self.generator = MoveGenerator(self.limits)
+
+    def plan_layer(
+        self, timeline: Timeline, layers: tuple[LiveLayer, ...], version: int, command: Command, switch_s: float
+    ) -> Plan:
+        """A layer started, reweighted or faded out at ``switch_s``: proven with the moves on
+        the timeline and the other layers, each at its peak, within the robot's limits.
+        LimitError (what breaks, in degrees) where it is not; KeyError for a layer not running."""
+        copy = timeline.copy(self.generator)
+        joints = self.full.joints
+        # the pieces still to run, and the last (the robot rests on its end once every piece is over)
+        pieces = copy.pieces
+        base = timeline_peaks([p.curve for p in pieces[:-1] if p.end_s > switch_s] + [pieces[-1].curve], joints)
+        if isinstance(command, LayerStart):
+            owner = command.layer_id
+            others = layers
+            layer, note = self._new_layer(command, switch_s), ""
+            taken = reserved(tuple(others), joints)
+            problem = prove(self.full, base, taken + layer.peaks.spread())
+            if problem is not None:
+                raise LimitError(f"the layer would break a limit: {problem}")
+        else:
+            assert isinstance(command, LayerChange)
+            owner = command.layer_id
+            old = next((layer for layer in layers if layer.owner == owner), None)
+            if old is None:
+                raise KeyError(owner)
+            others = tuple(layer for layer in layers if layer is not old)
+            taken = reserved(others, joints)
+            layer, note = self._changed(old, command, switch_s, base, taken)
+        headroom(self.full, taken + layer.peaks.spread())  # LimitError where the moves would have no room
+        plan = Plan(copy.version, switch_s, copy.pieces, commands=dict(self.commands))
+        plan.layers, plan.layers_version = (*others, layer), version
+        if isinstance(command, LayerChange):
+            plan.endings.append(Ending(command.change_id, Outcome.COMPLETED, note))
+        return plan
+
+    def _new_layer(self, command: LayerStart, switch_s: float) -> LiveLayer:
+        motion = command.motion
+        curve = motion.curve
+        columns = np.array([self.names.index(n) for n in motion.joints], dtype=np.intp)
+        ends = math.inf
+        if not curve.periodic:
+            end = curve.evaluate([curve.end_s])[:, 0, :]
+            if np.abs(end[1:]).max() > AT_REST:
+                raise LimitError("a one-shot layer must end at rest (its velocity and acceleration 0 at its end)")
+            if np.abs(end[0]).max() <= AT_REST:
+                ends = switch_s + curve.duration_s  # it ends by itself, adding nothing
+        envelope = eased_weight(np.zeros(3), command.weight, switch_s, command.fade_in_s)
+        whole = LiveLayer.every_joint(columns, self.full.joints)
+        layer = LiveLayer(
+            command.layer_id, columns, curve, switch_s, envelope, ends, Peaks.none(0), command.weight, whole=whole
+        )
+        return dataclasses.replace(layer, peaks=contribution_peaks(layer, switch_s, self.full.joints))
+
+    def _changed(
+        self, old: LiveLayer, command: LayerChange, switch_s: float, base: Peaks, taken: Peaks
+    ) -> tuple[LiveLayer, str]:
+        """The layer with its weight eased to the command's from ``switch_s``: over the time
+        asked for, or the shortest that keeps the limits (doubling), with a note if longer."""
+        start = old.weight_at(switch_s)
+        target = 0.0 if command.end else command.weight
+
+        def made(over_s: float) -> LiveLayer:
+            envelope = joined(old.envelope, eased_weight(start, target, switch_s, over_s))
+            ends = min(old.ends_s, switch_s + over_s) if command.end else old.ends_s
+            layer = dataclasses.replace(old, envelope=envelope, weight=target, ends_s=ends, fading_out=command.end)
+            return dataclasses.replace(layer, peaks=contribution_peaks(layer, switch_s, self.full.joints))
+
+        over, why = fade_time(lambda s: made(s).peaks.spread(), self.full, base, taken, command.over_s)
+        what = "fading out" if command.end else f"easing to weight {command.weight:g}"
+        return made(over), f"{what} over {over:.3g} s" + ("" if why is None else f" ({why})")
 
     def plan(
         self, timeline: Timeline, batch: list[Command], switch_s: float, between: Callable[[], None] = lambda: None
@@ -137,6 +238,12 @@ class Planner:
     ) -> tuple[list[Piece], str]:
         if isinstance(command, Play):
             motion = command.motion.on(self.names, hold_rad)
+            if self.limits is not self.full:  # beside layers: the motion and they, at their peaks
+                problem = prove(
+                    self.full, curve_peaks(motion, np.arange(self.full.joints), self.full.joints), self.taken
+                )
+                if problem is not None:
+                    raise LimitError(f"with the layers running, the motion would break a limit: {problem}")
             return timeline.into_motion(start, motion, command.loops, t0, owner), ""
         target = held(command.target_rad, hold_rad)
         goto = command if isinstance(command, Goto) else Goto(owner, target, None, "minjerk", False)

@@ -23,6 +23,7 @@ import numpy as np
 from motionkit.bus.base import TORQUE_OFF_ERRORS, BusState, PipelinedBus, ServoBus, describe_hardware_error
 from motionkit.curve import FloatArray, JointCurve, PiecewisePolynomial
 from motionkit.errors import BusError, LimitError, MotionkitError, PlayError, ServoError
+from motionkit.layers import LiveLayer
 from motionkit.limits import JointLimits, check_limits
 from motionkit.moves import JointState, MoveGenerator, at_rest
 from motionkit.profiles.motion import Playable
@@ -238,6 +239,11 @@ class Session:
         self.to_torque_off: list[int] = []
         # the joints whose servos' bus watchdog has tripped, read back from the bus (where it has one)
         self.tripped: Callable[[], tuple[int, ...]] | None = None
+        # a live robot's layers, added to the timeline's state each cycle (motionkit.layers); a new
+        # tuple each change, and ``layers_version`` counts the changes, so a plan made on them can tell
+        self.layers: tuple[LiveLayer, ...] = ()
+        self.layers_version = 0
+        self.layer_endings: list[tuple[int, bool, str, float]] = []  # (owner, completed, why, loop time)
 
     def fault(self, message: str, error: MotionkitError | None = None) -> None:
         """The first fault is the one to report: its words, and the error it is (a PlayError
@@ -263,6 +269,7 @@ class Session:
         the timeline (which resumes later by the gap), or, during a stop, nothing more. A
         silence the servos' bus watchdog saw out has stopped them already: playback ends there."""
         self.gaps += 1
+        self.end_layers("a gap in the goals (the host stalled) took the robot at rest where it stood")
         held = JointState.at_rest(self.state[0])
         self.state = held.as_array()
         quiet = self.silence(t_s)
@@ -301,6 +308,7 @@ class Session:
         )
         # they stand still, and so do the goals from the last one on: the timeline ends there (a
         # looping motion rejoined after the gap would otherwise go on for ever, stopping or not)
+        self.end_layers("the servos' bus watchdog tripped")
         t_s = self.last_t
         self.timeline.command(t_s, [hold(self.state[0], t_s, self.timeline.owner_at(t_s))])
         self.stopping = True
@@ -316,6 +324,7 @@ class Session:
         except LimitError:
             return False
         owner = self.timeline.owner_at(self.last_t) if owner is None else owner
+        self.end_layers("stopped: the robot stopped to rest")  # the ramp is from their sum
         if ramp is None:
             piece = hold(self.state[0], self.last_t, owner)
         else:
@@ -337,9 +346,36 @@ class Session:
                 self.outcome, self.message = "stopped", self.stop.reason
             if self.begin_stop():
                 state = timeline.state(t_s)
+        if self.layers:
+            state = self._layered(state, t_s)
         self.state = state
         ended = t_s >= timeline.end_s and at_rest(state)
         return self.state[0], ended and (not self.endless or self.stop.requested or self.outcome == "fault")
+
+    def _layered(self, state: FloatArray, t_s: float) -> FloatArray:
+        """The timeline's state with every layer added; layers over by ``t_s`` end (each ends at
+        rest with nothing to add: a fade out's end, or a one-shot's at zero)."""
+        over = [layer for layer in self.layers if t_s >= layer.ends_s]
+        if over:
+            self.layers = tuple(layer for layer in self.layers if t_s < layer.ends_s)
+            self.layers_version += 1
+            for layer in over:
+                why = "faded out" if layer.fading_out else "played to its end"
+                self.layer_endings.append((layer.owner, True, why, layer.ends_s))
+        total = np.array(state)
+        for layer in self.layers:
+            layer.add_to(total, t_s)
+        return total
+
+    def end_layers(self, why: str) -> None:
+        """Every layer ends where it is (a stop, a gap, a tripped watchdog: each takes the robot
+        from the summed state the last goal had)."""
+        if not self.layers:
+            return
+        for layer in self.layers:
+            self.layer_endings.append((layer.owner, False, why, self.last_t))
+        self.layers = ()
+        self.layers_version += 1
 
     def take(self, reading: BusState, goal: FloatArray, t_s: float) -> None:
         """A reading taken after ``goal`` was sent: tracking error and hardware errors."""

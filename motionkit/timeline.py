@@ -53,11 +53,7 @@ class Piece:
     def at_local(self, u_s: float) -> FloatArray:
         """(3, joints): p, v, a ``u_s`` into the curve; a curve that is not a loop rests on its
         last state after its end, a loop goes on round."""
-        local = self.curve.start_s + u_s
-        if not self.curve.periodic:
-            local = min(max(local, self.curve.start_s), self.curve.end_s)
-        result: FloatArray = self.curve.evaluate([local])[:, 0, :]
-        return result
+        return self.curve.state_at(self.curve.start_s + u_s)
 
     def end_state(self) -> JointState:
         """The state (positions, velocities, accelerations) the piece ends in."""

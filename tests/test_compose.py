@@ -230,10 +230,11 @@ def test_bad_compositions_are_input_errors_that_say_what(call: object, message: 
 def test_bench_compose_prints_the_proof_and_the_cycle_beside_their_references() -> None:
     result = invoke(["bench", "compose", "--repeat", "2"])
     rows = [line for line in result.stdout.splitlines() if line.startswith(("compose 5", "one cycle"))]
-    assert len(rows) == 3, result.output
+    assert len(rows) == 4, result.output
     assert "prove the base alone" in rows[0] and "the base curve alone" in rows[1] and "6 curves apart" in rows[2]
-    verdicts = [v for v in ("met", "MISSED") for r in rows[:2] if r.endswith(v)]
-    assert len(verdicts) == 2  # each target says met or missed
+    assert "5 live layers on the base" in rows[3] and "the base's state alone" in rows[3]
+    verdicts = [v for v in ("met", "MISSED") for r in (rows[0], rows[1], rows[3]) if r.endswith(v)]
+    assert len(verdicts) == 3  # each target says met or missed
     assert result.exit_code == (1 if "MISSED" in verdicts else 0), result.output
 
 

@@ -138,3 +138,18 @@ def test_one_time_is_evaluated_as_the_array_path_evaluates_it_to_the_last_bit() 
                 curve.evaluate(curve.end_s + 1.0)
         with pytest.raises(InputError, match="t_s must be finite"):
             curve.evaluate(float("nan"))
+
+
+@given(case=cases(max_knots=20))
+def test_the_state_at_one_time_is_the_evaluation_there(case: Case) -> None:
+    """``state_at`` (a loop's cycle: p, v and a in one product) agrees with ``evaluate``; an open
+    curve's time is clamped to its span."""
+    curve = mk.interpolate(case.times_s, case.poses_rad, "quintic", **case.kwargs)
+    inside = np.linspace(curve.start_s, curve.end_s, 23)
+    for t in inside:
+        np.testing.assert_allclose(curve.state_at(float(t)), curve.evaluate(float(t))[:, 0, :], rtol=1e-12, atol=1e-9)
+    if not curve.periodic:
+        np.testing.assert_allclose(curve.state_at(curve.end_s + 1.0), curve.evaluate(curve.end_s)[:, 0, :], atol=1e-9)
+        np.testing.assert_allclose(
+            curve.state_at(curve.start_s - 1.0), curve.evaluate(curve.start_s)[:, 0, :], atol=1e-9
+        )

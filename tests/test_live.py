@@ -606,3 +606,33 @@ def test_a_recorded_session_saves_reduced_keyframes_that_load_check_and_replay(t
         assert head.play(out).wait(30.0).outcome == "completed"
     with pytest.raises(mk.InputError, match=r"rate_hz must be within 1..1000, got 0"):
         head.record(rate_hz=0)
+
+
+@pytest.mark.realtime
+def test_a_breathing_layer_beside_a_goto_is_in_the_goals_and_fades_out(tmp_path: Path) -> None:
+    """A breath on the tilt while the head looks round: the goals on the wire carry both, keep
+    every limit (the judge), and the layer's changes and end are reported; one that would break
+    a limit is refused with the joint and the amounts."""
+    from motionkit import compose
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
+    robot = mk.load_robot(PAN_TILT)
+    with connect(robot, emulator_args=["--trace", str(trace)], log=log) as head:
+        breath = head.layer(compose.oscillator(("tilt",), math.radians(5.0), 1.2), fade_in_s=0.5)
+        time.sleep(0.8)
+        assert not breath.done
+        look = head.goto(pose_deg={"pan": 50.0, "tilt": 10.0})
+        assert look.wait(10.0).outcome == "completed"
+        change = breath.set_weight(0.5, over_s=0.4).wait(5.0)
+        assert change.outcome == "completed" and "easing to weight 0.5 over 0.4 s" in change.message
+        too_much = head.layer(compose.oscillator(("pan",), math.radians(80.0), 0.5))
+        with pytest.raises(mk.LimitError, match=r"the layer would break a limit: pan would reach"):
+            too_much.wait(5.0)
+        breath.fade_out(0.6)
+        ended = breath.wait(5.0)
+        assert ended.outcome == "completed" and ended.message == "faded out", ended
+        np.testing.assert_allclose(np.degrees(head.state().positions_rad), [50.0, 10.0], atol=1e-3)
+    t, q = goals_on_the_wire(trace, robot)
+    assert judge(trace, log, robot) > 100
+    before_look = q[(t > t[0] + 0.4) & (t < t[0] + 0.7), 1]
+    assert np.ptp(np.degrees(before_look)) > 2.0  # the breath is on the wire before the look

@@ -1,6 +1,7 @@
 """``motionkit bench compose``: five layers on the 18-joint tripod, composed into one exact curve
 and proven, and that curve evaluated as a loop cycle would, beside the base alone and beside
-evaluating the six curves apart and summing them each cycle.
+evaluating the six curves apart and summing them each cycle; and the five run as a live robot
+runs layers (each added to the base's state every cycle), beside the base's state alone.
 """
 
 from __future__ import annotations
@@ -13,8 +14,9 @@ import numpy as np
 from motionkit.bench.engine import best_of
 from motionkit.bench.report import format_time, table, verdict
 from motionkit.compose import Layer, as_joint_curve, compose, mirror, noise, oscillator
-from motionkit.curve import JointCurve
+from motionkit.curve import JointCurve, PiecewisePolynomial
 from motionkit.files import shipped
+from motionkit.layers import LiveLayer, Peaks, eased_weight
 from motionkit.limits import check_limits
 
 PROOF_TARGET_S = 50e-3
@@ -96,6 +98,18 @@ def compose_rows(repeat: int = 20, cycles: int = 2000) -> list[ComposeRow]:
                 else:
                     total[:, :, columns] = (1.0 - weight) * total[:, :, columns] + weight * values
 
+    live = live_layers(base, layers)
+
+    def layered() -> None:  # a live robot's cycle: the base's state, and each layer added to it
+        for t in times:
+            state = base.curve.state_at(t)
+            for layer in live:
+                layer.add_to(state, t)
+
+    def base_state() -> None:
+        for t in times:
+            base.curve.state_at(t)
+
     cycle = per_cycle(composed)  # measured once, beside each of its two references
     return [
         ComposeRow(
@@ -109,7 +123,33 @@ def compose_rows(repeat: int = 20, cycles: int = 2000) -> list[ComposeRow]:
             "one cycle: the composed curve", cycle, "the base curve alone", per_cycle(base.curve), CYCLE_TARGET_S
         ),
         ComposeRow("one cycle: the composed curve", cycle, "6 curves apart, summed", best_of(summed, 3) / cycles, None),
+        ComposeRow(
+            "one cycle: 5 live layers on the base",
+            best_of(layered, 3) / cycles,
+            "the base's state alone",
+            best_of(base_state, 3) / cycles,
+            CYCLE_TARGET_S,
+        ),
     ]
+
+
+def live_layers(base: JointCurve, layers: list[Layer]) -> list[LiveLayer]:
+    """The five layers as a live robot runs them (motionkit.layers), faded in long ago and
+    steady: each one's curve on its joints, added each cycle with its weight (an override is
+    added here at its weight: a live layer adds)."""
+    out = []
+    for k, layer in enumerate(layers):
+        m = as_joint_curve(layer.motion)
+        names = [n for n in m.joints if layer.mask is None or n in layer.mask]
+        curve = m.curve
+        keep = [m.joints.index(n) for n in names]
+        picked = PiecewisePolynomial(curve.breakpoints_s, curve.coeffs[:, :, keep], curve.periodic)
+        columns = np.array([base.joints.index(n) for n in names], dtype=np.intp)
+        envelope = eased_weight(np.zeros(3), layer.weight, -2.0, 1.0)
+        whole = LiveLayer.every_joint(columns, len(base.joints))
+        peaks = Peaks.none(len(base.joints))
+        out.append(LiveLayer(k + 1, columns, picked, 0.0, envelope, math.inf, peaks, layer.weight, whole=whole))
+    return out
 
 
 def render_compose(rows: list[ComposeRow]) -> str:
@@ -135,4 +175,4 @@ def render_compose(rows: list[ComposeRow]) -> str:
     )
 
 
-__all__ = ["ComposeRow", "compose_rows", "render_compose", "workload"]
+__all__ = ["ComposeRow", "compose_rows", "live_layers", "render_compose", "workload"]

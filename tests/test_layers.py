@@ -1,0 +1,223 @@
+"""Layers on a live robot: the sum each cycle, its proof before it starts, and the loop that runs it.
+
+The loop is run here on a fake clock and the servo model (no real time): what it sends is the
+judge, as in tests/test_player.py; tests/test_live.py runs layers on a real live robot.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+import pytest
+
+import motionkit as mk
+from motionkit import compose as cp
+from motionkit.bus.sim import SimBus
+from motionkit.curve import JointCurve, PiecewisePolynomial
+from motionkit.errors import LimitError
+from motionkit.layers import contribution_peaks, eased_weight, headroom, joined, prove, reserved, timeline_peaks
+from motionkit.messages import Goto, LayerChange, LayerStart
+from motionkit.moves import JointState, MoveGenerator
+from motionkit.planning import Planner
+from motionkit.player import StopRequest, Telemetry, begin, end, pipeline
+from motionkit.scheduler import FakeClock
+from motionkit.timeline import Timeline, hold
+from tests.paths import ROOT
+
+PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
+RATE_HZ = 100.0
+
+
+def sampled(layer_state: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Central differences of sampled positions: velocity and acceleration inside."""
+    v = np.gradient(layer_state, t, axis=0)
+    return v, np.gradient(v, t, axis=0)
+
+
+def breathing(amplitude_deg: float = 4.0, period_s: float = 2.0) -> JointCurve:
+    return cp.oscillator(("tilt",), math.radians(amplitude_deg), period_s)
+
+
+def test_a_layer_adds_its_weighted_curve_with_the_product_rule_and_its_peaks_are_exact() -> None:
+    robot = mk.load_robot(PAN_TILT)
+    planner = Planner(robot.limits())
+    timeline = pipeline_timeline(robot)
+    plan = planner.plan_layer(timeline, (), 0, LayerStart(1, breathing(), 0.8, 0.7), 0.3)
+    assert plan.layers is not None
+    (layer,) = plan.layers
+    t = np.linspace(0.0, 3.0, 30001)
+    state = np.zeros((t.size, 3, 2))
+    for k, tk in enumerate(t):
+        layer.add_to(state[k], float(tk))
+    assert np.all(state[t <= 0.3] == 0.0)  # nothing before it starts
+    v, a = sampled(state[:, 0, 1], t)
+    inside = slice(5, -5)
+    assert np.allclose(state[inside, 1, 1], v[inside], atol=1e-4)  # p, v and a agree: C2 through the fade
+    assert np.allclose(state[inside, 2, 1], a[inside], atol=2e-2)
+    after = t > 1.0  # faded in: weight 0.8 of the sine
+    sine = 0.8 * math.radians(4.0) * np.sin(2 * math.pi * (t[after] - 0.3) / 2.0)
+    assert np.allclose(state[after, 0, 1], sine, atol=1e-6)
+    peaks = contribution_peaks(layer, 0.3, 2)
+    assert peaks.velocity[1] >= np.abs(state[:, 1, 1]).max() - 1e-12
+    assert peaks.velocity[1] == pytest.approx(np.abs(state[:, 1, 1]).max(), rel=1e-3)
+    assert peaks.acceleration[1] == pytest.approx(np.abs(state[:, 2, 1]).max(), rel=1e-3)
+    assert peaks.high_rad[1] == pytest.approx(state[:, 0, 1].max(), rel=1e-6) and peaks.velocity[0] == 0.0
+
+
+def test_a_weight_changed_mid_fade_stays_c2() -> None:
+    fade = eased_weight(np.zeros(3), 1.0, 10.0, 0.5)
+    mid = fade.evaluate([10.2])[:, 0, 0]
+    envelope = joined(fade, eased_weight(mid, 0.25, 10.2, 0.4))
+    before, after = envelope.evaluate([10.2 - 1e-9])[:, 0, 0], envelope.evaluate([10.2 + 1e-9])[:, 0, 0]
+    assert np.allclose(before, after, atol=1e-6)
+    assert envelope.evaluate([10.6])[:, 0, 0] == pytest.approx([0.25, 0.0, 0.0], abs=1e-9)
+
+
+def pipeline_timeline(robot: mk.Robot) -> Timeline:
+    """A timeline holding the pan-tilt at 0, planned with its limits."""
+    return Timeline(MoveGenerator(robot.limits()), JointState.at_rest(np.zeros(2)))
+
+
+def test_a_layer_that_would_break_a_limit_is_refused_with_the_joint_and_the_amounts() -> None:
+    robot = mk.load_robot(PAN_TILT)
+    limits = robot.limits()
+    planner = Planner(limits)
+    timeline = pipeline_timeline(robot)
+    top = math.degrees(limits.max_velocity_rad_s[1])
+    fast = cp.oscillator(("tilt",), math.radians(top * 0.2 / (2 * math.pi) * 1.5), 0.2)  # 1.5 x the velocity limit
+    with pytest.raises(
+        LimitError, match=r"the layer would break a limit: tilt would reach [\d.]+ deg/s, over its limit"
+    ):
+        planner.plan_layer(timeline, (), 0, LayerStart(1, fast, 1.0, 0.5), 0.1)
+    edge = math.degrees(limits.max_rad[1])
+    timeline.replace([hold(np.array([0.0, math.radians(edge - 1.0)]), 0.0)])
+    with pytest.raises(LimitError, match=r"tilt would reach [\d.]+ deg, beyond its limit of [\d.]+ deg"):
+        planner.plan_layer(timeline, (), 0, LayerStart(1, breathing(4.0), 1.0, 0.5), 0.1)
+
+
+def test_moves_planned_beside_a_layer_keep_the_limits_for_the_sum() -> None:
+    """The move generator beside a layer plans within what it leaves: the goto's peaks plus the
+    layer's are within the robot's limits (the triangle inequality, so at every instant)."""
+    robot = mk.load_robot(PAN_TILT)
+    limits = robot.limits()
+    planner = Planner(limits)
+    timeline = pipeline_timeline(robot)
+    plan = planner.plan_layer(timeline, (), 0, LayerStart(1, breathing(6.0, 1.5), 1.0, 0.5), 0.1)
+    assert plan.layers is not None
+    planner.beside(plan.layers)
+    taken = reserved(plan.layers, 2)
+    room = headroom(limits, taken)
+    assert room.max_velocity_rad_s[1] < limits.max_velocity_rad_s[1]  # the tilt's room shrinks; the pan's does not
+    assert room.max_velocity_rad_s[0] == limits.max_velocity_rad_s[0]
+    assert room.max_rad[1] == pytest.approx(limits.max_rad[1] - taken.high_rad[1])
+    goto = Goto(2, np.radians([0.0, 30.0]), None, "minjerk", False)  # the tilt alone: a move of its own
+    moved = planner.plan(timeline, [goto], 0.2)
+    assert not moved.endings
+    base = timeline_peaks([p.curve for p in moved.pieces], 2)
+    assert prove(limits, base, taken) is None
+    used = max(base.velocity[1] / room.max_velocity_rad_s[1], base.acceleration[1] / room.max_acceleration_rad_s2[1])
+    assert used > 0.9  # and it used the room it had
+
+
+def run_layered(
+    script: dict[float, object], until_s: float, stop_at: float | None = None
+) -> tuple[np.ndarray, np.ndarray, mk.JointLimits, list[tuple[int, bool, str, float]]]:
+    """The pan-tilt's loop on the servo model and a fake clock, at 100 Hz; ``script`` maps loop
+    times to commands, each planned (a layer's or a goto) at the first cycle past its time and
+    taken at once, as the live robot's planning thread and loop do. Returns the goals' times and
+    angles (as logged), the limits and the layers' endings."""
+    robot = mk.load_robot(PAN_TILT)
+    limits = robot.limits()
+    clock = FakeClock()
+    log = io.StringIO()
+    stop = StopRequest()
+    endings: list[tuple[int, bool, str, float]] = []
+    with SimBus(robot, clock=clock.now) as bus:
+        loop = pipeline(
+            bus, limits, JointState.at_rest(np.zeros(2)), RATE_HZ, clock, Telemetry(log, robot.names, []), stop, 1
+        )
+        session = loop.session
+        session.endless = True
+        planner = Planner(limits)
+        due = sorted(script.items(), key=lambda kv: kv[0])
+
+        def tick(t: float) -> None:
+            endings.extend(session.layer_endings)
+            session.layer_endings = []
+            while due and t >= due[0][0]:
+                _, command = due.pop(0)
+                switch = session.last_t + 0.5 / RATE_HZ
+                if isinstance(command, LayerStart | LayerChange):
+                    plan = planner.plan_layer(session.timeline, session.layers, session.layers_version, command, switch)
+                    assert plan.layers is not None
+                    session.layers, session.layers_version = plan.layers, session.layers_version + 1
+                else:
+                    planner.beside(session.layers)
+                    plan = planner.plan(session.timeline, [command], switch)  # type: ignore[list-item]
+                    session.timeline.replace(plan.pieces)
+            if stop_at is not None and t >= stop_at and not stop.requested:
+                stop("test")
+            if t >= until_s and not stop.requested:
+                stop("the end")
+
+        loop.on_tick = tick
+        begin(bus, loop)
+        loop.run()
+        end(bus, loop, False)
+        endings.extend(session.layer_endings)
+    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    data = np.array(rows, dtype=np.float64)
+    return data[:, 1], np.radians(data[:, 3:5]), limits, endings
+
+
+def test_the_loop_adds_a_breathing_layer_to_a_goto_and_the_goals_keep_every_limit() -> None:
+    """A breath fades in on the tilt, a goto swings both joints through it, the breath fades out:
+    the goals sent are the goto plus the breath, and their differences keep every limit."""
+    script = {
+        0.1: LayerStart(1, breathing(5.0, 1.2), 1.0, 0.6),
+        1.0: Goto(2, np.radians([70.0, 40.0]), None, "minjerk", False),
+        4.0: LayerChange(1, 3, 0.0, 0.8, True),
+    }
+    t, goals, limits, endings = run_layered(script, until_s=6.0)
+    v = np.diff(goals, axis=0) / np.diff(t)[:, None]
+    a = np.diff(v, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None]
+    rounding = 2 * math.radians(5e-4) * RATE_HZ  # the log's rounding of angles
+    assert np.all(np.abs(v) <= limits.max_velocity_rad_s * (1 + 1e-6) + rounding)
+    assert np.all(np.abs(a) <= limits.max_acceleration_rad_s2 * (1 + 1e-6) + 2 * rounding * RATE_HZ)
+    wobble = goals[(t > 0.8) & (t < 1.0), 1]
+    assert np.ptp(wobble) > math.radians(2.0)  # the breath is in the goals
+    assert np.allclose(goals[-1], np.radians([70.0, 40.0]), atol=math.radians(1e-3))  # and gone at the end
+    assert endings and endings[0][:3] == (1, True, "faded out")
+
+
+def test_a_stop_ends_the_layers_and_brings_their_sum_to_rest_within_the_limits() -> None:
+    script = {0.1: LayerStart(1, breathing(8.0, 0.9), 1.0, 0.3)}
+    t, goals, limits, endings = run_layered(script, until_s=9.0, stop_at=1.05)  # the breath at full speed
+    v = np.diff(goals, axis=0) / np.diff(t)[:, None]
+    rounding = 2 * math.radians(5e-4) * RATE_HZ
+    assert np.all(np.abs(v) <= limits.max_velocity_rad_s * (1 + 1e-6) + rounding)
+    assert np.abs(v[-1]).max() < 1e-3 and np.abs(v[t[1:] > 1.05]).max() > 0.5  # brought to rest from full speed
+    assert t[-1] < 3.0  # the stop, not the end of the script, ended it
+    assert endings == [(1, False, "stopped: the robot stopped to rest", endings[0][3])]
+
+
+def test_a_fade_out_faster_than_the_limits_allow_is_lengthened_and_says_so() -> None:
+    robot = mk.load_robot(PAN_TILT)
+    planner = Planner(robot.limits())
+    timeline = pipeline_timeline(robot)
+    started = planner.plan_layer(timeline, (), 0, LayerStart(1, breathing(10.0, 0.8), 1.0, 0.5), 0.1)
+    assert started.layers is not None
+    change = planner.plan_layer(timeline, started.layers, 1, LayerChange(1, 2, 0.0, 0.05, True), 1.0)
+    (ending,) = change.endings
+    assert ending.move_id == 2 and "fading out over" in ending.message and "instead of 0.05 s" in ending.message
+    assert change.layers is not None and change.layers[0].ends_s > 1.05
+
+
+def test_a_one_shot_layer_must_end_at_rest() -> None:
+    robot = mk.load_robot(PAN_TILT)
+    planner = Planner(robot.limits())
+    ramp = JointCurve(PiecewisePolynomial(np.array([0.0, 1.0]), np.array([[[0.0]], [[0.1]]])), ("pan",))
+    with pytest.raises(LimitError, match="a one-shot layer must end at rest"):
+        planner.plan_layer(pipeline_timeline(robot), (), 0, LayerStart(1, ramp, 1.0, 0.5), 0.1)
