@@ -58,9 +58,12 @@ from motionkit.messages import (
     LayerStart,
     MoveReport,
     Outcome,
+    Pause,
     Play,
     Ready,
     Reply,
+    Resume,
+    Seek,
     SharedLayout,
     Start,
     Stop,
@@ -358,6 +361,33 @@ class LiveRobot:
         check_loops(named.curve.periodic, loops)
         move = self._new_move()
         self._send(Play(move.id, named, loops, bool(queue)))
+        return move
+
+    def pause(self) -> Move:
+        """The motion playing comes to rest smoothly where it is and waits there (its own move
+        does not end); the pause's move ends at rest. Moves queued behind it wait too."""
+        move = self._new_move()
+        self._send(Pause(move.id))
+        return move
+
+    def resume(self) -> Move:
+        """The paused motion goes on from where it paused: a move from where the robot is onto
+        the motion's state there (position, velocity and acceleration), then its own timing on.
+        The resume's move ends once back on the motion."""
+        move = self._new_move()
+        self._send(Resume(move.id))
+        return move
+
+    def seek(self, t_s: float) -> Move:
+        """Take the motion playing ``t_s`` into it (seconds into the play, as ``progress()``
+        counts) with a move, never a jump: playing, onto its state there and on from there;
+        paused, to its pose there at rest, still paused. Refused (``wait`` raises LimitError)
+        where nothing plays or ``t_s`` is past the play's end."""
+        at = real(t_s, "t_s")
+        if not (math.isfinite(at) and at >= 0.0):
+            raise InputError(f"t_s must be a finite number of seconds >= 0, got {t_s!r}")
+        move = self._new_move()
+        self._send(Seek(move.id, at))
         return move
 
     def layer(

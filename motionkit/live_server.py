@@ -45,9 +45,12 @@ from motionkit.messages import (
     LayerStart,
     MoveReport,
     Outcome,
+    Pause,
     Play,
     Ready,
     Reply,
+    Resume,
+    Seek,
     SharedLayout,
     SharedState,
     Start,
@@ -415,9 +418,14 @@ class _Worker(threading.Thread):
             # everything still to be planned is stopped before it began; a plan in flight too
             batch = self.pending + (self.flight.batch if self.flight is not None else [])
             for command in batch:
-                if isinstance(command, Goto | Play):
+                if isinstance(command, Goto | Play | Pause | Resume | Seek):
                     self._never_began(command.move_id, "stopped before it began")
+                elif isinstance(command, LayerStart):
+                    self._never_began(command.layer_id, "stopped before it began")
+                elif isinstance(command, LayerChange):
+                    self._never_began(command.change_id, "stopped before it began")
             self.pending = []
+            self.planner.paused = None  # the stop ends a paused motion too (its report says so)
             if self.flight is not None:
                 self.flight.void = True
             server.requests.put(message)
@@ -445,6 +453,7 @@ class _Worker(threading.Thread):
         self.flight = None
         if flight.taken:
             self.planner.commands = flight.plan.commands
+            self.planner.paused = flight.plan.paused
             self.lead_s = lead_s(self.server.rate_hz, self.plan_s)
         elif not flight.void:
             self.pending = flight.batch + self.pending

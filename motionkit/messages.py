@@ -96,6 +96,28 @@ class Target:
 
 
 @dataclass(frozen=True)
+class Pause:
+    """The motion playing comes to rest where it is, and waits there to be resumed."""
+
+    move_id: int
+
+
+@dataclass(frozen=True)
+class Resume:
+    """The paused motion goes on from where it paused, reached with a move."""
+
+    move_id: int
+
+
+@dataclass(frozen=True)
+class Seek:
+    """The motion playing (or paused) taken to ``t_s`` into it with a move, never a jump."""
+
+    move_id: int
+    t_s: float
+
+
+@dataclass(frozen=True)
 class Cancel:
     """Stop this move smoothly (a queued one is dropped)."""
 
@@ -140,7 +162,7 @@ class Close:
     torque_off: bool
 
 
-Command = Goto | Play | Target | Cancel | Stop | Close | LayerStart | LayerChange
+Command = Goto | Play | Target | Cancel | Stop | Close | LayerStart | LayerChange | Pause | Resume | Seek
 
 
 # ------------------------------------------------------------------ loop -> script
@@ -277,9 +299,12 @@ __all__ = [
     "LayerStart",
     "MoveReport",
     "Outcome",
+    "Pause",
     "Play",
     "Ready",
     "Reply",
+    "Resume",
+    "Seek",
     "SharedLayout",
     "SharedState",
     "Start",

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motionkit.curve import FloatArray
+from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.eases import eased
 from motionkit.errors import LimitError
 from motionkit.layers import (
@@ -41,7 +41,19 @@ from motionkit.layers import (
     timeline_peaks,
 )
 from motionkit.limits import JointLimits
-from motionkit.messages import Cancel, Command, Goto, LayerChange, LayerStart, Outcome, Play, Target
+from motionkit.messages import (
+    Cancel,
+    Command,
+    Goto,
+    LayerChange,
+    LayerStart,
+    Outcome,
+    Pause,
+    Play,
+    Resume,
+    Seek,
+    Target,
+)
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.timeline import Piece, Timeline, hold
 
@@ -75,6 +87,25 @@ class Plan:
     # a layer's plan: every layer from switch_s on, made on the layers of ``layers_version``
     layers: tuple[LiveLayer, ...] | None = None
     layers_version: int = -1
+    paused: Paused | None = None  # the motion paused once the plan is taken (None: none)
+
+
+@dataclass(frozen=True)
+class Paused:
+    """A motion paused: its play's owner and command, its curve (every joint), how far into the
+    play it paused and how long the play runs in all (inf: for ever), and the commands queued
+    behind it (planned again once it goes on)."""
+
+    owner: int
+    command: Play
+    motion: PiecewisePolynomial
+    at_s: float
+    span_s: float
+    behind: tuple[Planned, ...] = ()
+
+    def state(self, at_s: float) -> FloatArray:
+        """(3, joints): the motion's state ``at_s`` into the play."""
+        return Piece(self.motion, 0.0, self.span_s, motion=True).at_local(at_s)
 
 
 class NotYet(LimitError):
@@ -97,6 +128,7 @@ class Planner:
         self.generator = MoveGenerator(limits)
         self.commands: dict[int, Planned] = {}  # of the moves on the timeline (as last taken)
         self.taken = Peaks.none(limits.joints)  # what the layers running take of the limits
+        self.paused: Paused | None = None  # as last taken
         self._beside: tuple[LiveLayer, ...] = ()  # the layers the limits were last reduced for
 
     def beside(self, layers: tuple[LiveLayer, ...]) -> None:
@@ -138,7 +170,7 @@ class Planner:
             taken = reserved(others, joints)
             layer, note = self._changed(old, command, switch_s, base, taken)
         headroom(self.full, taken + layer.peaks.spread())  # LimitError where the moves would have no room
-        plan = Plan(copy.version, switch_s, copy.pieces, commands=dict(self.commands))
+        plan = Plan(copy.version, switch_s, copy.pieces, commands=dict(self.commands), paused=self.paused)
         plan.layers, plan.layers_version = (*others, layer), version
         if isinstance(command, LayerChange):
             plan.endings.append(Ending(command.change_id, Outcome.COMPLETED, note))
@@ -189,7 +221,7 @@ class Planner:
         there for the loop to be asleep). Raises :class:`NotYet` where a cancel finds no stop
         that fits yet."""
         copy = timeline.copy(self.generator)  # its pieces and version read together, as one
-        plan = Plan(copy.version, switch_s, [], commands=dict(self.commands))
+        plan = Plan(copy.version, switch_s, [], commands=dict(self.commands), paused=self.paused)
         for index, command in enumerate(batch):
             between()
             if _superseded(batch, index):
@@ -200,6 +232,12 @@ class Planner:
                 continue
             if isinstance(command, Cancel):
                 self._cancel(copy, command.move_id, switch_s, plan)
+            elif isinstance(command, Pause):
+                self._pause(copy, command.move_id, switch_s, plan)
+            elif isinstance(command, Resume):
+                self._resume(copy, command.move_id, switch_s, plan)
+            elif isinstance(command, Seek):
+                self._seek(copy, command, switch_s, plan)
             elif isinstance(command, Goto | Play | Target):
                 self._apply(copy, command, switch_s, plan)
         plan.pieces = copy.pieces
@@ -213,6 +251,15 @@ class Planner:
     ) -> None:
         owner = TARGET_OWNER if isinstance(command, Target) else command.move_id
         queued = (command.queue if not isinstance(command, Target) else False) if queue is None else queue
+        paused = plan.paused
+        if paused is not None and queue is None:
+            if queued and owner != TARGET_OWNER:  # it runs after the paused motion, once resumed
+                plan.paused = dataclasses.replace(paused, behind=(*paused.behind, command))
+                plan.notes[owner] = ""
+                return
+            plan.paused = None  # a new move takes over from the paused motion and what waited for it
+            for waiting in (paused.owner, *(c.move_id for c in paused.behind if not isinstance(c, Target))):
+                plan.endings.append(Ending(waiting, Outcome.REPLACED, "a newer move took over (it was paused)"))
         try:
             start, t0 = timeline.start_of_next(switch_s, queued)
             hold_rad = timeline.target(switch_s, queued)
@@ -276,6 +323,18 @@ class Planner:
     def _cancel(self, timeline: Timeline, move_id: int, switch_s: float, plan: Plan) -> None:
         """A cancelled move stops smoothly where it is at ``switch_s`` (one still queued is
         dropped), and the moves queued behind it are planned again from where they now start."""
+        paused = plan.paused
+        if paused is not None and move_id in (paused.owner, *(getattr(c, "move_id", None) for c in paused.behind)):
+            if move_id == paused.owner:  # what waited behind it goes on from where the robot rests
+                plan.paused = None
+                plan.endings.append(Ending(move_id, Outcome.CANCELLED, "cancelled while paused"))
+                for waiting in paused.behind:
+                    self._apply(timeline, waiting, switch_s, plan, queue=True)
+            else:
+                kept = tuple(c for c in paused.behind if getattr(c, "move_id", None) != move_id)
+                plan.paused = dataclasses.replace(paused, behind=kept)
+                plan.endings.append(Ending(move_id, Outcome.CANCELLED, "cancelled before it began"))
+            return
         after = [o for o in timeline.owners_after(switch_s) if o not in (0, TARGET_OWNER)]
         if move_id not in after:
             return  # over already (its report is on its way)
@@ -302,6 +361,124 @@ class Planner:
             if command is not None:
                 self._apply(timeline, command, switch_s, plan, queue=True)
 
+    # ----------------------------------------------------------------- pause, resume, seek
+    def _playing(self, timeline: Timeline, switch_s: float, plan: Plan) -> tuple[Play, Piece, float] | None:
+        """The play in charge at ``switch_s``: its command, its motion's piece, and how far into
+        the play it is then (0 while it still blends in); None where no play is."""
+        owner = timeline.owner_at(switch_s)
+        command = plan.commands.get(owner)
+        if not isinstance(command, Play):
+            return None
+        piece = next((p for p in timeline.pieces if p.owner == owner and p.motion), None)
+        if piece is None:
+            return None
+        return command, piece, min(max(0.0, switch_s - piece.t0_s), piece.end_s - piece.t0_s)
+
+    def _stopped_at(self, timeline: Timeline, switch_s: float, move_id: int) -> Piece:
+        """The stop to rest from the state at ``switch_s``, owned by ``move_id``."""
+        state = JointState.from_array(timeline.state(switch_s))
+        try:
+            ramp = self.generator.stop(state)
+        except LimitError as err:
+            raise NotYet(str(err)) from None
+        if ramp is None:
+            return hold(state.positions_rad, switch_s, move_id)
+        return Piece(ramp, switch_s, switch_s + ramp.duration_s, owner=move_id)
+
+    def _pause(self, timeline: Timeline, move_id: int, switch_s: float, plan: Plan) -> None:
+        """The play in charge comes to rest from ``switch_s`` (the pause's own move), and waits,
+        with the moves queued behind it, to be resumed where it was."""
+        if plan.paused is not None:
+            plan.endings.append(Ending(move_id, Outcome.COMPLETED, "already paused"))
+            return
+        playing = self._playing(timeline, switch_s, plan)
+        if playing is None:
+            plan.endings.append(Ending(move_id, Outcome.REFUSED, "nothing is playing to pause"))
+            return
+        command, piece, at = playing
+        after = [o for o in timeline.owners_after(switch_s) if o not in (0, TARGET_OWNER, piece.owner)]
+        behind = tuple(plan.commands[o] for o in after if o in plan.commands)
+        ramp = self._stopped_at(timeline, switch_s, move_id)
+        # what the play ran is nobody's now: it has not ended, only paused
+        ran = [dataclasses.replace(p, owner=0) if p.owner == piece.owner else p for p in timeline.before(switch_s)]
+        timeline.replace([*ran, ramp])
+        plan.paused = Paused(piece.owner, command, piece.curve, at, piece.end_s - piece.t0_s, behind)
+        plan.notes[move_id] = ""
+
+    def _onto(
+        self, timeline: Timeline, paused: Paused, at_s: float, switch_s: float, move_id: int, plan: Plan
+    ) -> list[Piece]:
+        """A move (the command's own) from the state at ``switch_s`` onto the play ``at_s`` into
+        it, then the play from there: its own timing on, as if it had never stopped."""
+        start = JointState.from_array(timeline.state(switch_s))
+        curve = self.generator.move(start, JointState.from_array(paused.state(at_s)))
+        arrive = switch_s + (0.0 if curve is None else curve.duration_s)
+        t0 = arrive - at_s
+        pieces = [] if curve is None else [Piece(curve, switch_s, arrive, owner=move_id)]
+        pieces.append(Piece(paused.motion, t0, t0 + paused.span_s, motion=True, owner=paused.owner))
+        if curve is None:
+            plan.endings.append(Ending(move_id, Outcome.COMPLETED, "there already"))
+        else:
+            plan.notes[move_id] = ""
+        return pieces
+
+    def _resume(self, timeline: Timeline, move_id: int, switch_s: float, plan: Plan) -> None:
+        """The paused play goes on from where it paused, reached with a move from where the
+        robot is; then what was queued behind it."""
+        paused = plan.paused
+        if paused is None:
+            plan.endings.append(Ending(move_id, Outcome.REFUSED, "nothing is paused to resume"))
+            return
+        try:
+            pieces = self._onto(timeline, paused, paused.at_s, switch_s, move_id, plan)
+        except LimitError as err:
+            plan.endings.append(Ending(move_id, Outcome.REFUSED, f"no move back onto the motion: {err}"))
+            return
+        timeline.replace([*timeline.before(switch_s), *pieces])
+        plan.paused = None
+        plan.commands[paused.owner] = paused.command
+        for command in paused.behind:
+            self._apply(timeline, command, switch_s, plan, queue=True)
+
+    def _seek(self, timeline: Timeline, command: Seek, switch_s: float, plan: Plan) -> None:
+        """The play (or the paused one) taken ``command.t_s`` into it with a move: playing, onto
+        its state there and on from there; paused, to its pose there, at rest, still paused."""
+        move_id, at = command.move_id, command.t_s
+        paused = plan.paused
+        queued: list[Piece] = []
+        if paused is None:
+            playing = self._playing(timeline, switch_s, plan)
+            if playing is None:
+                plan.endings.append(Ending(move_id, Outcome.REFUSED, "nothing is playing (or paused) to seek in"))
+                return
+            play, piece, _ = playing
+            paused = Paused(piece.owner, play, piece.curve, 0.0, piece.end_s - piece.t0_s)
+            index = timeline.pieces.index(piece)
+            queued = timeline.pieces[index + 1 :]
+        if not 0.0 <= at < paused.span_s:
+            plan.endings.append(
+                Ending(move_id, Outcome.REFUSED, f"seek to {at:g} s: the motion plays {paused.span_s:g} s")
+            )
+            return
+        try:
+            if plan.paused is not None:  # to the pose there, at rest; resumed from there
+                start = JointState.from_array(timeline.state(switch_s))
+                target = JointState.at_rest(paused.state(at)[0])
+                pieces = timeline.moves_to(start, target, switch_s, None, move_id)
+                plan.paused = dataclasses.replace(paused, at_s=at)
+                if pieces:
+                    plan.notes[move_id] = ""
+                else:
+                    plan.endings.append(Ending(move_id, Outcome.COMPLETED, "there already"))
+                timeline.replace([*timeline.before(switch_s), *(pieces or [hold(target.positions_rad, switch_s)])])
+                return
+            pieces = self._onto(timeline, paused, at, switch_s, move_id, plan)
+        except LimitError as err:
+            plan.endings.append(Ending(move_id, Outcome.REFUSED, f"no move there: {err}"))
+            return
+        delay = pieces[-1].end_s - (queued[0].t0_s if queued else pieces[-1].end_s)
+        timeline.replace([*timeline.before(switch_s), *pieces, *(p.shifted(delay) for p in queued)])
+
 
 def _superseded(batch: list[Command], index: int) -> bool:
     """Whether a later command of the batch replaces this one before it could begin: a goto,
@@ -322,4 +499,4 @@ def lead_s(rate_hz: float, plan_s: float) -> float:
     return max(3.0 / rate_hz, 0.010, 2.0 * plan_s)
 
 
-__all__ = ["TARGET_OWNER", "Ending", "NotYet", "Plan", "Planned", "Planner", "held", "lead_s"]
+__all__ = ["TARGET_OWNER", "Ending", "NotYet", "Paused", "Plan", "Planned", "Planner", "held", "lead_s"]

@@ -6,7 +6,6 @@ judge, as in tests/test_player.py; tests/test_live.py runs layers on a real live
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
@@ -14,17 +13,15 @@ import pytest
 
 import motionkit as mk
 from motionkit import compose as cp
-from motionkit.bus.sim import SimBus
 from motionkit.curve import JointCurve, PiecewisePolynomial
 from motionkit.errors import LimitError
 from motionkit.layers import contribution_peaks, eased_weight, headroom, joined, prove, reserved, timeline_peaks
 from motionkit.messages import Goto, LayerChange, LayerStart
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.planning import Planner
-from motionkit.player import StopRequest, Telemetry, begin, end, pipeline
-from motionkit.scheduler import FakeClock
 from motionkit.timeline import Timeline, hold
 from tests.paths import ROOT
+from tests.scripted import run_script
 
 PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
 RATE_HZ = 100.0
@@ -124,52 +121,11 @@ def test_moves_planned_beside_a_layer_keep_the_limits_for_the_sum() -> None:
 def run_layered(
     script: dict[float, object], until_s: float, stop_at: float | None = None
 ) -> tuple[np.ndarray, np.ndarray, mk.JointLimits, list[tuple[int, bool, str, float]]]:
-    """The pan-tilt's loop on the servo model and a fake clock, at 100 Hz; ``script`` maps loop
-    times to commands, each planned (a layer's or a goto) at the first cycle past its time and
-    taken at once, as the live robot's planning thread and loop do. Returns the goals' times and
-    angles (as logged), the limits and the layers' endings."""
-    robot = mk.load_robot(PAN_TILT)
-    limits = robot.limits()
-    clock = FakeClock()
-    log = io.StringIO()
-    stop = StopRequest()
-    endings: list[tuple[int, bool, str, float]] = []
-    with SimBus(robot, clock=clock.now) as bus:
-        loop = pipeline(
-            bus, limits, JointState.at_rest(np.zeros(2)), RATE_HZ, clock, Telemetry(log, robot.names, []), stop, 1
-        )
-        session = loop.session
-        session.endless = True
-        planner = Planner(limits)
-        due = sorted(script.items(), key=lambda kv: kv[0])
-
-        def tick(t: float) -> None:
-            endings.extend(session.layer_endings)
-            session.layer_endings = []
-            while due and t >= due[0][0]:
-                _, command = due.pop(0)
-                switch = session.last_t + 0.5 / RATE_HZ
-                if isinstance(command, LayerStart | LayerChange):
-                    plan = planner.plan_layer(session.timeline, session.layers, session.layers_version, command, switch)
-                    assert plan.layers is not None
-                    session.layers, session.layers_version = plan.layers, session.layers_version + 1
-                else:
-                    planner.beside(session.layers)
-                    plan = planner.plan(session.timeline, [command], switch)  # type: ignore[list-item]
-                    session.timeline.replace(plan.pieces)
-            if stop_at is not None and t >= stop_at and not stop.requested:
-                stop("test")
-            if t >= until_s and not stop.requested:
-                stop("the end")
-
-        loop.on_tick = tick
-        begin(bus, loop)
-        loop.run()
-        end(bus, loop, False)
-        endings.extend(session.layer_endings)
-    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
-    data = np.array(rows, dtype=np.float64)
-    return data[:, 1], np.radians(data[:, 3:5]), limits, endings
+    """The pan-tilt's loop at 100 Hz on the servo model and a fake clock, the script's commands
+    planned and taken as the live robot does (tests/scripted.py): the goals' times and angles,
+    the limits and the layers' endings."""
+    run = run_script(PAN_TILT, script, until_s, RATE_HZ, stop_at)
+    return run.t_s, run.goals_rad, run.limits, run.layer_endings
 
 
 def test_the_loop_adds_a_breathing_layer_to_a_goto_and_the_goals_keep_every_limit() -> None:

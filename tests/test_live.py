@@ -636,3 +636,27 @@ def test_a_breathing_layer_beside_a_goto_is_in_the_goals_and_fades_out(tmp_path:
     assert judge(trace, log, robot) > 100
     before_look = q[(t > t[0] + 0.4) & (t < t[0] + 0.7), 1]
     assert np.ptp(np.degrees(before_look)) > 2.0  # the breath is on the wire before the look
+
+
+@pytest.mark.realtime
+def test_pause_resume_and_seek_on_a_live_robot_keep_the_limits_and_the_motions_timing(tmp_path: Path) -> None:
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "live.csv"
+    robot = mk.load_robot(PAN_TILT)
+    with connect(robot, emulator_args=["--trace", str(trace)], log=log) as head:
+        scan = head.play(ROOT / "profiles" / "pan-tilt" / "scan.toml", loops=None)
+        while head.progress()[0] < 1.0:
+            time.sleep(0.01)
+        assert head.pause().wait(5.0).outcome == "completed"
+        paused_at, still = head.progress()[0], head.state().positions_rad
+        time.sleep(0.3)
+        assert np.array_equal(head.state().positions_rad, still) and not scan.done
+        assert head.resume().wait(5.0).outcome == "completed"
+        resumed = head.progress()[0]
+        assert paused_at - 0.05 <= resumed <= paused_at + 0.2  # on from where it paused
+        assert head.seek(0.2).wait(5.0).outcome == "completed"
+        assert 0.2 <= head.progress()[0] <= 0.4
+        with pytest.raises(mk.LimitError, match="nothing is paused to resume"):
+            head.resume().wait(5.0)
+        scan.cancel()
+        assert scan.wait(5.0).outcome == "cancelled"
+    assert judge(trace, log, robot) > 100
