@@ -43,10 +43,11 @@ if TYPE_CHECKING:
     from motionkit import compose
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.bus.sim import SimBus
-    from motionkit.live import LiveRobot, LiveState, Move, MoveReport, connect
+    from motionkit.live import Layer, LiveRobot, LiveState, Move, MoveReport, connect
     from motionkit.moves import JointState, MoveGenerator
     from motionkit.player import PlayReport, StopRequest, play
     from motionkit.profiles import load_motion, load_robot
+    from motionkit.puppet import PuppetReport, puppeteer
     from motionkit.retime import Retiming, fit_to_limits
 
 __version__ = "0.1.0"
@@ -62,6 +63,9 @@ _LAZY = {
     "Move": "motionkit.live",
     "MoveReport": "motionkit.live",
     "connect": "motionkit.live",
+    "Layer": "motionkit.live",
+    "PuppetReport": "motionkit.puppet",
+    "puppeteer": "motionkit.puppet",
     "JointState": "motionkit.moves",
     "MoveGenerator": "motionkit.moves",
     "PlayReport": "motionkit.player",
@@ -103,6 +107,7 @@ __all__ = [
     "JointLimits",
     "JointState",
     "KeyframeError",
+    "Layer",
     "LimitError",
     "LimitReport",
     "LiveRobot",
@@ -116,6 +121,7 @@ __all__ = [
     "PlayReport",
     "PortError",
     "ProfileError",
+    "PuppetReport",
     "Retiming",
     "Samples",
     "ServoError",
@@ -134,6 +140,7 @@ __all__ = [
     "method_options",
     "methods",
     "play",
+    "puppeteer",
     "sample",
     "shipped",
     "stream",

@@ -158,14 +158,26 @@ class LiveRecording:
         t, poses = self.times_s, self.positions_rad
         if t.size < 2:
             raise InputError(f"a motion needs 2 samples or more, {t.size} recorded: nothing written")
-        kept = reduce_keyframes(t, poses, math.radians(real(tolerance_deg, "tolerance_deg")), method)
+        tolerance = math.radians(real(tolerance_deg, "tolerance_deg"))
         limits = self._robot.limits
-        for _ in range(16):  # a curve near the error may still overshoot a limit the session kept:
-            report = check_limits(interpolate(t[kept], poses[kept], method), limits)
-            if report.ok:  # keep the samples around each breach too, and check again
-                break
-            at = np.searchsorted(t, [v.t_s for v in report.violations])
-            kept = np.union1d(kept, np.clip((at[:, None] + np.arange(-2, 3)).ravel(), 0, t.size - 1))
+
+        def fitted(method: str) -> tuple[Any, Any]:
+            kept = reduce_keyframes(t, poses, tolerance, method)
+            for _ in range(16):  # a curve near the error may still overshoot a limit the session kept:
+                report = check_limits(interpolate(t[kept], poses[kept], method), limits)
+                if report.ok:  # keep the samples around each breach too, and check again
+                    break
+                at = np.searchsorted(t, [v.t_s for v in report.violations])
+                kept = np.union1d(kept, np.clip((at[:, None] + np.arange(-2, 3)).ravel(), 0, t.size - 1))
+            return kept, report
+
+        kept, report = fitted(method)
+        asked = method
+        if any(v.quantity == "position" for v in report.violations) and method != "monotone":
+            # a spline swings past a joint's range between samples held at its edge: the monotone
+            # family never leaves the samples' range, which kept the limits
+            method = "monotone"
+            kept, report = fitted(method)
         stretch = max(1.0, report.stretch(limits) * (1.0 + RETIME_MARGIN)) if not report.ok else 1.0
         times = t * stretch  # where the spline still rounds a stop's corner too sharply: slower, uniformly
         target = output_target(Path(output))
@@ -177,7 +189,12 @@ class LiveRecording:
             comments=[
                 f"Recorded live: {t.size} samples of the {'measured' if self._measured else 'commanded'} "
                 f"positions, {kept.size} kept as keyframes (within {tolerance_deg:g} deg of every sample)"
-                + ("." if stretch == 1.0 else f", slowed {stretch:.3f} x to keep the limits the spline would break."),
+                + ("." if stretch == 1.0 else f", slowed {stretch:.3f} x to keep the limits the spline would break.")
+                + (
+                    ""
+                    if method == asked
+                    else f" Method monotone: a {asked} curve left a joint's range between samples at its edge."
+                ),
             ],
             keyframes=[(float(times[k]), np.degrees(poses[k]).tolist(), {}) for k in kept],
         ).render()

@@ -411,6 +411,120 @@ def record(
 
 
 @app.command()
+def puppet(
+    robot: Annotated[Path, typer.Argument(help="The follower's robot.toml.", show_default=False)],
+    leader: Annotated[str, typer.Option(help="Serial port of the leader chain (posed by hand).", show_default=False)],
+    leader_robot: Annotated[
+        Path | None, typer.Option(help="The leader's robot.toml (default: the follower's).")
+    ] = None,
+    follower: Annotated[
+        str | None, typer.Option(help="Serial port of the follower (default: an emulated chain; sim: the model).")
+    ] = None,
+    rate: Annotated[float, typer.Option(parser=Number(1, 1000, "Hz"), help="Leader readings a second.")] = 50.0,
+    duration: Annotated[
+        float | None, typer.Option(parser=Number(0, 1e6, "s", above=True), help="Seconds (default: until Ctrl-C).")
+    ] = None,
+    record: Annotated[Path | None, typer.Option(help="Save the follower's session as this motion file.")] = None,
+    tolerance_deg: Annotated[
+        float, typer.Option(parser=Number(0.001, 45, "deg"), help="With --record: keyframes within this of it.")
+    ] = 0.5,
+    log: Annotated[Path | None, typer.Option(help="The follower's telemetry CSV.")] = None,
+    trace: Annotated[Path | None, typer.Option(help="With the emulated follower: its instruction trace.")] = None,
+) -> None:
+    """Puppeteering: a leader chain with its torque off, posed by hand, drives the follower live
+    (joints by name), each reading a target the follower reaches within its limits; Ctrl-C or
+    --duration ends it, the follower stopping smoothly where it is. --record saves the session."""
+    import signal
+
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.files import output_target
+    from motionkit.live import connect
+    from motionkit.profiles import load_robot
+    from motionkit.puppet import puppeteer, shared_joints
+
+    if record is not None and record.suffix != ".toml":
+        bad_input(f"--record {record}: a motion file ends in .toml")
+    with bad_input_exits():
+        for option in (record, log, trace):
+            if option is not None:
+                output_target(option)
+        followed = load_robot(robot)
+        leading = load_robot(leader_robot) if leader_robot is not None else followed
+        shared_joints(leading, followed)
+    outputs(record, log, trace)
+    extra = _emulator_args(follower, trace, None, followed)
+    signalled: list[int] = []
+    signal.signal(signal.SIGINT, lambda number, _frame: signalled.append(number))
+    signal.signal(signal.SIGTERM, lambda number, _frame: signalled.append(number))
+    with bad_input_exits():
+        bus = DynamixelBus(leading, leader).__enter__()
+    try:
+        with bad_input_exits():
+            live = connect(followed, follower, log=log, emulator_args=extra)
+        with live:
+            typer.echo(
+                f"following the leader at {leader} with {live.port}; its torque is off: pose it by hand", err=True
+            )
+            terminal = sys.stderr.isatty()
+            said = [0.0]
+
+            def progress(t: float, leader_rad: np.ndarray, follower_rad: np.ndarray) -> None:
+                if t - said[0] >= 0.5:
+                    said[0] = t
+                    lag = math.degrees(float(np.abs(leader_rad - follower_rad).max()))
+                    typer.echo(
+                        f"{chr(13) if terminal else ''}t {t:7.2f} s  lag {lag:5.1f} deg", err=True, nl=not terminal
+                    )
+
+            recording = live.record(rate_hz=min(rate, 100.0)) if record is not None else None
+            if recording is not None:
+                recording.__enter__()
+            try:
+                report = puppeteer(
+                    bus,
+                    leading,
+                    live,
+                    rate_hz=rate,
+                    duration_s=duration,
+                    stop=lambda: bool(signalled),
+                    progress=progress,
+                )
+            finally:
+                if recording is not None:
+                    recording.__exit__(None, None, None)
+            if terminal:
+                typer.echo("", err=True)
+            saved = None
+            if recording is not None and record is not None and report.readings >= 2:
+                with bad_input_exits():
+                    saved = recording.save(record, tolerance_deg)
+    finally:
+        bus.__exit__(None, None, None)
+    typer.echo(
+        f"{report.outcome}: {report.message}; {report.readings} leader readings, "
+        f"worst lag {math.degrees(report.worst_lag_rad):.1f} deg"
+    )
+    for name, beyond in report.beyond_rad.items():
+        typer.echo(
+            f"{name}: the leader went {math.degrees(beyond):.1f} deg past the follower's range; held at its edge"
+        )
+    if saved is not None and record is not None:
+        stretched = saved.get("stretched_by", 1.0)
+        typer.echo(
+            f"recorded {record}" + ("" if stretched == 1.0 else f" (slowed {stretched:.3f} x to keep the limits)")
+        )
+        if not saved.get("ok", False):
+            from motionkit.profiles.report import render_violation
+
+            broken = [render_violation(v) for v in saved.get("violations", [])[:1]]
+            say(f"the recording breaks a limit{': ' + broken[0] if broken else ''}; the file is kept")
+            raise typer.Exit(EXIT_LIMIT)
+    if signalled:
+        raise typer.Exit(EXIT_INTERRUPTED if signalled[0] == signal.SIGINT else EXIT_SIGNALLED + signalled[0])
+    finish(report.ok)
+
+
+@app.command()
 def emulate(
     robot: Annotated[Path, typer.Option("--robot", help="The robot.toml whose servos to emulate.", show_default=False)],
     baud: Annotated[int | None, typer.Option(help="Baud rate (default: the robot's).")] = None,
