@@ -208,6 +208,7 @@ class Move:
 
     def __init__(self, robot: LiveRobot, move_id: int) -> None:
         self.robot, self.id = robot, move_id
+        self.cue: Any = None  # the sound a play started with (motionkit.audio.Cue), if any
 
     @property
     def done(self) -> bool:
@@ -282,6 +283,7 @@ class LiveRobot:
         self.names = robot.names
         self._torque_off = torque_off_at_exit
         self._reports: dict[int, MoveReport] = {}
+        self._cues: dict[int, Any] = {}  # move id -> the sound started with it (motionkit.audio.Cue)
         self._fault: MotionkitError | None = None
         self._closed: Any = None  # the player's report, once the loop has ended
         self._gone = False  # the loop's end of the pipe is closed
@@ -366,6 +368,8 @@ class LiveRobot:
         queue: bool = False,
         speed: float = 1.0,
         start_s: float = 0.0,
+        start_at: float | None = None,
+        audio: Any = None,
     ) -> Move:
         """Play a motion (a file, a loaded motion, or a :class:`~motionkit.curve.JointCurve`:
         a curve with the names of its joints): blended in from the present commanded state,
@@ -373,11 +377,29 @@ class LiveRobot:
         their present target. ``loops=None``: forever (until a newer move or ``cancel``).
         ``start_s`` starts it that far in (a loop turned to begin there), ``speed`` plays it
         that many times as fast (0.01..100); the result is proven within the limits before
-        anything moves (LimitError naming the breach otherwise). Returns at once."""
+        anything moves (LimitError naming the breach otherwise). ``start_at`` (a wall-clock
+        time, ``time.time()``'s seconds) begins it then: its first pose reached ahead and waited
+        in (a motion that starts moving is reached exactly then), so several robots, processes
+        or a sound cue start together; refused (``wait`` raises LimitError) where the limits
+        cannot reach it by then. ``audio`` (a WAV file, or a :class:`motionkit.audio.Cue`)
+        starts with the motion (at ``start_at``, or half a second from now), and stops if the
+        play ends other than completed; ``move.cue`` is it. Returns at once."""
         named = self._curve(motion, speed, start_s)
         check_loops(named.curve.periodic, loops)
+        cue = None
+        if audio is not None:
+            from motionkit.audio import Cue
+
+            cue = audio if isinstance(audio, Cue) else Cue(audio)
+            if start_at is None:
+                start_at = time.time() + _CUE_LEAD_S
+        begin = None if start_at is None else _monotonic_of(start_at)
         move = self._new_move()
-        self._send(Play(move.id, named, loops, bool(queue)))
+        self._send(Play(move.id, named, loops, bool(queue), begin))
+        if cue is not None and begin is not None:
+            self._cues[move.id] = cue
+            cue.start_at(begin)
+        move.cue = cue
         return move
 
     def pause(self) -> Move:
@@ -526,6 +548,7 @@ class LiveRobot:
 
     def close(self) -> None:
         """Stop smoothly, hold (or torque off), close the bus, end the loop's process."""
+        self._silence()
         if self._process.poll() is None and self._closed is None:
             with contextlib.suppress(BrokenPipeError, OSError):
                 self._conn.send(Close(self._torque_off))
@@ -678,16 +701,27 @@ class LiveRobot:
             raise LimitError(report.message)
         return report
 
+    def _silence(self) -> None:
+        """Every sound started with a play still running, stopped."""
+        for cue in self._cues.values():
+            cue.stop()
+        self._cues.clear()
+
     def _pump(self, wait_s: float) -> None:
         """Take in what the loop said (waiting up to ``wait_s`` for the first)."""
         message = self._receive(wait_s)
         while message is not None:
             if isinstance(message, Ended):
                 self._reports[message.move_id] = message.report
+                cue = self._cues.pop(message.move_id, None)
+                if cue is not None and message.report.outcome != "completed":
+                    cue.stop()  # the motion did not run to its end: nor does its sound
             elif isinstance(message, Fault):
                 self._fault = message.error
+                self._silence()
             elif isinstance(message, Closed):
                 self._closed = message.report
+                self._silence()
             message = self._receive(0.0)
 
     def _receive(self, wait_s: float) -> Reply | None:
@@ -717,6 +751,20 @@ def _shutdown(process: subprocess.Popen[bytes], conn: Connection, memory: shared
     memory.close()
     with contextlib.suppress(FileNotFoundError):
         memory.unlink()
+
+
+_LONGEST_WAIT_S = 86400.0  # a start time at most a day ahead
+_CUE_LEAD_S = 0.5  # a play with a sound and no start time starts this far ahead (time to plan)
+
+
+def _monotonic_of(start_at: float) -> float:
+    """A wall-clock time (``time.time()``) as the loop's clock (``time.monotonic()``) has it;
+    InputError for one past, or more than a day ahead."""
+    at = real(start_at, "start_at")
+    wall, mono = time.time(), time.monotonic()
+    if not (math.isfinite(at) and wall <= at <= wall + _LONGEST_WAIT_S):
+        raise InputError(f"start_at must be a wall-clock time (time.time()) from now to a day ahead, got {start_at!r}")
+    return mono + (at - wall)
 
 
 def connect(

@@ -478,6 +478,7 @@ class _Worker(threading.Thread):
                     return
             else:
                 self.planner.beside(server.session.layers)
+                self.planner.loop_t0 = server.loop.schedule.t0 if server.loop.schedule is not None else 0.0
                 plan = self.planner.plan(server.timeline, batch, now + self.lead_s, between=self._loop_asleep)
         except NotYet:
             self.pending = batch + self.pending

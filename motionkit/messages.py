@@ -86,6 +86,7 @@ class Play:
     motion: JointCurve
     loops: int | None
     queue: bool
+    start_mono_s: float | None = None  # when (time.monotonic) the motion begins: reached ahead, then waited for
 
 
 @dataclass(frozen=True)

@@ -129,6 +129,7 @@ class Planner:
         self.commands: dict[int, Planned] = {}  # of the moves on the timeline (as last taken)
         self.taken = Peaks.none(limits.joints)  # what the layers running take of the limits
         self.paused: Paused | None = None  # as last taken
+        self.loop_t0 = 0.0  # the loop's clock (time.monotonic) at loop time 0: for a play's start_mono_s
         self._beside: tuple[LiveLayer, ...] = ()  # the layers the limits were last reduced for
 
     def beside(self, layers: tuple[LiveLayer, ...]) -> None:
@@ -291,10 +292,39 @@ class Planner:
                 )
                 if problem is not None:
                     raise LimitError(f"with the layers running, the motion would break a limit: {problem}")
+            if command.start_mono_s is not None:
+                return self._timed_start(timeline, start, motion, command, t0, owner), ""
             return timeline.into_motion(start, motion, command.loops, t0, owner), ""
         target = held(command.target_rad, hold_rad)
         goto = command if isinstance(command, Goto) else Goto(owner, target, None, "minjerk", False)
         return self._goto(timeline, start, target, t0, goto, owner)
+
+    def _timed_start(
+        self, timeline: Timeline, start: JointState, motion: PiecewisePolynomial, command: Play, t0: float, owner: int
+    ) -> list[Piece]:
+        """A play that begins at a time of its own (``start_mono_s``): its first state reached
+        ahead of then (a motion that starts moving, exactly then) and waited in; LimitError
+        where that cannot be done in the time left."""
+        assert command.start_mono_s is not None
+        at = command.start_mono_s - self.loop_t0
+        left = at - t0
+        if left <= 0:
+            raise LimitError(f"its start time was {-left:.3f} s ago by the time it could be planned")
+        first = JointState.of(motion, motion.start_s)
+        pieces = timeline.moves_to(start, first, t0, None if first.is_at_rest else left, owner)
+        reached = pieces[-1].end_s if pieces else t0
+        if reached > at + 1e-6:
+            raise LimitError(
+                f"reaching the motion's first pose takes {reached - t0:.3f} s within the limits; its start is "
+                f"{left:.3f} s away"
+            )
+        if first.is_at_rest and reached < at:
+            pieces = [
+                *pieces,
+                dataclasses.replace(hold(first.positions_rad, reached, owner), end_s=at, timed=True),
+            ]
+        end = math.inf if command.loops is None else at + motion.duration_s * command.loops
+        return [*pieces, Piece(motion, at, end, motion=True, owner=owner)]
 
     def _goto(
         self, timeline: Timeline, start: JointState, target: FloatArray, t0: float, goto: Goto, owner: int

@@ -94,3 +94,30 @@ def test_a_pause_anywhere_in_the_scan_comes_to_rest_within_the_limits(at: float)
     assert keeps_limits(run)
     v = np.diff(run.goals_rad, axis=0) / np.diff(run.t_s)[:, None]
     assert np.abs(v[-20:]).max() == 0.0
+
+
+def test_a_play_with_a_start_time_reaches_its_first_pose_ahead_and_begins_then() -> None:
+    """``start_at``: a rest-to-rest motion's first pose reached ahead and held, the motion begun
+    at 2.0 s to the cycle (the loop's clock starts at 0 here); the scan, which starts moving,
+    reached in its first state exactly then; one that cannot get there in time is refused."""
+    from motionkit.eases import eased
+
+    limits = mk.load_robot(PAN_TILT).limits()
+    first = np.radians([20.0, 10.0])
+    start = np.zeros((3, 2))
+    start[0] = first
+    nod, _ = eased(start, np.radians([-20.0, 0.0]), limits, 1.0, "minjerk")
+    timed = Play(1, mk.JointCurve(nod, ("pan", "tilt")), 1, False, start_mono_s=2.0)
+    scanning = Play(2, mk.load_motion(SCAN).named(), 1, False, start_mono_s=5.0)
+    soon = Play(3, mk.load_motion(SCAN).named(), 1, False, start_mono_s=6.52)
+    run = run_script(PAN_TILT, {0.0: timed, 3.5: scanning, 6.5: soon}, until_s=7.0)
+    assert keeps_limits(run)
+    t, q = run.t_s, run.goals_rad
+    assert np.allclose(q[(t > 1.2) & (t <= 2.0)], first, atol=math.radians(1e-3))  # there ahead, still
+    assert progress_at(run, 2.0) == 0.0 and progress_at(run, 2.5) == pytest.approx(0.5, abs=0.011)
+    assert progress_at(run, 4.99) == 0.0 and progress_at(run, 5.5) == pytest.approx(0.5, abs=0.011)
+    scan_start = mk.load_motion(SCAN).curve()
+    at_start = q[np.argmin(np.abs(t - 5.0))]
+    assert np.allclose(at_start, scan_start(scan_start.start_s)[0], atol=math.radians(0.05))
+    ((outcome, message),) = ended(run, 3)
+    assert outcome == Outcome.REFUSED and "reaching the motion's first pose takes" in message
