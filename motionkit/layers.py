@@ -20,6 +20,7 @@ Radians and seconds; times are loop times.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -62,6 +63,16 @@ class Peaks:
             self.jerk + other.jerk,
         )
 
+    def widest(self, other: Peaks) -> Peaks:
+        """The larger reach of the two, quantity by quantity."""
+        return Peaks(
+            np.minimum(self.low_rad, other.low_rad),
+            np.maximum(self.high_rad, other.high_rad),
+            np.maximum(self.velocity, other.velocity),
+            np.maximum(self.acceleration, other.acceleration),
+            np.maximum(self.jerk, other.jerk),
+        )
+
     def spread(self) -> Peaks:
         """The lowest below 0 and the highest above 0 only (an offset's reach either way)."""
         return Peaks(np.minimum(self.low_rad, 0.0), np.maximum(self.high_rad, 0.0), *self._rates())
@@ -99,6 +110,7 @@ class LiveLayer:
     weight: float  # where the envelope is headed
     fading_out: bool = False
     whole: bool = False  # columns are every joint, in order
+    fade_in_s: float = 0.5  # how long it faded in: after a gap it fades in again as long
 
     @staticmethod
     def every_joint(columns: NDArray[np.intp], joints: int) -> bool:
@@ -192,6 +204,31 @@ def contribution_peaks(layer: LiveLayer, from_s: float, joints: int) -> Peaks:
         np.maximum(changing.acceleration, held.acceleration),
         np.maximum(changing.jerk, held.jerk),
     )
+
+
+def fade_bound(layer: LiveLayer, joints: int) -> Peaks:
+    """What the layer's contribution may reach while it fades in from 0 to its weight over its
+    ``fade_in_s``, whatever the phase of its curve then (after a gap it fades in again from
+    wherever its curve is): the minimum-jerk weight's peaks (rate 15/8, acceleration 10/sqrt 3,
+    jerk 60, times the weight over powers of the time) with the curve's, by the product rule."""
+    steady = curve_peaks(layer.curve, layer.columns, joints)
+    w, h = abs(layer.weight), layer.fade_in_s
+    w1, w2, w3 = w * 1.875 / h, w * (10.0 / math.sqrt(3.0)) / h**2, w * 60.0 / h**3
+    reach = np.maximum(np.abs(steady.low_rad), np.abs(steady.high_rad))
+    v, a, j = steady.velocity, steady.acceleration, steady.jerk
+    return Peaks(
+        np.minimum(0.0, np.minimum(layer.weight * steady.low_rad, layer.weight * steady.high_rad)),
+        np.maximum(0.0, np.maximum(layer.weight * steady.low_rad, layer.weight * steady.high_rad)),
+        w1 * reach + w * v,
+        w2 * reach + 2.0 * w1 * v + w * a,
+        w3 * reach + 3.0 * w2 * v + 3.0 * w1 * a + w * j,
+    )
+
+
+def faded_in_again(layer: LiveLayer, t_s: float) -> LiveLayer:
+    """The layer from 0 again at loop time ``t_s``, fading in to its weight as it first did."""
+    envelope = eased_weight(np.zeros(3), layer.weight, t_s, layer.fade_in_s)
+    return dataclasses.replace(layer, envelope=envelope)
 
 
 def reserved(layers: tuple[LiveLayer, ...], joints: int) -> Peaks:
@@ -304,7 +341,9 @@ __all__ = [
     "contribution_peaks",
     "curve_peaks",
     "eased_weight",
+    "fade_bound",
     "fade_time",
+    "faded_in_again",
     "headroom",
     "joined",
     "prove",

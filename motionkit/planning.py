@@ -33,6 +33,7 @@ from motionkit.layers import (
     contribution_peaks,
     curve_peaks,
     eased_weight,
+    fade_bound,
     fade_time,
     headroom,
     joined,
@@ -88,6 +89,7 @@ class Plan:
     layers: tuple[LiveLayer, ...] | None = None
     layers_version: int = -1
     paused: Paused | None = None  # the motion paused once the plan is taken (None: none)
+    generator: MoveGenerator | None = None  # a layer's plan: moves within what its layers leave
 
 
 @dataclass(frozen=True)
@@ -173,6 +175,8 @@ class Planner:
         headroom(self.full, taken + layer.peaks.spread())  # LimitError where the moves would have no room
         plan = Plan(copy.version, switch_s, copy.pieces, commands=dict(self.commands), paused=self.paused)
         plan.layers, plan.layers_version = (*others, layer), version
+        # the move generator the loop brings the robot back onto the timeline with after a gap
+        plan.generator = MoveGenerator(headroom(self.full, reserved(plan.layers, joints)))
         if isinstance(command, LayerChange):
             plan.endings.append(Ending(command.change_id, Outcome.COMPLETED, note))
         return plan
@@ -191,9 +195,24 @@ class Planner:
         envelope = eased_weight(np.zeros(3), command.weight, switch_s, command.fade_in_s)
         whole = LiveLayer.every_joint(columns, self.full.joints)
         layer = LiveLayer(
-            command.layer_id, columns, curve, switch_s, envelope, ends, Peaks.none(0), command.weight, whole=whole
+            command.layer_id,
+            columns,
+            curve,
+            switch_s,
+            envelope,
+            ends,
+            Peaks.none(0),
+            command.weight,
+            whole=whole,
+            fade_in_s=command.fade_in_s,
         )
-        return dataclasses.replace(layer, peaks=contribution_peaks(layer, switch_s, self.full.joints))
+        return dataclasses.replace(layer, peaks=self._peaks(layer, switch_s))
+
+    def _peaks(self, layer: LiveLayer, from_s: float) -> Peaks:
+        """What the layer takes of the limits from ``from_s``: its contribution's exact peaks,
+        and what fading in again after a gap may reach (at any phase of its curve)."""
+        joints = self.full.joints
+        return contribution_peaks(layer, from_s, joints).widest(fade_bound(layer, joints))
 
     def _changed(
         self, old: LiveLayer, command: LayerChange, switch_s: float, base: Peaks, taken: Peaks
@@ -207,7 +226,7 @@ class Planner:
             envelope = joined(old.envelope, eased_weight(start, target, switch_s, over_s))
             ends = min(old.ends_s, switch_s + over_s) if command.end else old.ends_s
             layer = dataclasses.replace(old, envelope=envelope, weight=target, ends_s=ends, fading_out=command.end)
-            return dataclasses.replace(layer, peaks=contribution_peaks(layer, switch_s, self.full.joints))
+            return dataclasses.replace(layer, peaks=self._peaks(layer, switch_s))
 
         over, why = fade_time(lambda s: made(s).peaks.spread(), self.full, base, taken, command.over_s)
         what = "fading out" if command.end else f"easing to weight {command.weight:g}"

@@ -23,7 +23,7 @@ import numpy as np
 from motionkit.bus.base import TORQUE_OFF_ERRORS, BusState, PipelinedBus, ServoBus, describe_hardware_error
 from motionkit.curve import FloatArray, JointCurve, PiecewisePolynomial
 from motionkit.errors import BusError, LimitError, MotionkitError, PlayError, ServoError
-from motionkit.layers import LiveLayer
+from motionkit.layers import LiveLayer, faded_in_again
 from motionkit.limits import JointLimits, check_limits
 from motionkit.moves import JointState, MoveGenerator, at_rest
 from motionkit.profiles.motion import Playable
@@ -244,6 +244,7 @@ class Session:
         self.layers: tuple[LiveLayer, ...] = ()
         self.layers_version = 0
         self.layer_endings: list[tuple[int, bool, str, float]] = []  # (owner, completed, why, loop time)
+        self.beside: MoveGenerator | None = None  # moves within what the layers leave (after a gap)
 
     def fault(self, message: str, error: MotionkitError | None = None) -> None:
         """The first fault is the one to report: its words, and the error it is (a PlayError
@@ -269,7 +270,7 @@ class Session:
         the timeline (which resumes later by the gap), or, during a stop, nothing more. A
         silence the servos' bus watchdog saw out has stopped them already: playback ends there."""
         self.gaps += 1
-        self.end_layers("a gap in the goals (the host stalled) took the robot at rest where it stood")
+        self.layers_again(t_s)
         held = JointState.at_rest(self.state[0])
         self.state = held.as_array()
         quiet = self.silence(t_s)
@@ -280,6 +281,9 @@ class Session:
             )
             self.stopping = True
         if not self.stopping:
+            generator = self.timeline.generator
+            if self.layers and self.beside is not None:  # back onto the timeline within what they leave
+                self.timeline.generator = self.beside
             try:
                 owner, later = self.timeline.rejoin(t_s, self.last_t, held)
                 self.delays[owner] = self.delays.get(owner, 0.0) + later
@@ -287,6 +291,8 @@ class Session:
             except LimitError as err:
                 self.fault(f"after a gap in the goals: {err}; the servos hold their last goal")
                 self.stopping = True
+            finally:
+                self.timeline.generator = generator
         self.timeline.command(t_s, [hold(held.positions_rad, t_s, self.timeline.owner_at(self.last_t))])
 
     def watchdog_tripped(self) -> bool:
@@ -366,6 +372,21 @@ class Session:
         for layer in self.layers:
             layer.add_to(total, t_s)
         return total
+
+    def layers_again(self, t_s: float) -> None:
+        """After a gap (the robot taken at rest where the last goal was, layers and all): each
+        layer fades in again from 0 at ``t_s`` as it first did, from where its curve is then; one
+        that was fading out is over."""
+        if not self.layers:
+            return
+        kept = []
+        for layer in self.layers:
+            if layer.fading_out:
+                self.layer_endings.append((layer.owner, True, "faded out (a gap in the goals cut the fade short)", t_s))
+            else:
+                kept.append(faded_in_again(layer, t_s))
+        self.layers = tuple(kept)
+        self.layers_version += 1
 
     def end_layers(self, why: str) -> None:
         """Every layer ends where it is (a stop, a gap, a tripped watchdog: each takes the robot

@@ -19,6 +19,13 @@ from motionkit.player import StopRequest, Telemetry, begin, end, pipeline
 from motionkit.scheduler import FakeClock
 
 
+@dataclass(frozen=True)
+class Stall:
+    """In a script: the host stalls this long (the loop's next cycle finds a gap in its goals)."""
+
+    seconds: float
+
+
 @dataclass
 class Run:
     """What a scripted run sent and said: the goals' loop times and angles (as logged), the
@@ -61,11 +68,15 @@ def run_script(
             run.progress.append((session.last_t, session.timeline.motion_time(session.last_t)))
             while due and t >= due[0][0]:
                 _, command = due.pop(0)
+                if isinstance(command, Stall):
+                    clock.advance(command.seconds)
+                    continue
                 switch = session.last_t + 0.5 / rate_hz
                 if isinstance(command, LayerStart | LayerChange):
                     plan = planner.plan_layer(session.timeline, session.layers, session.layers_version, command, switch)
                     assert plan.layers is not None
                     session.layers, session.layers_version = plan.layers, session.layers_version + 1
+                    session.beside = plan.generator
                 else:
                     planner.beside(session.layers)
                     plan = planner.plan(session.timeline, [command], switch)  # type: ignore[list-item]
@@ -88,9 +99,14 @@ def run_script(
     return run
 
 
-def keeps_limits(run: Run, rate_hz: float = 100.0) -> bool:
-    """Whether consecutive goals keep every velocity and acceleration limit (to the log's rounding)."""
-    t, goals, limits = run.t_s, run.goals_rad, run.limits
+def keeps_limits(
+    run: Run, rate_hz: float = 100.0, t_s: np.ndarray | None = None, goals: np.ndarray | None = None
+) -> bool:
+    """Whether consecutive goals (of ``run``, or those given) keep every velocity and
+    acceleration limit (to the log's rounding)."""
+    limits = run.limits
+    t = run.t_s if t_s is None else t_s
+    goals = run.goals_rad if goals is None else goals
     v = np.diff(goals, axis=0) / np.diff(t)[:, None]
     a = np.diff(v, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None]
     rounding = 2 * np.radians(5e-4) * rate_hz  # the log's rounding of angles

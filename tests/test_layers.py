@@ -21,7 +21,7 @@ from motionkit.moves import JointState, MoveGenerator
 from motionkit.planning import Planner
 from motionkit.timeline import Timeline, hold
 from tests.paths import ROOT
-from tests.scripted import run_script
+from tests.scripted import Stall, keeps_limits, run_script
 
 PAN_TILT = ROOT / "profiles" / "pan-tilt" / "robot.toml"
 RATE_HZ = 100.0
@@ -149,7 +149,7 @@ def test_the_loop_adds_a_breathing_layer_to_a_goto_and_the_goals_keep_every_limi
 
 
 def test_a_stop_ends_the_layers_and_brings_their_sum_to_rest_within_the_limits() -> None:
-    script = {0.1: LayerStart(1, breathing(8.0, 0.9), 1.0, 0.3)}
+    script = {0.1: LayerStart(1, breathing(8.0, 0.9), 1.0, 0.6)}
     t, goals, limits, endings = run_layered(script, until_s=9.0, stop_at=1.05)  # the breath at full speed
     v = np.diff(goals, axis=0) / np.diff(t)[:, None]
     rounding = 2 * math.radians(5e-4) * RATE_HZ
@@ -177,3 +177,20 @@ def test_a_one_shot_layer_must_end_at_rest() -> None:
     ramp = JointCurve(PiecewisePolynomial(np.array([0.0, 1.0]), np.array([[[0.0]], [[0.1]]])), ("pan",))
     with pytest.raises(LimitError, match="a one-shot layer must end at rest"):
         planner.plan_layer(pipeline_timeline(robot), (), 0, LayerStart(1, ramp, 1.0, 0.5), 0.1)
+
+
+def test_after_a_gap_in_the_goals_a_layer_fades_in_again_from_where_the_robot_stood() -> None:
+    """The host stalls 0.1 s mid-breath (the loop finds a gap: the servos stood at the last
+    goal): the breath is not lost, it fades in again from 0 over its own fade, and the goals on
+    either side of the gap keep every limit; across it, no jump."""
+    script = {0.1: LayerStart(1, breathing(5.0, 1.2), 1.0, 0.5), 1.5: Stall(0.1)}
+    run = run_script(PAN_TILT, script, until_s=4.0)
+    t, q = run.t_s, run.goals_rad
+    gap = int(np.argmax(np.diff(t)))
+    assert np.diff(t)[gap] > 0.09
+    before, after = slice(0, gap + 1), slice(gap + 1, None)
+    assert keeps_limits(run, t_s=t[before], goals=q[before]) and keeps_limits(run, t_s=t[after], goals=q[after])
+    assert np.abs(q[gap + 1] - q[gap]).max() <= run.limits.max_velocity_rad_s.max() * 0.01  # a period's full speed
+    again = q[(t > t[gap] + 1.0) & (t < t[gap] + 2.2), 1]
+    assert np.ptp(again) > math.radians(8.0)  # breathing at full weight again (5 deg either way)
+    assert [e[:3] for e in run.layer_endings] == [(1, False, "stopped: the robot stopped to rest")]  # at the end only
