@@ -376,3 +376,34 @@ def test_import_csv_keeps_the_rows_a_dense_recording_needs(tmp_path: Path) -> No
     )
     assert np.abs(np.degrees(reduced.curve()(t)) - rows).max() <= 0.5
     assert invoke(["check", str(out)]).exit_code == 0
+
+
+@pytest.mark.parametrize("robot_file", ["hexapod/robot.toml", "bioloid-gp/robot.toml"])
+def test_a_shipped_robots_declared_mirror_reflects_its_urdf(robot_file: str) -> None:
+    """Each declared pair, its angles swapped (and negated where the pair flips), moves its
+    links as the other side's mirror image moves (the URDF's forward kinematics, reflected
+    across the plane between the sides): so ``mirror`` of a motion is its mirror image."""
+    from motionkit.kinematics import link_frames, load_urdf
+
+    robot = mk.load_robot(mk.shipped(robot_file))
+    assert robot.urdf is not None
+    description = load_urdf(robot.urdf)
+    mirroring = robot.mirroring()
+    rest = {n: 0.0 for n in robot.names}
+    zero = link_frames(description, rest)
+    pairs = [(a, b) for a, b in mirroring.partner.items() if a < b]
+    child = {j.name: j.child for j in description.joints}
+    a0, b0 = zero[child[pairs[0][0]]][0, :3, 3], zero[child[pairs[0][1]]][0, :3, 3]
+    axis = int(np.argmax(np.abs(a0 - b0)))  # the axis across which the two sides lie
+    reflect = np.eye(4)
+    reflect[axis, axis] = -1.0
+    rng = np.random.default_rng(1)
+    for a, b in pairs:
+        sign = -1.0 if mirroring.flips[a] else 1.0
+        qa, qb = rng.uniform(-0.6, 0.6, 2)
+        posed = link_frames(description, {**rest, a: qa, b: qb})
+        mirrored = link_frames(description, {**rest, a: sign * qb, b: sign * qa})
+        for one, other in ((a, b), (b, a)):
+            moved = reflect @ (posed[child[one]][0] @ np.linalg.inv(zero[child[one]][0])) @ reflect
+            seen = mirrored[child[other]][0] @ np.linalg.inv(zero[child[other]][0])
+            np.testing.assert_allclose(moved, seen, atol=1e-4, err_msg=f"{a} / {b}")

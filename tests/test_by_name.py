@@ -58,7 +58,7 @@ def test_play_sends_each_column_to_the_servo_it_names(tmp_path: Path) -> None:
     """The motion lists tilt first: tilt (servo 2) goes to 30 deg and back, pan (servo 1) stays."""
     motion = write_motion(tmp_path, PAN_TILT, ["tilt", "pan"], [[0.0, 0.0], [30.0, 0.0], [0.0, 0.0]])
     trace = tmp_path / "trace.jsonl"
-    command = [sys.executable, "-m", "motionkit", "play", str(motion), "--trace", str(trace)]
+    command = [sys.executable, "-m", "motionkit", "play", str(motion), "--rate", "100", "--trace", str(trace)]
     done = subprocess.run(command, capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     sent = degrees_by_id(trace, mk.load_robot(PAN_TILT))
@@ -122,7 +122,8 @@ def test_a_motion_of_some_joints_plays_them_and_the_others_hold_where_they_are(t
     """Only tilt is named; pan rests at 20 deg on the emulated chain and stays there."""
     motion = write_motion(tmp_path, PAN_TILT, ["tilt"], [[0.0], [30.0], [0.0]])
     trace = tmp_path / "trace.jsonl"
-    command = [sys.executable, "-m", "motionkit", "play", str(motion), "--trace", str(trace), "--start-deg=20,0"]
+    command = [sys.executable, "-m", "motionkit", "play", str(motion), "--rate", "100", "--trace", str(trace)]
+    command.append("--start-deg=20,0")
     done = subprocess.run(command, capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     sent = degrees_by_id(trace, mk.load_robot(PAN_TILT))

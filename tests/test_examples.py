@@ -8,12 +8,14 @@ from pathlib import Path
 
 import pytest
 
+import motionkit as mk
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-def run(name: str) -> str:
+def run(name: str, *args: str) -> str:
     done = subprocess.run(
-        [sys.executable, str(EXAMPLES / name)], capture_output=True, text=True, timeout=120, check=False
+        [sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True, timeout=120, check=False
     )
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr and "Warning" not in done.stderr, done.stderr
@@ -51,7 +53,27 @@ def test_the_head_breathes_under_its_scan_then_scans_mirrored() -> None:
 
 
 @pytest.mark.realtime
+def test_the_bioloid_gp_kicks_right_then_left() -> None:
+    out = run("05_mirrored_kick.py")
+    assert "within limits True" in out and "right kick: completed; left kick: completed" in out
+
+
+@pytest.mark.realtime
+def test_the_hexapod_walks_then_waves() -> None:
+    out = run("06_walk_then_wave.py")
+    assert "within limits True" in out and "walked and waved: completed" in out
+
+
+@pytest.mark.realtime
+def test_a_pan_tilt_follows_another_posed_by_hand(tmp_path: Path) -> None:
+    out = run("07_puppeteering.py", str(tmp_path / "take.toml"))
+    assert "followed: completed" in out and "the follower ended at pan 0.0, tilt 20.0 deg" in out
+    assert "recorded take.toml: within limits True" in out
+    assert mk.load_motion(tmp_path / "take.toml").joints == ("pan", "tilt")
+
+
+@pytest.mark.realtime
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))
 def test_every_example_is_tested_here(script: str) -> None:
     tested = Path(__file__).read_text(encoding="utf-8")
-    assert f'run("{script}")' in tested
+    assert f'run("{script}"' in tested

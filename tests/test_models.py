@@ -72,7 +72,8 @@ def test_every_model_family_plays_a_motion_on_the_emulated_chain(tmp_path: Path,
     names = list(robot.names)
     motion = write_motion(tmp_path, robot_path, names, [[0.0] * len(names), [40.0] * len(names), [0.0] * len(names)])
     trace, log = tmp_path / "trace.jsonl", tmp_path / "log.csv"
-    command = [sys.executable, "-m", "motionkit", "play", str(motion), "--trace", str(trace), "--log", str(log)]
+    command = [sys.executable, "-m", "motionkit", "play", str(motion), "--rate", "100", "--trace", str(trace)]
+    command += ["--log", str(log)]
     if protocol == 1:
         command += ["--rate", "50"]  # each servo is read by itself in Protocol 1.0
     done = subprocess.run(command, capture_output=True, text=True, timeout=180, check=False)

@@ -163,7 +163,11 @@ def quantised_limits_hold(trace: Path, log: Path) -> int:
 
 
 def play_command(*args: str, motion: Path = TRIPOD) -> list[str]:
-    return [sys.executable, "-m", "motionkit", "play", str(motion), *args]
+    """``motionkit play``, at 100 Hz unless the arguments say otherwise: what these tests judge is
+    what was sent, and a machine that stalls for 10 ms now and then (a shared VM does, many times
+    a minute) puts a 200 Hz player in the overload fault, rightly (the bench measures the rate)."""
+    rate = [] if "--rate" in args else ["--rate", "100"]
+    return [sys.executable, "-m", "motionkit", "play", str(motion), *rate, *args]
 
 
 def run_play(*args: str, motion: Path = TRIPOD) -> subprocess.CompletedProcess[str]:
@@ -179,8 +183,6 @@ def test_play_on_the_emulated_chain_three_loops_from_a_random_start(tmp_path: Pa
     done = run_play(
         "--loops",
         "3",
-        "--rate",
-        "200",
         "--log",
         str(log),
         "--trace",
