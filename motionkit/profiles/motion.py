@@ -41,7 +41,10 @@ KEYFRAME_OPTIONS = {
     "acceleration_deg_s2": ("quintic",),
     "handle_out_deg": ("bezier",),
     "handle_in_deg": ("bezier",),
+    "ease": ("natural", "clamped", "not-a-knot", "hermite", "quintic", "linear"),
 }
+# A keyframe's ``ease``: the segment to the next keyframe eased (from rest to rest), or held.
+KEY_EASES = ("minjerk", "linear", "ease-in-out", "cartoon", "hold")
 MOTION_KEYS = ("name", "robot", "method", "loop", "period_s", "joints", *MOTION_OPTIONS)
 KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS)
 TIMING_KEYS = ("t_s", "path_s")
@@ -261,6 +264,108 @@ def _handles(reader: _Reader, sections: list[Section], loop: bool) -> dict[str, 
     return {"handles_rad": np.radians(np.array(handles))}
 
 
+def _eases(sections: list[Section], loop: bool) -> list[str | None] | None:
+    """Each keyframe's ``ease`` (None where it has none), or None if none has one."""
+    if not any(s.has("ease") for s in sections):
+        return None
+    eases: list[str | None] = []
+    for k, section in enumerate(sections):
+        if not section.has("ease"):
+            eases.append(None)
+            continue
+        ease = section.string("ease")
+        if ease not in KEY_EASES:
+            section.fail(f"ease {ease!r} is not one of {', '.join(KEY_EASES)}{suggest(ease, KEY_EASES)}")
+        if loop:
+            section.fail("ease on a keyframe of a loop is not supported yet: ease the motion's keys without loop")
+        if k == len(sections) - 1:
+            section.fail("ease on the last keyframe: it eases the segment to the next one, and there is none")
+        eases.append(ease)
+    return eases
+
+
+def _eased(
+    times: FloatArray, poses: FloatArray, method: str, options: Mapping[str, Any], eases: list[str | None]
+) -> PiecewisePolynomial:
+    """Keyframes whose eased segments (``eases[k]``: the segment from key k to k + 1) are that
+    ease from rest to rest (a ``hold``: key k's pose, then a step), and whose runs between are
+    the method's, through their own keys, at rest where they meet an eased segment."""
+    from motionkit.curve import join
+    from motionkit.eases import shape
+
+    pieces: list[PiecewisePolynomial] = []
+    k, last = 0, len(times) - 1
+    while k < last:
+        ease = eases[k]
+        if ease is not None:
+            t0, h = times[k], times[k + 1] - times[k]
+            if ease == "hold":
+                pieces.append(PiecewisePolynomial(np.array([t0, t0 + h]), poses[k][None, None, :]))
+            else:
+                s = shape(ease).time_scaled(h)
+                coeffs = s.coeffs * (poses[k + 1] - poses[k])[None, None, :]
+                coeffs[0] += poses[k]
+                pieces.append(PiecewisePolynomial(s.breakpoints_s + t0, coeffs))
+            k += 1
+            continue
+        end = k
+        while end < last and eases[end] is None:
+            end += 1
+        at_rest = (k > 0, end < last)  # a run's end that meets an eased segment is at rest there
+        pieces.append(_run(times[k : end + 1], poses[k : end + 1], method, options, slice(k, end + 1), at_rest))
+        k = end
+    return join(pieces)
+
+
+def _run(
+    times: FloatArray,
+    poses: FloatArray,
+    method: str,
+    options: Mapping[str, Any],
+    keys: slice,
+    at_rest: tuple[bool, bool],
+) -> PiecewisePolynomial:
+    """The method's curve through a run of keys, at rest at the ends ``at_rest`` says."""
+    if method == "linear":
+        return interpolate(times, poses, method)
+    if method in ("hermite", "quintic"):
+        own = interpolate(times, poses, "quintic") if method == "quintic" else None
+        velocities = options.get("velocities_rad_s")
+        v = np.array(velocities[keys]) if velocities is not None else own(times, 1)  # type: ignore[misc]
+        picked: dict[str, Any] = {"velocities_rad_s": v}
+        if method == "quintic":
+            accelerations = options.get("accelerations_rad_s2")
+            picked["accelerations_rad_s2"] = (
+                np.array(accelerations[keys]) if accelerations is not None else own(times, 2)  # type: ignore[misc]
+            )
+        for end, rest in zip((0, -1), at_rest, strict=True):
+            if rest:
+                for key in picked:
+                    given = options.get(key)
+                    if given is not None and np.any(np.asarray(given[keys])[end] != 0.0):
+                        number = (keys.start if end == 0 else keys.stop - 1) or 0
+                        what = "velocity_deg_s" if key == "velocities_rad_s" else "acceleration_deg_s2"
+                        raise InputError(
+                            f"keyframe {number}: {what} must be 0 where an eased segment begins or ends "
+                            "(it starts and ends at rest)"
+                        )
+                    picked[key][end] = 0.0
+        return interpolate(times, poses, method, **picked)
+    # a cubic: clamped at rest where it meets an eased segment; elsewhere the end velocity the
+    # method's own curve through the run has (or the clamped method's own end velocities)
+    own = interpolate(times, poses, method, **options) if method != "clamped" else None
+    ends = []
+    for index, (end, rest) in enumerate(zip((times[0], times[-1]), at_rest, strict=True)):
+        if rest:
+            ends.append(np.zeros(poses.shape[1]))
+        elif own is not None:
+            ends.append(own(end, 1)[0])
+        else:
+            given = options.get("end_velocities_rad_s")
+            ends.append(np.zeros(poses.shape[1]) if given is None else np.asarray(given[index]))
+    return interpolate(times, poses, "clamped", end_velocities_rad_s=(ends[0], ends[1]))
+
+
 def resolve_robot(motion: Section, path: Path) -> Robot:
     """The robot file a motion names (relative to the motion file), loaded; ProfileError if missing."""
     robot_path = beside(path, motion.string("robot"))
@@ -292,10 +397,18 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
             f"({times[-1] - times[0]:g} s): the first pose comes round again after the last keyframe"
         )
     options = _method_options(reader, motion, sections, method, loop)
+    eases = _eases(sections, loop)
     try:
-        curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
+        if eases is None:
+            curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
+        else:
+            curve = _eased(times, poses, method, options, eases)
     except InputError as err:  # keyframes the file's checks let through but the family refuses
         raise ProfileError(str(path), str(err)) from None
+    if eases is not None and top.has("timing"):
+        Section(top.raw("timing"), str(path), "[timing]", TIMING_KEYS).fail(
+            "a [timing] table retimes the method's path through the keyframes; eased keys make another"
+        )
     timing = _timing(top, str(path), curve, method) if top.has("timing") else None
     if timing is not None:
         curve = compose(curve, path_time(*timing, loop), loop)
