@@ -196,14 +196,7 @@ def contribution_peaks(layer: LiveLayer, from_s: float, joints: int) -> Peaks:
     lo, hi = max(from_s, env.start_s), env.end_s
     breaks = _union(lo, hi, curve, env)
     product = _times(_on(env, breaks, env.order + 1), _on(curve, breaks, curve.order + 1))
-    changing = curve_peaks(PiecewisePolynomial(breaks, product), layer.columns, joints)
-    return Peaks(
-        np.minimum(changing.low_rad, held.low_rad),
-        np.maximum(changing.high_rad, held.high_rad),
-        np.maximum(changing.velocity, held.velocity),
-        np.maximum(changing.acceleration, held.acceleration),
-        np.maximum(changing.jerk, held.jerk),
-    )
+    return curve_peaks(PiecewisePolynomial(breaks, product), layer.columns, joints).widest(held)
 
 
 def fade_bound(layer: LiveLayer, joints: int) -> Peaks:
@@ -300,17 +293,7 @@ def timeline_peaks(curves: list[PiecewisePolynomial], joints: int) -> Peaks:
     total: Peaks | None = None
     for curve in curves:
         p = curve_peaks(curve, every, joints)
-        total = (
-            p
-            if total is None
-            else Peaks(
-                np.minimum(total.low_rad, p.low_rad),
-                np.maximum(total.high_rad, p.high_rad),
-                np.maximum(total.velocity, p.velocity),
-                np.maximum(total.acceleration, p.acceleration),
-                np.maximum(total.jerk, p.jerk),
-            )
-        )
+        total = p if total is None else total.widest(p)
     return total if total is not None else Peaks.none(joints)
 
 
