@@ -253,6 +253,26 @@ def test_crossfade_writes_a_sequence_that_blends_c2_into_the_second_motion(tmp_p
     assert "crossfade_s = 0.4" in out.read_text(encoding="utf-8")
 
 
+def test_blend_writes_a_layered_file_that_is_the_fixed_mix(tmp_path: Path) -> None:
+    copy_files(tmp_path, HEX, "robot.toml", "stand-up.toml", "sit-down.toml", "hexapod.urdf")
+    out = tmp_path / "blend.toml"
+    stand, sit = tmp_path / "stand-up.toml", tmp_path / "sit-down.toml"
+    result = invoke(["blend", str(stand), str(sit), "--weight", "0.3", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    expected = cp.blend(mk.load_motion(stand), mk.load_motion(sit), 0.3).curve
+    blended = mk.load_motion(out).curve()
+    t = np.linspace(0.0, expected.end_s, 1001)
+    assert np.abs(blended(t) - expected(t)).max() < 1e-12
+    one_leg = tmp_path / "one-leg.toml"
+    one_leg.write_text(
+        '[motion]\nname = "lift"\nrobot = "robot.toml"\njoints = ["femur_lf"]\n\n'
+        "[[keyframe]]\nt_s = 0.0\npose_deg = [0.0]\n\n[[keyframe]]\nt_s = 1.0\npose_deg = [10.0]\n",
+        encoding="utf-8",
+    )
+    refused = invoke(["blend", str(stand), str(one_leg), "-o", str(out)])
+    assert refused.exit_code == 2 and "a blend mixes motions of the same joints" in refused.output
+
+
 @pytest.mark.parametrize(
     ("parts", "message"),
     [

@@ -245,8 +245,6 @@ def layer(
     """Layer motions on a base motion, exactly: a layered motion file (docs/formats.md) that check,
     plot, preview and play take as they take any motion."""
     from motionkit.files import output_target
-    from motionkit.profiles import write_motion
-    from motionkit.profiles.writer import string, value
 
     if mode not in ("add", "override"):
         bad_input(f"--mode is add or override, got {mode!r}")
@@ -259,10 +257,31 @@ def layer(
     outputs(output)
     for other in on_top:
         _same_robot(loaded, other)
-    folder = target.parent
     names = [n.strip() for n in mask.split(",")] if mask else None
+    header = f"# Written by `motionkit layer`: {', '.join(p.name for p in layers)} on {loaded.path.name}."
+    written = _write_layered(target, loaded, on_top, header, mode, names, weight, offset, fade_in, fade_out)
+    typer.echo(f"wrote {target}: {len(on_top)} layer(s) on {loaded.name}, {written.duration_s:.3f} s", err=True)
+
+
+def _write_layered(
+    target: Path,
+    loaded: AnyMotion,
+    on_top: list[AnyMotion],
+    header: str,
+    mode: str,
+    names: list[str] | None,
+    weight: float,
+    offset: float,
+    fade_in: float,
+    fade_out: float,
+) -> AnyMotion:
+    """A layered motion file (each of ``on_top`` a layer on ``loaded``) written and loaded back."""
+    from motionkit.profiles import write_motion
+    from motionkit.profiles.writer import string, value
+
+    folder = target.parent
     lines = [
-        f"# Written by `motionkit layer`: {', '.join(p.name for p in layers)} on {loaded.path.name}.",
+        header,
         "[motion]",
         f"name = {string(loaded.name + '-layered')}",
         f"robot = {string(_relative_to(loaded.robot.path, folder))}",
@@ -279,8 +298,36 @@ def layer(
         ]
         lines += [f"{key} = {value(v)}" for key, v in (("fade_in_s", fade_in), ("fade_out_s", fade_out)) if v]
     with bad_input_exits():
-        written = write_motion(target, "\n".join(lines) + "\n")
-    typer.echo(f"wrote {target}: {len(on_top)} layer(s) on {loaded.name}, {written.duration_s:.3f} s", err=True)
+        return write_motion(target, "\n".join(lines) + "\n")
+
+
+@app.command()
+def blend(
+    first: MotionArg,
+    second: Annotated[Path, typer.Argument(help="The motion mixed in.", show_default=False)],
+    weight: Annotated[
+        float, typer.Option("--weight", parser=Number(0, 1), help="How much of the second: (1 - w) a + w b.")
+    ] = 0.5,
+    output: Annotated[Path, typer.Option("-o", "--output", help="The blended file to write.")] = Path("blended.toml"),
+) -> None:
+    """A fixed mix of two motions of the same joints, joint by joint: (1 - w) first + w second,
+    written as a layered file (the second an override layer at the weight) that every command
+    takes as it takes any motion."""
+    from motionkit.files import output_target
+
+    with bad_input_exits():
+        target = output_target(output)
+    loaded, other = load(first), load(second)
+    outputs(output)
+    _same_robot(loaded, other)
+    if set(loaded.joints) != set(other.joints):
+        bad_input(
+            f"{second} drives {', '.join(other.joints)}, {first} drives {', '.join(loaded.joints)}: a blend mixes "
+            "motions of the same joints (motionkit layer --mask mixes some)"
+        )
+    header = f"# Written by `motionkit blend`: {other.path.name} at {weight:g} into {loaded.path.name}."
+    written = _write_layered(target, loaded, [other], header, "override", None, weight, 0.0, 0.0, 0.0)
+    typer.echo(f"wrote {target}: {weight:g} of {other.name} into {loaded.name}, {written.duration_s:.3f} s", err=True)
 
 
 @app.command()
