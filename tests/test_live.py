@@ -630,7 +630,7 @@ def test_a_breathing_layer_beside_a_goto_is_in_the_goals_and_fades_out(tmp_path:
             too_much.wait(5.0)
         breath.fade_out(0.6)
         ended = breath.wait(5.0)
-        assert ended.outcome == "completed" and ended.message == "faded out", ended
+        assert ended.outcome == "completed" and ended.message.startswith("faded out"), ended  # (a gap may cut it short)
         np.testing.assert_allclose(np.degrees(head.state().positions_rad), [50.0, 10.0], atol=1e-3)
     t, q = goals_on_the_wire(trace, robot)
     assert judge(trace, log, robot) > 100
