@@ -46,6 +46,10 @@ _GAP_MIN_S = 0.010
 TRACKING_TOLERANCE_RAD = math.radians(25.0)
 READ_SHARE = 0.4  # of a period, the longest a servo-by-servo (Protocol 1.0) read may take
 TRACKING_WINDOW_S = 0.25
+# A joint this far from its goal (or half the tracking tolerance, if less) is how servos whose bus
+# watchdog tripped unseen look (standing still, answering reads): their watchdog is read back, at
+# most once every WATCHDOG_S. A small motion never lags by the tolerance itself.
+SUSPECT_LAG_RAD = math.radians(3.0)
 RATE_WINDOW_S = 1.0  # the achieved rate a live robot publishes is over this long
 # A loop that sends fewer than this share of its goals a second, or has this many gaps a second
 # in them (each takes the servos at rest: a motion gapped that often never gets going), for
@@ -239,6 +243,7 @@ class Session:
         self.to_torque_off: list[int] = []
         # the joints whose servos' bus watchdog has tripped, read back from the bus (where it has one)
         self.tripped: Callable[[], tuple[int, ...]] | None = None
+        self.watchdog_read_s = -math.inf  # when (loop time) it was last read back
         # a live robot's layers, added to the timeline's state each cycle (motionkit.layers); a new
         # tuple each change, and ``layers_version`` counts the changes, so a plan made on them can tell
         self.layers: tuple[LiveLayer, ...] = ()
@@ -301,7 +306,12 @@ class Session:
         answer every read, so neither the bus nor the clock can tell otherwise."""
         if self.tripped is None:
             return False
-        joints = self.tripped()
+        self.watchdog_read_s = self.last_t
+        try:
+            joints = self.tripped()
+        except BusError as err:
+            self.fault(f"reading the bus watchdog back: {err}; the rest of the chain was stopped smoothly", err)
+            return False
         if not joints:
             return False
         names = ", ".join(self.names[j] for j in joints[:4]) + (
@@ -408,6 +418,14 @@ class Session:
                 if bits & TORQUE_OFF_ERRORS:
                     self.limp.add(j)
                     self.to_torque_off.append(j)
+        suspect = min(SUSPECT_LAG_RAD, self.tracking.tolerance_rad / 2)
+        if (
+            not self.stopping
+            and t_s - self.watchdog_read_s >= WATCHDOG_S
+            and float(self.tracking.last_error.max()) >= suspect
+            and self.watchdog_tripped()
+        ):
+            return  # standing still because they stopped listening
         lag = self.tracking.lagging(t_s)
         if lag is not None and not self.stopping:
             if self.watchdog_tripped():
@@ -479,6 +497,12 @@ class Loop:
 
         try:
             with quiet_collector():
+                # armed as late as it can be, and the silence from then to the first goal is
+                # watched as a gap would be: servos whose watchdog tripped before playback began
+                # would stand still through it
+                armed = clock.now()
+                if self.watchdog is not None:
+                    self.watchdog(WATCHDOG_S)
                 schedule = self.schedule = Schedule(clock, self.rate_hz)  # its clock starts after the collection
                 # the window: when it began, the goals sent and the gaps before it; slow windows in a row
                 window_s, window_goals, window_gaps, slow = 0.0, 0, 0, 0
@@ -507,6 +531,8 @@ class Loop:
                         break  # the last goal sent was within the limits; the servos hold it
                     bus.write_goals(goal)  # first: the goals go out as early in the cycle as they can
                     self.sent, session.last_t, session.last_sent = self.sent + 1, t, clock.now() - schedule.t0
+                    if self.sent == 1 and watchdog_s is not None and clock.now() - armed >= WATCHDOG_S / 2:
+                        session.watchdog_tripped()
                     cycle = Cycle(k, deadline - schedule.t0, session.last_sent, goal, t)
                     reading = bool(read_every) and k % read_every == 0
                     if reading and pipe is not None:  # right behind the goals, before any other work
@@ -693,11 +719,11 @@ def read_start(bus: ServoBus, limits: JointLimits) -> FloatArray:
 
 
 def begin(bus: ServoBus, loop: Loop) -> None:
-    """Torque on (holding where each servo is), and the bus watchdog armed where the servos have one."""
+    """Torque on (holding where each servo is), and the bus watchdog for the loop to arm (as it
+    starts) where the servos have one."""
     bus.torque(True)
     watchdog = getattr(bus, "arm_watchdog", None)
     if watchdog is not None:
-        watchdog(WATCHDOG_S)
         loop.watchdog = watchdog
         loop.session.tripped = getattr(bus, "tripped_watchdogs", None)
 
@@ -705,7 +731,10 @@ def begin(bus: ServoBus, loop: Loop) -> None:
 def end(bus: ServoBus, loop: Loop, torque_off: bool) -> str:
     """After the loop: the watchdog cleared, torque off if asked, one round trip so that every
     write before it has reached the servos. The session's message, with what failed here."""
-    message = loop.session.message
+    session = loop.session
+    if loop.watchdog is not None and session.outcome != "fault" and loop.sent:
+        session.watchdog_tripped()  # once more: an end "completed" never hides servos that stood still
+    message = session.message
     if loop.watchdog is not None:
         try:
             loop.watchdog(None)

@@ -84,6 +84,8 @@ def test_a_hostile_motion_file_is_one_line_and_exit_2_for_every_command(
         (["emulate", "--robot", str(PAN_TILT), "--faults-from", "nan"], r"'--faults-from': nan is outside"),
         (["emulate", "--robot", str(PAN_TILT), "--late-ms", "-5"], r"'--late-ms': -5 is outside"),
         (["emulate", "--robot", str(PAN_TILT), "--hardware-error", "1:0x20@nan"], r"--hardware-error takes ID:BITS"),
+        (["emulate", "--robot", str(PAN_TILT), "--watchdog-trip", "1@-2"], r"--watchdog-trip takes ID@SECONDS"),
+        (["emulate", "--robot", str(PAN_TILT), "--watchdog-trip", "one"], r"--watchdog-trip takes ID@SECONDS"),
         (["play", str(SCAN), "--start-deg", "1e9,0"], r"--start-deg: pan at 1e\+09 deg is outside"),
         (["import", "csv", str(SCAN), "--robot", str(PAN_TILT), "-o", "x.toml", "--period", "nan"], r"'--period'"),
         (["export"], r"Missing argument 'motion'. \(see motionkit export --help\)"),

@@ -680,6 +680,82 @@ def test_with_the_sdks_default_timeout_a_short_stall_of_the_chain_is_survived(
     assert quantised_limits_hold(trace, log) > 100
 
 
+def small_sine(robot: mk.Robot) -> mk.JointCurve:
+    """An 8 deg, 0.5 Hz sine on every joint about the emulator's start pose: a servo that stands
+    still lags it by 8 deg at most, well inside the tracking tolerance (25 deg)."""
+    amplitude, period = math.radians(8.0), 2.0
+    limits = robot.limits()
+    centre = np.clip(robot.neutral_rad, limits.min_rad + amplitude, limits.max_rad - amplitude)
+    times = np.linspace(0.0, period, 17)[:-1]
+    poses = centre + amplitude * np.sin(2 * np.pi * times / period)[:, None]
+    return mk.JointCurve(mk.interpolate(times, poses, "natural", periodic=True, period_s=period), robot.names)
+
+
+def play_small_sine(tmp_path: Path, *faults: str, arm_at_s: float | None = None) -> tuple[mk.PlayReport, Path, Path]:
+    """The small sine twice on the emulated tripod chain, its faults begun ``arm_at_s`` into it."""
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+
+    trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
+    robot = mk.load_motion(TRIPOD).robot
+    armed: list[float] = []
+    with (
+        Emulator(robot.path, trace=trace, extra=[*faults, "--faults-from", "3600"]) as emu,
+        DynamixelBus(robot, emu.port) as bus,
+        log.open("w", encoding="utf-8") as out,
+    ):
+
+        def progress(t: float, stats: object, worst: float) -> None:
+            if arm_at_s is not None and t > arm_at_s and not armed:
+                emu.arm_faults()
+                armed.append(t)
+
+        report = play(small_sine(robot), bus, rate_hz=100.0, loops=2, log=out, progress=progress)
+    assert arm_at_s is None or armed, "the faults were never armed"
+    return report, trace, log
+
+
+@pytest.mark.realtime
+def test_a_watchdog_tripped_without_a_gap_in_the_goals_is_noticed(tmp_path: Path) -> None:
+    """Found as a HIL run that "completed" with every servo standing still: a servo whose bus
+    watchdog trips though the host saw no gap (an adapter that held the goals back) answers every
+    read, stands still and refuses goals. On a small motion it never lags by the tracking
+    tolerance, so nothing read the watchdog back. Now a lag of a few degrees does (at most twice
+    a second), and the play ends in a fault that names the servo."""
+    report, trace, log = play_small_sine(tmp_path, "--watchdog-trip", "5@0", arm_at_s=1.0)
+    joint = mk.load_motion(TRIPOD).robot.joints[4]
+    assert joint.id == 5
+    assert report.outcome == "fault", report.message
+    assert f"bus watchdog tripped ({joint.name})" in report.message, report.message
+    assert quantised_limits_hold(trace, log) > 50
+
+
+@pytest.mark.realtime
+def test_a_stall_between_arming_the_watchdog_and_the_first_goal_is_noticed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The other way to that HIL run: the host stalls after the watchdog is armed and before the
+    first goal (it was armed before the loop's first full collection, which on a loaded machine
+    took long), so every servo's watchdog trips before playback begins, and the loop, which counted
+    gaps from its first goal on, never looked. Now it arms as it starts, and the silence since the
+    arming counts as a gap would."""
+    from motionkit.bus.dynamixel import DynamixelBus
+
+    arm = DynamixelBus.arm_watchdog
+
+    def arm_then_stall(self: DynamixelBus, seconds: float | None) -> None:
+        arm(self, seconds)
+        if seconds is not None:
+            time.sleep(0.7)  # the host stalls, past the watchdog's 0.5 s
+
+    monkeypatch.setattr(DynamixelBus, "arm_watchdog", arm_then_stall)
+    report, trace, log = play_small_sine(tmp_path)
+    assert report.outcome == "fault", report.message
+    assert "bus watchdog tripped (" in report.message, report.message
+    assert report.max_tracking_rad.max() < math.radians(25.0)  # no tracking fault could have said it
+    assert quantised_limits_hold(trace, log) >= 1  # what was sent (refused or not) kept the limits
+
+
 def test_a_watchdog_read_back_after_a_gap_ends_a_looping_motion() -> None:
     """Found hanging in CI on a loaded machine: a stall short of the watchdog by the host's own
     reckoning (the bus calls were answered), so the looping gait was rejoined; then the watchdog

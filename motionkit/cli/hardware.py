@@ -54,6 +54,18 @@ def _hardware_error(text: str) -> tuple[int, int, float]:
     return parsed
 
 
+def _watchdog_trip(text: str) -> tuple[int, float]:
+    """``ID@SECONDS``, e.g. ``5@2.0``: servo 5's bus watchdog trips 2 s in."""
+    try:
+        servo_id, _, at = text.partition("@")
+        parsed = int(servo_id), float(at or 0.0)
+    except ValueError:
+        parsed = (-1, math.nan)
+    if not (0 <= parsed[0] <= 252 and 0 <= parsed[1] <= 1e6):
+        bad_input(f"--watchdog-trip takes ID@SECONDS (e.g. 5@2.0; id 0..252, 0..1e6 s), got {text[:40]!r}")
+    return parsed
+
+
 def _start_pose(text: str, robot: Robot) -> list[float]:
     """``--start-deg``: one angle a joint, degrees, comma-separated, each within its servo's range; radians."""
     try:
@@ -554,6 +566,13 @@ def emulate(
         list[str] | None,
         typer.Option(help="ID:BITS@SECONDS: raise a hardware error that long after the faults begin (repeatable)."),
     ] = None,
+    watchdog_trip: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="ID@SECONDS: trip that servo's armed bus watchdog that long after the faults begin, as a line that "
+            "lost the goals would (repeatable)."
+        ),
+    ] = None,
     start_deg: Annotated[str | None, typer.Option(help="Comma-separated start pose, degrees, robot order.")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the fault injection.")] = 0,
     firmware: Annotated[
@@ -609,6 +628,7 @@ def emulate(
         faults_from,
         late,
         late_ms / 1e3,
+        tuple(_watchdog_trip(w) for w in watchdog_trip or ()),
     )
     typer.echo(
         f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True

@@ -62,6 +62,7 @@ class ServoChain(Instructions):
         self.last_heard = np.zeros(len(joints))
         self.watchdog_tripped = np.zeros(len(joints), dtype=bool)
         self.raised: set[tuple[int, int, float]] = set()
+        self.tripped_by_fault: set[tuple[int, float]] = set()
         self.alarms = [0] * len(joints)  # Protocol 1.0: error bits each status packet carries
         self.speed_units = np.array([regs.model.speed_unit_rad_s for regs in self.registers])  # per servo
         self.faulty = self.faults.from_s <= 0.0  # whether the timed faults act yet
@@ -232,11 +233,17 @@ class ServoChain(Instructions):
     def _watchdogs(self, t_s: float) -> None:
         if self.protocol != 2:
             return
+        due = set()  # the servos whose injected trip is due now (each trips once)
+        for trip in self.faults.watchdog_trips:
+            if self.faults.from_s + trip[1] <= t_s and trip not in self.tripped_by_fault and trip[0] in self.by_id:
+                self.tripped_by_fault.add(trip)
+                due.add(self.by_id[trip[0]])
         for k, regs in enumerate(self.registers):
             if not regs.has("Bus Watchdog"):
                 continue
             period = regs.get("Bus Watchdog", signed=True)
-            if period > 0 and self.physics.torque_on[k] and t_s - self.last_heard[k] > period * 0.020:
+            starved = t_s - self.last_heard[k] > period * 0.020 or k in due
+            if period > 0 and self.physics.torque_on[k] and starved:
                 regs.set("Bus Watchdog", -1)  # expired: the servo stops and refuses goals
                 self.watchdog_tripped[k] = True
                 self.physics.goal[k] = self.physics.position[k]

@@ -377,8 +377,24 @@ class DynamixelBus:
         """The joints (indices) whose servo's Bus Watchdog has tripped: it reads -1 once the
         servo heard nothing for its period, and from then on it stands still and refuses goals
         (answering reads all the same) until the watchdog is cleared."""
+        joints = self.robot.joints
+        addresses = {
+            j.model.control_table["Bus Watchdog"][0] for j in joints if "Bus Watchdog" in j.model.control_table
+        }
+        if self.protocol == 2 and len(addresses) == 1 and all("Bus Watchdog" in j.model.control_table for j in joints):
+            # one (fast) sync read of the byte, about a millisecond: the player reads it back mid-play
+            self._take_answer()
+            address = addresses.pop()
+            if (
+                self.handler.syncReadTx(self.port, address, 1, self._ids, len(self._ids), self.fast_read)
+                == COMM_SUCCESS
+            ):
+                blocks, _, _ = self._receive_blocks(1)
+                if blocks is not None:
+                    return tuple(k for k, (data, _) in enumerate(blocks) if data[0] >= 0x80)
+            self._drain(1)  # then servo by servo, each with its retries
         tripped = []
-        for index, joint in enumerate(self.robot.joints):
+        for index, joint in enumerate(joints):
             if "Bus Watchdog" in joint.model.control_table and self._read(joint, "Bus Watchdog") >= 0x80:
                 tripped.append(index)
         return tuple(tripped)
@@ -595,6 +611,17 @@ class DynamixelBus:
     def _x_receive(self, length: int, port: Any = None) -> _Answer:
         """The answer to a state read of ``length`` bytes a servo just sent, from the line (or
         from ``port``, an answer already read off it)."""
+        blocks, result, silent = self._receive_blocks(length, port)
+        if blocks is None:
+            return _Answer(None, result, silent)
+        return _Answer([self._x_fields(data, error) for data, error in blocks], result)
+
+    def _receive_blocks(
+        self, length: int, port: Any = None
+    ) -> tuple[list[tuple[bytes, int]] | None, int, tuple[int, ...]]:
+        """The answer to a (fast) sync read of ``length`` bytes a servo: each servo's bytes and
+        status error, in id order; or None, the SDK's result, and the ids missing from an answer
+        that came short."""
         ids = self._ids
         port = self.port if port is None else port
         if self.fast_read:
@@ -602,20 +629,20 @@ class DynamixelBus:
             if result == COMM_SUCCESS and len(data) < (length + 4) * len(ids):
                 # a short answer: each servo's block carries its id, so the missing ones are known
                 heard = {data[k + 1] for k in range(0, len(data) - length - 3, length + 4)}
-                return _Answer(None, COMM_RX_CORRUPT, tuple(i for i in ids if i not in heard))
+                return None, COMM_RX_CORRUPT, tuple(i for i in ids if i not in heard)
             if result != COMM_SUCCESS:
-                return _Answer(None, result)
+                return None, result, ()
             blocks = [data[k * (length + 4) : (k + 1) * (length + 4)] for k in range(len(ids))]
             if [b[1] for b in blocks] != ids:
-                return _Answer(None, COMM_RX_CORRUPT)  # not the answer asked for
-            return _Answer([self._x_fields(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result)
-        out: list[tuple[int, float, bool]] = []
+                return None, COMM_RX_CORRUPT, ()  # not the answer asked for
+            return [(bytes(b[2 : 2 + length]), b[0]) for b in blocks], result, ()
+        out: list[tuple[bytes, int]] = []
         for servo_id in ids:
             data, result, error = self.handler.readRx(port, servo_id, length)
             if result != COMM_SUCCESS:
-                return _Answer(None, result, (servo_id,) if out else ())
-            out.append(self._x_fields(bytes(data), error))
-        return _Answer(out, COMM_SUCCESS)
+                return None, result, (servo_id,) if out else ()
+            out.append((bytes(data), error))
+        return out, COMM_SUCCESS, ()
 
     def _await_reply(self, size: int) -> None:
         """Wait until ``size`` bytes of answer are in (or the SDK's timeout is up): asleep until the
