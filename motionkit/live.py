@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike
 
 from motionkit.curve import FloatArray, JointCurve
 from motionkit.errors import InputError, LimitError, MotionkitError, PlayError
-from motionkit.limits import RETIME_MARGIN, JointLimits, check_limits
+from motionkit.limits import RETIME_MARGIN, JointLimits, LimitReport, check_limits
 from motionkit.messages import (
     Cancel,
     Close,
@@ -107,6 +107,7 @@ class LiveRecording:
         self._robot, self._period_s, self._measured = robot, 1.0 / rate_hz, measured
         self._times: list[float] = []
         self._poses: list[FloatArray] = []
+        self._rates: list[tuple[FloatArray, FloatArray]] = []  # commanded velocities and accelerations
         self._done = threading.Event()
         self._thread = threading.Thread(target=self._sample, name="motionkit-record", daemon=True)
 
@@ -128,6 +129,7 @@ class LiveRecording:
                 continue  # the loop has not moved on far (a thread wakes late, then early), or no reading yet
             self._times.append(float(t))
             self._poses.append(np.array(pose, dtype=np.float64))
+            self._rates.append((np.array(shared.velocities_rad_s), np.array(shared.accelerations_rad_s2)))
 
     @property
     def times_s(self) -> FloatArray:
@@ -138,69 +140,114 @@ class LiveRecording:
     def positions_rad(self) -> FloatArray:
         return np.array(self._poses, dtype=np.float64).reshape(-1, len(self._robot.names))
 
-    def save(self, output: str | Path, tolerance_deg: float = 0.5, method: str = "natural") -> dict[str, Any]:
+    def save(self, output: str | Path, tolerance_deg: float = 0.5, method: str | None = None) -> dict[str, Any]:
         """The samples written as the motion file ``output`` (its robot named relative to it),
         keyframes reduced to those ``method`` needs to pass within ``tolerance_deg`` of every
-        sample, and the samples around any limit the reduced curve breaks where the session kept
-        it; then checked exactly: the check document (``ok``, ``violations``...). Where the curve
-        still breaks a limit (a spline rounds a time-optimal stop's corner with more acceleration
-        than the stop had), the recording is slowed uniformly until it passes: ``stretched_by``
-        says by how much (1: not at all)."""
+        sample, then checked exactly: the check document (``ok``, ``violations``...). By default
+        a commanded recording is saved as quintic keyframes with the velocity and acceleration
+        the loop commanded there (their curve follows the session's closely, so it keeps the
+        limits it kept), a measured one as a natural spline. See :func:`fit_recording` for what
+        is done where the curve would still break a limit (``stretched_by``: 1, not slowed)."""
         import os
 
-        from motionkit.families import interpolate
-        from motionkit.families.reduction import reduce_keyframes
         from motionkit.files import output_target, resolve
         from motionkit.profiles import write_motion
         from motionkit.profiles.report import check_document
-        from motionkit.profiles.writer import MotionText
+        from motionkit.profiles.writer import MotionText, array
 
         t, poses = self.times_s, self.positions_rad
         if t.size < 2:
             raise InputError(f"a motion needs 2 samples or more, {t.size} recorded: nothing written")
         tolerance = math.radians(real(tolerance_deg, "tolerance_deg"))
-        limits = self._robot.limits
-
-        def fitted(method: str) -> tuple[Any, Any]:
-            kept = reduce_keyframes(t, poses, tolerance, method)
-            for _ in range(16):  # a curve near the error may still overshoot a limit the session kept:
-                report = check_limits(interpolate(t[kept], poses[kept], method), limits)
-                if report.ok:  # keep the samples around each breach too, and check again
-                    break
-                at = np.searchsorted(t, [v.t_s for v in report.violations])
-                kept = np.union1d(kept, np.clip((at[:, None] + np.arange(-2, 3)).ravel(), 0, t.size - 1))
-            return kept, report
-
-        kept, report = fitted(method)
-        asked = method
-        if any(v.quantity == "position" for v in report.violations) and method != "monotone":
-            # a spline swings past a joint's range between samples held at its edge: the monotone
-            # family never leaves the samples' range, which kept the limits
-            method = "monotone"
-            kept, report = fitted(method)
-        stretch = max(1.0, report.stretch(limits) * (1.0 + RETIME_MARGIN)) if not report.ok else 1.0
-        times = t * stretch  # where the spline still rounds a stop's corner too sharply: slower, uniformly
+        rates = None
+        if not self._measured and method in (None, "quintic"):
+            rates = (np.array([v for v, _ in self._rates]), np.array([a for _, a in self._rates]))
+        fit = fit_recording(
+            t, poses, self._robot.limits, tolerance, method or ("natural" if rates is None else "quintic"), rates
+        )
+        stretch = fit.stretched_by
+        options: list[dict[str, str]] = [{} for _ in fit.kept]
+        if fit.rates is not None:  # (slowed by the stretch, as the times are)
+            for row, k in zip(options, fit.kept, strict=True):
+                row["velocity_deg_s"] = array(np.degrees(fit.rates[0][k]) / stretch)
+                row["acceleration_deg_s2"] = array(np.degrees(fit.rates[1][k]) / stretch**2)
         target = output_target(Path(output))
         text = MotionText(
             name=target.stem,
             robot=os.path.relpath(resolve(self._robot.robot.path), target.parent),
             joints=self._robot.names,
-            method=method,
+            method=fit.method,
             comments=[
                 f"Recorded live: {t.size} samples of the {'measured' if self._measured else 'commanded'} "
-                f"positions, {kept.size} kept as keyframes (within {tolerance_deg:g} deg of every sample)"
+                f"positions, {fit.kept.size} kept as keyframes (within {tolerance_deg:g} deg of every sample)"
+                + (", with the velocities and accelerations commanded there" if fit.rates is not None else "")
                 + ("." if stretch == 1.0 else f", slowed {stretch:.3f} x to keep the limits the spline would break.")
-                + (
-                    ""
-                    if method == asked
-                    else f" Method monotone: a {asked} curve left a joint's range between samples at its edge."
-                ),
+                + ("" if fit.note is None else f" {fit.note}"),
             ],
-            keyframes=[(float(times[k]), np.degrees(poses[k]).tolist(), {}) for k in kept],
+            keyframes=[
+                (float(t[k] * stretch), np.degrees(poses[k]).tolist(), row)
+                for k, row in zip(fit.kept, options, strict=True)
+            ],
         ).render()
         document = check_document(write_motion(target, text))
         document["stretched_by"] = stretch
         return document
+
+
+@dataclass(frozen=True, eq=False)
+class RecordingFit:
+    """How a recording is saved: the method, the samples kept as keyframes, the commanded
+    velocities and accelerations (samples, joints) where the keyframes carry them, the uniform
+    slow-down applied (1: none) and a note on a method changed."""
+
+    method: str
+    kept: Any
+    rates: tuple[FloatArray, FloatArray] | None
+    stretched_by: float
+    note: str | None = None
+
+
+def fit_recording(
+    times_s: FloatArray,
+    poses_rad: FloatArray,
+    limits: JointLimits,
+    tolerance_rad: float,
+    method: str = "natural",
+    rates: tuple[FloatArray, FloatArray] | None = None,
+) -> RecordingFit:
+    """The keyframes of a recording: the samples ``method`` needs to pass within
+    ``tolerance_rad`` of every sample (with ``rates``, quintic keyframes carrying the commanded
+    velocity and acceleration of each), and the samples around any limit the curve breaks where
+    the session kept it, until it breaks none (16 rounds at most). A natural spline that swings
+    past a joint's range between samples resting at its edge is the monotone family instead; a
+    curve that still breaks a limit after that is slowed uniformly until it passes."""
+    from motionkit.families import interpolate
+    from motionkit.families.reduction import reduce_keyframes
+
+    t, poses = times_s, poses_rad
+    per_sample = None if rates is None else {"velocities_rad_s": rates[0], "accelerations_rad_s2": rates[1]}
+
+    def fitted(method: str, per_sample: dict[str, FloatArray] | None) -> tuple[Any, LimitReport]:
+        kept = reduce_keyframes(t, poses, tolerance_rad, method, per_sample=per_sample)
+        for _ in range(16):  # a curve near the error may still overshoot a limit the session kept:
+            options: dict[str, Any] = {key: values[kept] for key, values in (per_sample or {}).items()}
+            report = check_limits(interpolate(t[kept], poses[kept], method, **options), limits)
+            if report.ok:  # keep the samples around each breach too, and check again
+                break
+            at = np.searchsorted(t, [v.t_s for v in report.violations])
+            kept = np.union1d(kept, np.clip((at[:, None] + np.arange(-2, 3)).ravel(), 0, t.size - 1))
+        return kept, report
+
+    kept, report = fitted(method, per_sample)
+    note = None
+    if any(v.quantity == "position" for v in report.violations) and method != "monotone":
+        # a spline swings past a joint's range between samples held at its edge: the monotone
+        # family never leaves the samples' range, which kept the limits
+        note = f"Method monotone: a {method} curve left a joint's range between samples at its edge."
+        method, rates, per_sample = "monotone", None, None
+        kept, report = fitted(method, per_sample)
+    stretch = max(1.0, report.stretch(limits) * (1.0 + RETIME_MARGIN)) if not report.ok else 1.0
+    return RecordingFit(method, kept, rates, stretch, note)
 
 
 class Move:

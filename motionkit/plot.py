@@ -152,11 +152,12 @@ def plot_motion(
 
 def layer_stages(motion: AnyMotion) -> list[tuple[str, PiecewisePolynomial]]:
     """For a layered motion, the curves to draw beneath the sum: the base, then the base with
-    each layer added in turn but the last (whose stage is the sum); for any other motion, none."""
+    each layer added in turn but the last (whose stage is the sum); for any other motion, and a
+    retimed composition (whose stages run on another clock), none."""
     from motionkit.compose import stages
     from motionkit.profiles import LayeredMotion
 
-    if not isinstance(motion, LayeredMotion):
+    if not isinstance(motion, LayeredMotion) or motion.timing is not None:
         return []
     base = motion.base.named()
     steps = stages(base, motion.layers)[:-1]  # the last step is the sum, drawn as the motion

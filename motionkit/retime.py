@@ -244,6 +244,41 @@ def fit_to_limits(
     return min(candidates, key=lambda r: r.duration_s)
 
 
+def retime_along(
+    curve: PiecewisePolynomial,
+    times_s: ArrayLike,
+    poses_rad: ArrayLike,
+    limits: JointLimits,
+    periodic: bool = False,
+    period_s: float | None = None,
+) -> Retiming:
+    """``curve`` (through the keyframes ``times_s``/``poses_rad``, but made otherwise than by one
+    method refitted: a file's eased keys) retimed along its own path (:mod:`motionkit.topp`),
+    with ``timing`` set; ``times_s`` of the result is when each keyframe is reached. Raises
+    LimitError where no timing cures the curve (a position overshoot, a held key's step)."""
+    expect_limits(limits)
+    keys = make_keyframes(times_s, poses_rad, periodic, period_s)
+    if limits.joints != keys.joints:
+        raise KeyframeError(f"limits are for {limits.joints} joints, the keyframes have {keys.joints}")
+    report = check_limits(curve, limits)
+    _incurable(report, "its eases")
+    uniform_s = curve.duration_s * float(report.segment_stretch(limits).max()) * (1 + RETIME_MARGIN)
+    path = retime_path(curve, limits)
+    given = np.asarray(times_s, dtype=np.float64)
+    reached = path.table_t_s[np.searchsorted(path.table_path_s, given)]
+    return Retiming(
+        reached,
+        path.curve.duration_s if (periodic and period_s is not None) else None,
+        path.curve,
+        path.report,
+        path.curve.duration_s,
+        uniform_s,
+        float(_segment_bounds(keys, limits).sum()),
+        path.rounds,
+        (path.table_t_s, path.table_path_s),
+    )
+
+
 _POWER = {"velocity": 1, "acceleration": 2, "jerk": 3}
 
 

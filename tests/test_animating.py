@@ -345,10 +345,27 @@ def test_plot_draws_a_layered_motion_with_its_base_and_each_layers_stage(tmp_pat
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_retime_refuses_a_layered_motion_saying_what_to_retime() -> None:
-    result = invoke(["retime", str(HEX / "ripple-and-sway.toml")])
-    assert result.exit_code == 2
-    assert "is layered: retime its base and its layers' motions instead" in result.stderr
+def test_retime_traverses_a_layered_motions_composition_on_its_limits(tmp_path: Path) -> None:
+    """A layered file retimed: its layers as they were and a [timing] table, written in another
+    folder (the paths it names rewritten), that checks, plots and retimes again to itself."""
+    copy_files(tmp_path, HEX, *WALK)
+    path = tmp_path / "sway.toml"
+    path.write_text(LAYERED.format(amplitude=3.0), encoding="utf-8")
+    before = mk.load_motion(path)
+    out = tmp_path / "elsewhere" / "sway-retimed.toml"
+    out.parent.mkdir()
+    result = invoke(["retime", str(path), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    after = mk.load_motion(out)
+    assert after.timing is not None and len(after.layers) == len(before.layers)
+    assert mk.check_limits(after.curve(), after.limits).ok
+    assert not mk.check_limits(before.curve(), before.limits).ok or after.duration_s <= before.duration_s
+    t_table, s_table = after.timing  # the same poses, on the new timing
+    assert np.allclose(after.curve()(t_table), before.curve()(s_table), atol=1e-9)
+    assert invoke(["check", str(out)]).exit_code == 0
+    again = tmp_path / "again.toml"
+    assert invoke(["retime", str(out), "-o", str(again)]).exit_code == 0
+    assert math.isclose(mk.load_motion(again).duration_s, after.duration_s, rel_tol=1e-6)
 
 
 @given(st.integers(0, 2**32 - 1), st.sampled_from([0.5, 0.1, 0.01]), st.booleans())

@@ -343,7 +343,7 @@ def retime(
     and written beside the new sequence file."""
     from motionkit.files import output_target, resolve
     from motionkit.profiles import LayeredMotion, Motion, load_any, write_motion
-    from motionkit.profiles.retiming import retimed_motion, retimed_sequence, same_poses
+    from motionkit.profiles.retiming import retimed_layered, retimed_motion, retimed_sequence, same_poses
     from motionkit.profiles.sequence import SequenceMotion
 
     with bad_input_exits():
@@ -354,13 +354,13 @@ def retime(
             check_output(plot)
     loaded = load(motion)
     outputs(output, plot)  # none of them a file it read
-    if isinstance(loaded, LayeredMotion):
-        bad_input(f"{motion} is layered: retime its base and its layers' motions instead")
-    if not isinstance(loaded, Motion) and target is None:
+    if isinstance(loaded, SequenceMotion) and target is None:
         bad_input(f"{motion} is a sequence: its parts are written beside it, so give -o NEW.sequence.toml")
     with bad_input_exits():
         if isinstance(loaded, Motion):
             files = [retimed_motion(loaded, target or resolve(loaded.path), motion.name)]
+        elif isinstance(loaded, LayeredMotion):
+            files = [retimed_layered(loaded, target or resolve(loaded.path), motion.name)]
         else:
             assert target is not None
             files = retimed_sequence(loaded, target)

@@ -11,6 +11,7 @@ is one fit and one evaluation at every sample.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,10 +27,12 @@ def reduce_keyframes(
     method: str = "natural",
     periodic: bool = False,
     period_s: float | None = None,
+    per_sample: Mapping[str, ArrayLike] | None = None,
 ) -> NDArray[np.intp]:
     """Indices of the samples to keep, in order, so that ``method`` through them passes within
     ``tolerance_rad`` of every sample (all joints). ``periodic``: the samples are one period of
-    a loop of ``period_s`` (the closing sample not repeated)."""
+    a loop of ``period_s`` (the closing sample not repeated). ``per_sample``: options of the
+    method given for every sample (e.g. ``velocities_rad_s``), each kept sample's passed on."""
     from motionkit.families import INTERPOLATING, interpolate
 
     if method not in INTERPOLATING:
@@ -41,6 +44,7 @@ def reduce_keyframes(
     tolerance = float(tolerance_rad)
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise InputError(f"tolerance_rad must be finite and > 0, got {tolerance_rad!r}")
+    arrays = {key: np.asarray(values, dtype=np.float64) for key, values in (per_sample or {}).items()}
     n = times.size
     least = 3 if periodic else 2
     if n <= least:
@@ -49,7 +53,8 @@ def reduce_keyframes(
     keep[np.linspace(0, n - 1, least).round().astype(int) if not periodic else [0, n // 3, (2 * n) // 3]] = True
     while True:
         kept = np.flatnonzero(keep)
-        curve = interpolate(times[kept], poses[kept], method, periodic=periodic, period_s=period_s)
+        options = {key: values[kept] for key, values in arrays.items()}
+        curve = interpolate(times[kept], poses[kept], method, periodic=periodic, period_s=period_s, **options)
         error = np.abs(curve(times) - poses).max(axis=1)
         if error.max() <= tolerance:
             return kept

@@ -29,12 +29,13 @@ false`` adds the angles as they are). The composition is exact (:mod:`motionkit.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from motionkit.compose import Layer, LayerReport, as_joint_curve, check_layers, compose, delta, noise, oscillator
-from motionkit.curve import JointCurve, PiecewisePolynomial
+from motionkit.curve import FloatArray, JointCurve, PiecewisePolynomial
 from motionkit.errors import InputError
 from motionkit.files import beside, resolve
 from motionkit.profiles.motion import Named, Playable, resolve_robot
@@ -66,6 +67,10 @@ class LayeredMotion(Named, Playable):
     base: Any  # the loaded motion underneath
     layers: tuple[Layer, ...]
     fitted: PiecewisePolynomial = field(repr=False)
+    document: Mapping[str, Any] = field(default_factory=dict, repr=False)  # the parsed file, for rewriting it
+    # a [timing] table (written by ``motionkit retime``): the composition's path on these times
+    timing: tuple[FloatArray, FloatArray] | None = field(default=None, repr=False)
+    path_curve: PiecewisePolynomial | None = field(default=None, repr=False)  # the composition, untimed
 
     @property
     def loop(self) -> bool:
@@ -165,7 +170,26 @@ def load_layered(
         composed = compose(base.named(), layers)
     except InputError as err:
         motion.fail(str(err.args[0]))
-    return LayeredMotion(motion.string("name"), path, robot, composed.joints, base, tuple(layers), composed.curve)
+    played, timing = composed.curve, None
+    if top.has("timing"):
+        from motionkit.profiles.motion import read_timing
+        from motionkit.topp import compose as timed
+        from motionkit.topp import path_time
+
+        timing = read_timing(top, str(path), played, None)
+        played = timed(played, path_time(*timing, played.periodic), played.periodic)
+    return LayeredMotion(
+        motion.string("name"),
+        path,
+        robot,
+        composed.joints,
+        base,
+        tuple(layers),
+        played,
+        top.data,
+        timing,
+        composed.curve,
+    )
 
 
 def is_layered(top: Section) -> bool:

@@ -25,6 +25,11 @@ from motionkit.profiles.schema import Section, suggest
 from motionkit.retime import PATH_METHODS
 from motionkit.topp import compose, path_time
 
+# The methods whose keys may be eased: global ones (their runs between eased segments refitted at
+# rest there) and local cubic ones (their own segments, the tangent at such a key set to 0).
+GLOBAL_EASED = ("natural", "clamped", "not-a-knot", "hermite", "quintic", "linear")
+LOCAL_EASED = ("catmull-rom", "kochanek-bartels", "bezier", "monotone")
+EASED_METHODS = GLOBAL_EASED + LOCAL_EASED
 # File options, in degrees, and the methods that take them (at [motion] level / per keyframe).
 MOTION_OPTIONS = {
     "tension": ("catmull-rom", "kochanek-bartels"),
@@ -41,7 +46,7 @@ KEYFRAME_OPTIONS = {
     "acceleration_deg_s2": ("quintic",),
     "handle_out_deg": ("bezier",),
     "handle_in_deg": ("bezier",),
-    "ease": ("natural", "clamped", "not-a-knot", "hermite", "quintic", "linear"),
+    "ease": EASED_METHODS,
 }
 # A keyframe's ``ease``: the segment to the next keyframe eased (from rest to rest), or held.
 KEY_EASES = ("minjerk", "linear", "ease-in-out", "cartoon", "hold")
@@ -100,6 +105,11 @@ class Motion(Named, Playable):
     document: Mapping[str, Any] = field(repr=False)  # the parsed file, for rewriting it
     # a [timing] table: the keyframes' path traversed on these (times, path times); see motionkit.topp
     timing: tuple[FloatArray, FloatArray] | None = field(default=None, repr=False)
+
+    @property
+    def eased(self) -> bool:
+        """Whether a keyframe eases its segment (the curve is then not the method's alone)."""
+        return any("ease" in table for table in self.document.get("keyframe", ()))
 
     @property
     def reached_s(self) -> FloatArray:
@@ -244,7 +254,9 @@ def _method_options(
 
 
 def _handles(reader: _Reader, sections: list[Section], loop: bool) -> dict[str, Any]:
-    """Bezier handles: segment i leaves keyframe i by its handle_out and reaches i+1 by its handle_in."""
+    """Bezier handles: segment i leaves keyframe i by its handle_out and reaches i+1 by its
+    handle_in. An eased segment has none (the ease shapes it): the straight line's thirds stand
+    in for them, for the family's sake."""
     if not any(s.has("handle_out_deg") or s.has("handle_in_deg") for s in sections):
         return {}
     count = len(sections)
@@ -252,9 +264,18 @@ def _handles(reader: _Reader, sections: list[Section], loop: bool) -> dict[str, 
     handles = []
     for i in range(segments):
         leave, reach = sections[i], sections[(i + 1) % count]
+        if leave.has("ease"):
+            for section, key in ((leave, "handle_out_deg"), (reach, "handle_in_deg")):
+                if section.has(key):
+                    section.fail(
+                        f"{key} shapes a segment that is eased (ease = {leave.string('ease')!r}): give it none"
+                    )
+            ends = [reader.vector(s, "pose_deg", s.raw("pose_deg"), scalar_ok=False) for s in (leave, reach)]
+            handles.append([(2 * ends[0] + ends[1]) / 3, (ends[0] + 2 * ends[1]) / 3])
+            continue
         for section, key in ((leave, "handle_out_deg"), (reach, "handle_in_deg")):
             if not section.has(key):
-                section.fail(f"{key} is missing; with handles, every segment needs both of its handles")
+                section.fail(f"{key} is missing; with handles, every segment that is not eased needs both")
         handles.append(
             [
                 reader.vector(leave, "handle_out_deg", leave.raw("handle_out_deg"), scalar_ok=False),
@@ -276,45 +297,131 @@ def _eases(sections: list[Section], loop: bool) -> list[str | None] | None:
         ease = section.string("ease")
         if ease not in KEY_EASES:
             section.fail(f"ease {ease!r} is not one of {', '.join(KEY_EASES)}{suggest(ease, KEY_EASES)}")
-        if loop:
-            section.fail("ease on a keyframe of a loop is not supported yet: ease the motion's keys without loop")
-        if k == len(sections) - 1:
+        if k == len(sections) - 1 and not loop:
             section.fail("ease on the last keyframe: it eases the segment to the next one, and there is none")
         eases.append(ease)
     return eases
 
 
+# One piece of an eased curve: the keyframe (unrolled) it starts from, its time after that key, its
+# length, and its coefficients (local power basis, one segment).
+_Segment = tuple[int, float, float, FloatArray]
+
+
 def _eased(
-    times: FloatArray, poses: FloatArray, method: str, options: Mapping[str, Any], eases: list[str | None]
+    times: FloatArray,
+    poses: FloatArray,
+    method: str,
+    options: Mapping[str, Any],
+    eases: list[str | None],
+    period_s: float | None = None,
 ) -> PiecewisePolynomial:
-    """Keyframes whose eased segments (``eases[k]``: the segment from key k to k + 1) are that
-    ease from rest to rest (a ``hold``: key k's pose, then a step), and whose runs between are
-    the method's, through their own keys, at rest where they meet an eased segment."""
-    from motionkit.curve import join
+    """Keyframes whose eased segments (``eases[k]``: the segment from key k to k + 1, the last
+    one of a loop back to the first key) are that ease from rest to rest (a ``hold``: key k's
+    pose, then a step), and whose runs between are the method's, through their own keys, at rest
+    where they meet an eased segment. A loop (``period_s``) walks its segments from an eased one
+    round to it, so a run may cross the seam; the result is put back to start at the first key."""
     from motionkit.eases import shape
 
-    pieces: list[PiecewisePolynomial] = []
-    k, last = 0, len(times) - 1
+    n = len(times)
+    loop = period_s is not None
+    count = n if loop else n - 1  # segments
+    first = next(k for k, e in enumerate(eases) if e is not None) if loop else 0
+
+    def at(k: int) -> float:  # key k's time, unrolled
+        return float(times[k % n] + (k // n) * period_s) if loop else float(times[k])  # type: ignore[operator]
+
+    whole = None
+    if method in LOCAL_EASED:  # the family's own segments; its tangents where the keys are not at rest
+        whole = interpolate(times, poses, method, periodic=loop, period_s=period_s, **options)
+    segments: list[_Segment] = []
+    k, last = first, first + count
     while k < last:
-        ease = eases[k]
+        ease = eases[k % n]
         if ease is not None:
-            t0, h = times[k], times[k + 1] - times[k]
+            h, p0, p1 = at(k + 1) - at(k), poses[k % n], poses[(k + 1) % n]
             if ease == "hold":
-                pieces.append(PiecewisePolynomial(np.array([t0, t0 + h]), poses[k][None, None, :]))
+                segments.append((k, 0.0, h, p0[None, :]))
             else:
                 s = shape(ease).time_scaled(h)
-                coeffs = s.coeffs * (poses[k + 1] - poses[k])[None, None, :]
-                coeffs[0] += poses[k]
-                pieces.append(PiecewisePolynomial(s.breakpoints_s + t0, coeffs))
+                coeffs = s.coeffs * (p1 - p0)[None, None, :]
+                coeffs[0] += p0
+                segments += [
+                    (k, float(b - s.start_s), float(d), coeffs[:, i])
+                    for i, (b, d) in enumerate(zip(s.breakpoints_s[:-1], np.diff(s.breakpoints_s), strict=True))
+                ]
             k += 1
             continue
         end = k
-        while end < last and eases[end] is None:
+        while end < last and eases[end % n] is None:
             end += 1
-        at_rest = (k > 0, end < last)  # a run's end that meets an eased segment is at rest there
-        pieces.append(_run(times[k : end + 1], poses[k : end + 1], method, options, slice(k, end + 1), at_rest))
+        keys = np.arange(k, end + 1)
+        at_rest = (loop or k > 0, loop or end < last)  # a run's end that meets an eased segment is at rest there
+        if whole is not None:
+            segments += _local_run(whole, keys % n, poses, options, at_rest)
+        else:
+            run_times = np.array([at(int(i)) for i in keys])
+            curve = _run(run_times, poses[keys % n], method, options, keys % n, at_rest)
+            segments += [
+                (int(i), 0.0, float(d), curve.coeffs[:, j])
+                for j, (i, d) in enumerate(zip(keys[:-1], np.diff(run_times), strict=True))
+            ]
         k = end
-    return join(pieces)
+    return _assembled(segments, times, period_s)
+
+
+def _assembled(segments: list[_Segment], times: FloatArray, period_s: float | None) -> PiecewisePolynomial:
+    """The segments as one curve from the first key, each at its key's own time (a loop's, taken
+    round from where its walk began, at the key's time in the first period)."""
+    n = len(times)
+    size = max(c.shape[0] for *_, c in segments)
+    placed = sorted(segments, key=lambda segment: (segment[0] % n, segment[1]))
+    starts = [float(times[k % n]) + offset for k, offset, _, _ in placed]
+    end = float(times[0] + period_s) if period_s is not None else float(times[-1])
+    coeffs = np.zeros((size, len(placed), placed[0][3].shape[1]))
+    for j, (*_, c) in enumerate(placed):
+        coeffs[: c.shape[0], j] = c
+    return PiecewisePolynomial(np.array([*starts, end]), coeffs, periodic=period_s is not None)
+
+
+def _local_run(
+    whole: PiecewisePolynomial,
+    keys: Any,
+    poses: FloatArray,
+    options: Mapping[str, Any],
+    at_rest: tuple[bool, bool],
+) -> list[_Segment]:
+    """A run of a local cubic family: its own segments between the run's keys, the first begun
+    and the last ended at rest where ``at_rest`` says (a cubic Hermite segment rebuilt with that
+    end's velocity 0; given Bezier handles must sit on the key there)."""
+    out: list[_Segment] = []
+    for j in range(len(keys) - 1):
+        index = int(keys[j])
+        c = np.array(whole.coeffs[:, index])
+        h = float(whole.breakpoints_s[index + 1] - whole.breakpoints_s[index])
+        p0, p1 = poses[int(keys[j])], poses[int(keys[j + 1])]
+        v0 = c[1]
+        v1 = sum(k * c[k] * h ** (k - 1) for k in range(1, c.shape[0]))
+        ends = [(0, j == 0 and at_rest[0]), (1, j == len(keys) - 2 and at_rest[1])]
+        if any(rest for _, rest in ends):
+            for end, rest in ends:
+                if not rest:
+                    continue
+                velocity = v0 if end == 0 else v1
+                if "handles_rad" in options and np.any(np.abs(velocity) > 1e-9):
+                    key = int(keys[j]) if end == 0 else int(keys[j + 1])
+                    what = "handle_out_deg" if end == 0 else "handle_in_deg"
+                    raise InputError(
+                        f"keyframe {key}: {what} must be its pose where an eased segment begins or ends "
+                        "(it is at rest there)"
+                    )
+                if end == 0:
+                    v0 = np.zeros_like(v0)
+                else:
+                    v1 = np.zeros_like(v1)
+            c = np.array([p0, v0, (3 * (p1 - p0) / h - 2 * v0 - v1) / h, (2 * (p0 - p1) / h + v0 + v1) / h**2])
+        out.append((index, 0.0, h, c))
+    return out
 
 
 def _run(
@@ -322,10 +429,11 @@ def _run(
     poses: FloatArray,
     method: str,
     options: Mapping[str, Any],
-    keys: slice,
+    keys: Any,
     at_rest: tuple[bool, bool],
 ) -> PiecewisePolynomial:
-    """The method's curve through a run of keys, at rest at the ends ``at_rest`` says."""
+    """The method's curve through a run of keys (``keys``: their indices in the file), at rest
+    at the ends ``at_rest`` says."""
     if method == "linear":
         return interpolate(times, poses, method)
     if method in ("hermite", "quintic"):
@@ -343,7 +451,7 @@ def _run(
                 for key in picked:
                     given = options.get(key)
                     if given is not None and np.any(np.asarray(given[keys])[end] != 0.0):
-                        number = (keys.start if end == 0 else keys.stop - 1) or 0
+                        number = int(keys[end])
                         what = "velocity_deg_s" if key == "velocities_rad_s" else "acceleration_deg_s2"
                         raise InputError(
                             f"keyframe {number}: {what} must be 0 where an eased segment begins or ends "
@@ -402,14 +510,10 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
         if eases is None:
             curve = interpolate(times, poses, method, periodic=loop, period_s=period, **options)
         else:
-            curve = _eased(times, poses, method, options, eases)
+            curve = _eased(times, poses, method, options, eases, period)
     except InputError as err:  # keyframes the file's checks let through but the family refuses
         raise ProfileError(str(path), str(err)) from None
-    if eases is not None and top.has("timing"):
-        Section(top.raw("timing"), str(path), "[timing]", TIMING_KEYS).fail(
-            "a [timing] table retimes the method's path through the keyframes; eased keys make another"
-        )
-    timing = _timing(top, str(path), curve, method) if top.has("timing") else None
+    timing = read_timing(top, str(path), curve, method) if top.has("timing") else None
     if timing is not None:
         curve = compose(curve, path_time(*timing, loop), loop)
     return Motion(
@@ -417,12 +521,15 @@ def load_keyframe_motion(path: Path, top: Section) -> Motion:
     )
 
 
-def _timing(top: Section, file: str, path: PiecewisePolynomial, method: str) -> tuple[FloatArray, FloatArray]:
+def read_timing(
+    top: Section, file: str, path: PiecewisePolynomial, method: str | None
+) -> tuple[FloatArray, FloatArray]:
     """A ``[timing]`` table (written by ``motionkit retime``): ``t_s``, the times at which the
-    keyframes' path reaches ``path_s``, its own times; both strictly increasing, ``path_s``
-    holding every keyframe's ``t_s`` (and a loop's end, one period on)."""
+    path (the keyframes', or a layered file's composition: ``method`` None) reaches ``path_s``,
+    its own times; both strictly increasing, ``path_s`` holding every breakpoint of the path
+    (every keyframe's ``t_s``, and a loop's end, one period on)."""
     table = Section(top.raw("timing"), file, "[timing]", TIMING_KEYS)
-    if method not in PATH_METHODS:
+    if method is not None and method not in PATH_METHODS:
         table.fail(f"a [timing] table retimes a path through the keyframes, which method {method!r} does not keep")
     arrays = []
     for key in TIMING_KEYS:

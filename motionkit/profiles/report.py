@@ -112,8 +112,8 @@ def check_document(motion: AnyMotion) -> dict[str, Any]:
 
 
 def _breaking_layer(motion: AnyMotion) -> str | None:
-    if not isinstance(motion, LayeredMotion):
-        return None
+    if not isinstance(motion, LayeredMotion) or motion.timing is not None:
+        return None  # (a retimed composition is checked whole)
     layered = motion.layer_report()
     return None if layered.breaking is None else layered.name
 

@@ -16,13 +16,15 @@ from typing import Any
 
 import numpy as np
 
+from motionkit.curve import PiecewisePolynomial
 from motionkit.errors import LimitError, ProfileError
 from motionkit.files import resolve
-from motionkit.limits import UNITS_DEG, Violation
+from motionkit.limits import RETIME_MARGIN, UNITS_DEG, Violation, check_limits
+from motionkit.profiles.layered import LayeredMotion
 from motionkit.profiles.motion import Motion
 from motionkit.profiles.sequence import SequenceMotion
 from motionkit.profiles.writer import SequenceText, render_document
-from motionkit.retime import Retiming, fit_to_limits
+from motionkit.retime import Retiming, fit_to_limits, retime_along
 
 
 @dataclass(frozen=True)
@@ -39,18 +41,34 @@ def _relative(robot: Path, folder: Path) -> str:
     return os.path.relpath(resolve(robot), folder)
 
 
+def _untimed(loaded: Motion) -> PiecewisePolynomial:
+    """The path a motion's [timing] table traverses: the motion loaded again without it."""
+    from motionkit.profiles import TOP_KEYS
+    from motionkit.profiles.motion import load_keyframe_motion
+    from motionkit.profiles.schema import Section
+
+    document = {key: value for key, value in loaded.document.items() if key != "timing"}
+    return load_keyframe_motion(loaded.path, Section(document, str(loaded.path), "the motion file", TOP_KEYS)).curve()
+
+
 def retimed_motion(loaded: Motion, target: Path, source_name: str) -> RetimedFile:
     """``loaded`` fitted to its limits, as the text of the motion file ``target``."""
     try:
-        result = fit_to_limits(
-            loaded.times_s,
-            loaded.poses_rad,
-            loaded.limits,
-            loaded.method,
-            loaded.loop,
-            loaded.period_s,
-            **loaded.options,
-        )
+        if loaded.eased:  # its own path: a refit at new times would be the method's, not the eases'
+            untimed = loaded.curve() if loaded.timing is None else _untimed(loaded)
+            result = retime_along(
+                untimed, loaded.times_s, loaded.poses_rad, loaded.limits, loaded.loop, loaded.period_s
+            )
+        else:
+            result = fit_to_limits(
+                loaded.times_s,
+                loaded.poses_rad,
+                loaded.limits,
+                loaded.method,
+                loaded.loop,
+                loaded.period_s,
+                **loaded.options,
+            )
     except LimitError as err:  # said again in the file's degrees and keys
         v = err.violation
         if not isinstance(v, Violation):
@@ -94,6 +112,49 @@ def retimed_motion(loaded: Motion, target: Path, source_name: str) -> RetimedFil
         notes = {k: f"t_s was {t:g}" for k, t in enumerate(loaded.times_s.tolist())}
     document["motion"]["robot"] = _relative(loaded.robot.path, target.parent)
     return RetimedFile(target, render_document(document, comments, notes), before, result)
+
+
+def retimed_layered(loaded: LayeredMotion, target: Path, source_name: str) -> RetimedFile:
+    """A layered motion's composition on the time-optimal timing of its own path, as the text
+    of the layered file ``target``: its layers as they were, with a [timing] table (the paths it
+    names rewritten relative to ``target``)."""
+    from motionkit.files import beside
+    from motionkit.topp import retime_path
+
+    untimed = loaded.path_curve if loaded.path_curve is not None else loaded.curve()
+    report = check_limits(untimed, loaded.limits)
+    position = next((v for v in report.violations if v.quantity == "position"), None)
+    if position is not None:
+        raise LimitError(
+            f"{loaded.path}: joint {position.joint}: the composition reaches {math.degrees(position.value):.4g} deg "
+            f"at t={position.t_s:.3f} s, beyond its limit {math.degrees(position.limit):.4g} deg; time cannot cure a "
+            "position, lower a layer's weight",
+            position,
+        )
+    timed = retime_path(untimed, loaded.limits)
+    table_t, table_path, duration = timed.table_t_s, timed.table_path_s, timed.curve.duration_s
+    # never slower than the composition scaled uniformly onto its limits (where the path's
+    # timing is, its grid and the limits it does not model, jerk, cost more than they gain)
+    factor = float(report.segment_stretch(loaded.limits).max()) * (1 + RETIME_MARGIN)
+    if factor > 0 and untimed.duration_s * factor < duration:
+        table_path = untimed.breakpoints_s
+        table_t = untimed.start_s + (table_path - untimed.start_s) * factor
+        duration = untimed.duration_s * factor
+    document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
+    document.pop("timing", None)
+    folder = target.parent
+    document["motion"]["robot"] = _relative(loaded.robot.path, folder)
+    document["motion"]["base"] = _relative(beside(loaded.path, document["motion"]["base"]), folder)
+    for layer in document["layer"]:
+        if "motion" in layer:
+            layer["motion"] = _relative(beside(loaded.path, layer["motion"]), folder)
+    document["timing"] = {"t_s": table_t.tolist(), "path_s": table_path.tolist()}
+    before = loaded.curve().duration_s
+    comments = [
+        f"Retimed by `motionkit retime` from {source_name}: duration {before:g} s -> {duration:.6g} s.",
+        "The layers are as they were: [timing] says when their composition is where (docs/formats.md).",
+    ]
+    return RetimedFile(target, render_document(document, comments, {}), before, None)
 
 
 def _unique_name(source: Path, taken: set[str]) -> str:

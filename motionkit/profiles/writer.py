@@ -61,15 +61,17 @@ def value(item: Any) -> str:
 
 
 def render_document(document: Mapping[str, Any], comments: Sequence[str], keyframe_comments: Mapping[int, str]) -> str:
-    """A parsed keyframe motion file ([motion], [[keyframe]] and [timing] tables) as TOML text."""
+    """A parsed keyframe or layered motion file ([motion], [[keyframe]] or [[layer]], and
+    [timing] tables) as TOML text."""
     lines = [comment(c) for c in comments]
     lines.append("[motion]")
     lines += [f"{k} = {value(v)}" for k, v in document["motion"].items()]
-    for index, table in enumerate(document["keyframe"]):
+    kind = "layer" if "layer" in document else "keyframe"
+    for index, table in enumerate(document[kind]):
         lines.append("")
         if index in keyframe_comments:
             lines.append(comment(keyframe_comments[index]))
-        lines.append("[[keyframe]]")
+        lines.append(f"[[{kind}]]")
         lines += [f"{k} = {value(v)}" for k, v in table.items()]
     if "timing" in document:
         lines += ["", "[timing]"]
