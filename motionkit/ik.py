@@ -1,0 +1,513 @@
+"""Inverse kinematics on a robot's URDF: joint angles that put links where they are asked.
+
+A target asks one link's frame for its origin at a point, for its rotation, or for one of its
+axes to point along a direction or at a point (a head looking at something). The solver is
+damped least squares with Levenberg-Marquardt's adaptive damping (Wampler 1986, "Manipulator
+inverse kinematic solutions based on vector formulations and damped least-squares methods";
+Buss 2004, "Introduction to inverse kinematics with Jacobian transpose, pseudoinverse and damped
+least squares methods"), on the analytic Jacobian of the frames :func:`motionkit.kinematics.link_frames`
+places, for a whole batch of targets at once.
+
+The joint limits are constraints of every step, not a clip of the answer: a step that would
+carry a joint past a bound is solved again with that joint held at it (an active set), so each
+iterate stays inside. A batch member that does not converge from its seed starts again from
+random seeds inside the bounds (a fixed generator: the same call gives the same answer).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motionkit.errors import InputError
+from motionkit.kinematics import Description, UrdfJoint
+
+FloatArray = NDArray[np.float64]
+
+POSITION_TOLERANCE_M = 1e-5  # a hundredth of a millimetre
+ANGLE_TOLERANCE_RAD = 1e-4  # 0.006 deg
+ORIENTATION_WEIGHT_M = 0.1  # metres a radian of orientation error counts as, beside positions
+_ITERATIONS = 300  # per start
+_RESTARTS = 40
+_AGAIN = 12  # starts that end no closer than the best, before a member is given up
+_DAMPING = (1e-9, 1e-1, 1e4)  # least, first, most (LM's lambda squared, in the units of J^T J)
+_CONTINUOUS_SPAN = math.pi  # where a continuous joint's random restarts are drawn
+_EYE = np.eye(3)
+_STALLED = 1e-12  # a step this small (radians) changes nothing: a local minimum
+
+
+@dataclass(frozen=True)
+class Target:
+    """What one link is asked (root frame, metres): its frame's origin at ``xyz_m``; and
+    optionally its ``rotation`` (3 x 3), or its ``axis`` (in its own frame) along ``direction``
+    or toward the point ``look_at_m``. Each may be one value or a batch ((batch, 3), (batch, 3,
+    3)); batches of the targets of one call are the same length."""
+
+    link: str
+    xyz_m: ArrayLike | None = None
+    rotation: ArrayLike | None = None
+    axis: ArrayLike | None = None
+    direction: ArrayLike | None = None
+    look_at_m: ArrayLike | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class IKResult:
+    """The solution: ``positions_rad`` (batch, joints) in the order of ``joints``; per batch
+    member and target, the distance left to the asked point (m) and the angle left to the asked
+    orientation or direction (rad; 0 where none was asked); ``converged`` per batch member
+    (every target within the tolerances); ``starts`` how many starts the slowest member took."""
+
+    joints: tuple[str, ...]
+    positions_rad: FloatArray
+    position_error_m: FloatArray
+    angle_error_rad: FloatArray
+    converged: NDArray[np.bool_]
+    starts: int
+    held: Mapping[str, float] = field(default_factory=dict)  # joints not solved for, where they stood
+
+    def pose(self, index: int = 0) -> dict[str, float]:
+        """Batch member ``index`` as joint name -> radians (the held joints too)."""
+        return {**self.held, **dict(zip(self.joints, self.positions_rad[index].tolist(), strict=True))}
+
+
+@dataclass(frozen=True)
+class _Asked:
+    """A target as arrays of the batch: the link, and each of its asks (None where not asked)."""
+
+    link: str
+    xyz: FloatArray | None
+    rotation: FloatArray | None
+    axis: FloatArray | None
+    direction: FloatArray | None
+    point: FloatArray | None
+
+
+def _batch(value: ArrayLike | None, shape: tuple[int, ...], what: str) -> FloatArray | None:
+    if value is None:
+        return None
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape == shape:
+        array = array[None]
+    if array.ndim != len(shape) + 1 or array.shape[1:] != shape:
+        raise InputError(f"{what} must have shape {shape} or (batch, {', '.join(map(str, shape))}), got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{what} must be finite")
+    if np.abs(array).max(initial=0.0) > 1e6:
+        raise InputError(f"{what} holds a value beyond 1e6")
+    return array
+
+
+def _unit(array: FloatArray | None, what: str) -> FloatArray | None:
+    if array is None:
+        return None
+    norms = np.linalg.norm(array, axis=-1, keepdims=True)
+    if np.any(norms < 1e-12):
+        raise InputError(f"{what} must not be zero")
+    result: FloatArray = array / norms
+    return result
+
+
+def _asked(target: Target, links: Sequence[str], where: str) -> _Asked:
+    if target.link not in links:
+        close = [name for name in links if target.link.lower() in name.lower()][:3]
+        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        raise InputError(f"{where}: the URDF has no link {target.link!r}{hint}")
+    xyz = _batch(target.xyz_m, (3,), f"{where}: xyz_m")
+    rotation = _batch(target.rotation, (3, 3), f"{where}: rotation")
+    if rotation is not None:
+        should_be_eye = np.einsum("bji,bjk->bik", rotation, rotation)
+        if np.abs(should_be_eye - np.eye(3)).max() > 1e-6 or np.any(np.linalg.det(rotation) < 0):
+            raise InputError(f"{where}: rotation must be a rotation matrix (orthonormal, determinant 1)")
+    axis = _unit(_batch(target.axis, (3,), f"{where}: axis"), f"{where}: axis")
+    direction = _unit(_batch(target.direction, (3,), f"{where}: direction"), f"{where}: direction")
+    point = _batch(target.look_at_m, (3,), f"{where}: look_at_m")
+    if (direction is not None or point is not None) and axis is None:
+        raise InputError(f"{where}: direction and look_at_m point one of the link's axes: give axis too")
+    if axis is not None and (direction is None) == (point is None):
+        raise InputError(f"{where}: an axis points along a direction or at a point (look_at_m): give one of them")
+    if rotation is not None and axis is not None:
+        raise InputError(f"{where}: a rotation fixes every axis: give it or an axis to point, not both")
+    if xyz is None and rotation is None and axis is None:
+        raise InputError(f"{where}: asks nothing: give xyz_m, rotation, or an axis to point")
+    return _Asked(target.link, xyz, rotation, axis, direction, point)
+
+
+class _Chain:
+    """The solver's view of a URDF: the joints solved for, their bounds, and for each target
+    link the URDF joints that move it, each with the column it belongs to and its factor (a
+    mimic joint moves with its master)."""
+
+    def __init__(
+        self,
+        description: Description,
+        joints: Sequence[str],
+        bounds: Mapping[str, tuple[float, float]] | None,
+    ) -> None:
+        self.description = description
+        self.names = tuple(joints)
+        self.column = {name: j for j, name in enumerate(self.names)}
+        lower, upper = [], []
+        for name in self.names:
+            joint = description.joint(name)
+            if joint.kind == "fixed" or joint.mimic is not None:
+                raise InputError(
+                    f"{description.source}: joint {name!r} does not move on its own: it cannot be solved for"
+                )
+            low, high = (None, None) if joint.kind == "continuous" else (joint.lower, joint.upper)
+            if bounds is not None and name in bounds:
+                low, high = bounds[name]
+            lower.append(-math.inf if low is None else float(low))
+            upper.append(math.inf if high is None else float(high))
+        self.lower, self.upper = np.array(lower), np.array(upper)
+        if np.any(self.lower > self.upper):
+            bad = self.names[int(np.argmax(self.lower > self.upper))]
+            raise InputError(f"joint {bad!r}: its lower bound is above its upper bound")
+        self.parent_joint = {j.child: j for j in description.joints}
+        self.order = {j.name: k for k, j in enumerate(description.joints)}
+        self._maps: dict[tuple[str, ...], dict[str, tuple[FloatArray, FloatArray]]] = {}
+        self._path_cache: dict[
+            tuple[str, ...], list[tuple[UrdfJoint, FloatArray, FloatArray, FloatArray, FloatArray]]
+        ] = {}
+
+    def path(self, links: Sequence[str]) -> list[tuple[UrdfJoint, FloatArray, FloatArray, FloatArray, FloatArray]]:
+        """The joints that place ``links``, parents first, each with its origin's rotation and
+        offset and its axis's cross-product matrix (constants of the frames' recursion)."""
+        key = tuple(links)
+        if key not in self._path_cache:
+            needed: dict[str, UrdfJoint] = {}
+            for link in links:
+                while link in self.parent_joint:
+                    joint = self.parent_joint[link]
+                    needed[joint.name] = joint
+                    link = joint.parent
+            ordered = sorted(needed.values(), key=lambda j: self.order[j.name])
+            rows = []
+            for joint in ordered:
+                x, y, z = joint.axis
+                skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+                turn = joint.origin[:3, :3]  # the origin's rotation, and it with the motion's two terms
+                rows.append((joint, turn.copy(), joint.origin[:3, 3].copy(), turn @ skew, turn @ skew @ skew))
+            self._path_cache[key] = rows
+        return self._path_cache[key]
+
+    def frames(
+        self, links: Sequence[str], q: FloatArray, held: Mapping[str, float]
+    ) -> tuple[dict[str, tuple[FloatArray, FloatArray]], FloatArray, FloatArray]:
+        """Each link on the way to ``links``: its rotation (members, 3, 3) and origin (members,
+        3) in the root's frame, at the joints ``q`` (members, joints) and ``held``; and the
+        axes and origins of the joints that move on that way, in the root's frame (members, 3,
+        moving): the Jacobian's columns are made of them."""
+        members = q.shape[0]
+        root = (np.broadcast_to(_EYE, (members, 3, 3)), np.zeros((members, 3)))
+        placed = {self.description.root: root}
+        axes: list[FloatArray] = []
+        origins: list[FloatArray] = []
+        for joint, turn, offset, turn_skew, turn_square in self.path(links):
+            r_parent, p_parent = placed[joint.parent]
+            p_joint = p_parent + r_parent @ offset
+            if joint.kind == "fixed":
+                placed[joint.child] = (r_parent @ turn, p_joint)
+                continue
+            value = self._value(joint, q, held, members)
+            r_joint = r_parent @ turn
+            axis = r_joint @ joint.axis
+            axes.append(axis)
+            origins.append(p_joint)
+            if joint.kind == "prismatic":
+                placed[joint.child] = (r_joint, p_joint + value[:, None] * axis)
+                continue
+            s, c = np.sin(value)[:, None, None], np.cos(value)[:, None, None]
+            # Rodrigues, after the origin's rotation: turn (I + s K + (1 - c) K^2)
+            placed[joint.child] = (r_parent @ (turn + s * turn_skew + (1.0 - c) * turn_square), p_joint)
+        return placed, np.stack(axes, axis=2), np.stack(origins, axis=2)
+
+    def maps(self, links: Sequence[str]) -> dict[str, tuple[FloatArray, FloatArray]]:
+        """For each of ``links``: how the moving joints on the way (in :meth:`frames`' order)
+        enter its Jacobian's columns: (moving, joints) factors of the revolute ones and of the
+        prismatic ones (a mimic joint counts for its master, by its multiplier)."""
+        key = ("maps", *links)
+        if key not in self._maps:
+            moving = [row[0] for row in self.path(links) if row[0].kind != "fixed"]
+            where = {joint.name: k for k, joint in enumerate(moving)}
+            result = {}
+            for link in links:
+                revolute, prismatic = np.zeros((len(moving), len(self.names))), np.zeros((len(moving), len(self.names)))
+                for joint, column, factor in self.movers(link):
+                    target = prismatic if joint.kind == "prismatic" else revolute
+                    target[where[joint.name], column] += factor
+                result[link] = (revolute, prismatic)
+            self._maps[key] = result
+        return self._maps[key]
+
+    def _value(self, joint: UrdfJoint, q: FloatArray, held: Mapping[str, float], members: int) -> FloatArray:
+        master, factor, offset = (joint.name, 1.0, 0.0) if joint.mimic is None else joint.mimic
+        base = q[:, self.column[master]] if master in self.column else np.full(members, held.get(master, 0.0))
+        result: FloatArray = factor * base + offset
+        return result
+
+    def movers(self, link: str) -> list[tuple[UrdfJoint, int, float]]:
+        """The joints between the root and ``link`` that move it: (joint, column, factor)."""
+        found: list[tuple[UrdfJoint, int, float]] = []
+        while link in self.parent_joint:
+            joint = self.parent_joint[link]
+            if joint.kind != "fixed":
+                master, factor = (joint.name, 1.0) if joint.mimic is None else (joint.mimic[0], joint.mimic[1])
+                if master in self.column:
+                    found.append((joint, self.column[master], factor))
+            link = joint.parent
+        return found
+
+    def random(self, rng: np.random.Generator, count: int) -> FloatArray:
+        low = np.where(np.isfinite(self.lower), self.lower, -_CONTINUOUS_SPAN)
+        high = np.where(np.isfinite(self.upper), self.upper, _CONTINUOUS_SPAN)
+        result: FloatArray = rng.uniform(low, high, size=(count, len(self.names)))
+        return result
+
+
+def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
+    """u x v over axis 1 (shapes (members, 3, ...), broadcast): np.cross costs far more."""
+    u0, u1, u2 = u[:, 0], u[:, 1], u[:, 2]
+    v0, v1, v2 = v[:, 0], v[:, 1], v[:, 2]
+    first = u1 * v2 - u2 * v1
+    result: FloatArray = np.empty((first.shape[0], 3, *first.shape[1:]))
+    result[:, 0], result[:, 1], result[:, 2] = first, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+    return result
+
+
+def _pick(values: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
+    """A target's value for the members ``rows`` (one value: the same for all)."""
+    return values[rows] if values.shape[0] > 1 else values[:1]
+
+
+def _evaluate(
+    chain: _Chain, asks: Sequence[_Asked], q: FloatArray, held: Mapping[str, float], rows: NDArray[np.intp]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """For the batch members ``rows`` at ``q``: the residuals (members, r), their Jacobian
+    (members, r, joints), and per target the distance and the angle left."""
+    links = [ask.link for ask in asks]
+    frames, axes, origins = chain.frames(links, q, held)
+    maps = chain.maps(links)
+    members, n = q.shape
+    residuals: list[FloatArray] = []
+    jacobians: list[FloatArray] = []
+    distance = np.zeros((members, len(asks)))
+    angle = np.zeros((members, len(asks)))
+    for t, ask in enumerate(asks):
+        rot, x = frames[ask.link]
+        revolute, prismatic = maps[ask.link]
+        omega = axes @ revolute  # the angular velocity each joint gives the link (members, 3, joints)
+        d_x = _cross(axes, x[:, :, None] - origins) @ revolute + axes @ prismatic  # d(origin)/dq
+        if ask.xyz is not None:
+            offset = x - _pick(ask.xyz, rows)
+            residuals.append(offset)
+            jacobians.append(d_x)
+            distance[:, t] = np.sqrt(np.einsum("bi,bi->b", offset, offset))
+        if ask.rotation is not None:
+            goal_r = np.broadcast_to(_pick(ask.rotation, rows), rot.shape)
+            # each axis less its goal: 0 only at the rotation asked (a cross product of the two
+            # is 0 half a turn away too); an axis turns by the joints' angular velocity crossed with it
+            f = (rot - goal_r).transpose(0, 2, 1).reshape(members, 9)
+            turn = np.concatenate([_cross(omega, rot[:, :, i, None]) for i in range(3)], axis=1)
+            residuals.append(ORIENTATION_WEIGHT_M * f)
+            jacobians.append(ORIENTATION_WEIGHT_M * turn)
+            trace = np.einsum("bji,bji->b", rot, goal_r)
+            angle[:, t] = np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
+        if ask.axis is not None:
+            a = np.einsum("bij,bj->bi", rot, np.broadcast_to(_pick(ask.axis, rows), (members, 3)))
+            d_a = _cross(omega, a[:, :, None])
+            if ask.direction is not None:
+                d = np.broadcast_to(_pick(ask.direction, rows), a.shape)
+                d_d = np.zeros((members, 3, n))
+            else:
+                assert ask.point is not None
+                toward = _pick(ask.point, rows) - x
+                length = np.sqrt(np.einsum("bi,bi->b", toward, toward))
+                if np.any(length < 1e-9):
+                    raise InputError(f"link {ask.link!r} is asked to look at its own origin")
+                d = toward / length[:, None]
+                projector = np.eye(3)[None] - d[:, :, None] * d[:, None, :]
+                d_d = -(projector @ d_x) / length[:, None, None]
+            residuals.append(ORIENTATION_WEIGHT_M * (a - d))  # 0 only when they agree (a x d is 0 pointing away too)
+            jacobians.append(ORIENTATION_WEIGHT_M * (d_a - d_d))
+            angle[:, t] = np.arccos(np.clip(np.einsum("bi,bi->b", a, d), -1.0, 1.0))
+    if len(residuals) == 1:
+        return residuals[0], jacobians[0], distance, angle
+    return np.concatenate(residuals, axis=1), np.concatenate(jacobians, axis=1), distance, angle
+
+
+def _done(distance: FloatArray, angle: FloatArray) -> NDArray[np.bool_]:
+    result: NDArray[np.bool_] = np.all(distance <= POSITION_TOLERANCE_M, axis=1) & np.all(
+        angle <= ANGLE_TOLERANCE_RAD, axis=1
+    )
+    return result
+
+
+def _step(jacobian: FloatArray, residual: FloatArray, damping: FloatArray, free: NDArray[np.bool_]) -> FloatArray:
+    """The damped least-squares step of each member over its free joints (members, joints)."""
+    masked = jacobian * free[:, None, :]
+    normal = np.einsum("bri,brj->bij", masked, masked)
+    n = normal.shape[1]
+    scale = np.maximum(np.einsum("bii->bi", normal), 1e-12)  # Marquardt: damping along each joint's own scale
+    system = normal + (damping[:, None] * scale)[:, :, None] * np.eye(n)[None] + (~free)[:, :, None] * np.eye(n)[None]
+    gradient = np.einsum("bri,br->bi", masked, residual)
+    step: FloatArray = -np.linalg.solve(system, gradient[:, :, None])[:, :, 0]
+    return step * free
+
+
+def _solve(
+    chain: _Chain, asks: Sequence[_Asked], seeds: FloatArray, held: Mapping[str, float], rows: NDArray[np.intp]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Levenberg-Marquardt from ``seeds`` for the members ``rows``: the joints reached, and per
+    target the distance and angle left."""
+    q = np.clip(seeds, chain.lower, chain.upper)
+    residual, jacobian, distance, angle = _evaluate(chain, asks, q, held, rows)
+    cost = np.einsum("br,br->b", residual, residual)
+    damping = np.full(q.shape[0], _DAMPING[1])
+    active = ~_done(distance, angle)
+    idle = np.zeros(q.shape[0], dtype=int)  # accepted steps in a row that helped by next to nothing
+    for _ in range(_ITERATIONS):
+        if not active.any():
+            break
+        at = np.flatnonzero(active)
+        free = np.ones((at.size, q.shape[1]), dtype=bool)
+        step = _step(jacobian[at], residual[at], damping[at], free)
+        for _ in range(q.shape[1]):  # joints the step would carry past a bound: held at it, solved again
+            moved = q[at] + step
+            out = (moved < chain.lower) | (moved > chain.upper)
+            if not out.any():
+                break
+            free &= ~out
+            step = _step(jacobian[at], residual[at], damping[at], free)
+            pinned = np.clip(q[at] + step, chain.lower, chain.upper)
+            step = np.where(out, np.clip(q[at], chain.lower, chain.upper) - q[at], pinned - q[at])
+        trial = np.clip(q[at] + step, chain.lower, chain.upper)
+        t_res, t_jac, t_dist, t_angle = _evaluate(chain, asks, trial, held, rows[at])
+        t_cost = np.einsum("br,br->b", t_res, t_res)
+        better = t_cost < cost[at]
+        # a step that helps by next to nothing, where the targets are not met: a stationary point
+        # (the closest place to a target out of reach, or a local minimum); restarts do the rest
+        idle[at] = np.where(better, np.where(cost[at] - t_cost <= 1e-9 * cost[at], idle[at] + 1, 0), idle[at])
+        keep = at[better]
+        q[keep], residual[keep], jacobian[keep] = trial[better], t_res[better], t_jac[better]
+        distance[keep], angle[keep], cost[keep] = t_dist[better], t_angle[better], t_cost[better]
+        damping[at] = np.clip(np.where(better, damping[at] / 3.0, damping[at] * 10.0), _DAMPING[0], _DAMPING[2])
+        # no step helps, or none moves: a local minimum (or the target is out of reach)
+        stuck = (damping[at] >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle[at] >= 5)
+        active[at] = ~_done(distance[at], angle[at]) & ~stuck
+    return q, distance, angle
+
+
+def inverse(
+    description: Description,
+    targets: Target | Sequence[Target],
+    seed_rad: Mapping[str, float] | ArrayLike | None = None,
+    joints: Sequence[str] | None = None,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    strict: bool = True,
+) -> IKResult:
+    """Joint angles that meet every target (each a :class:`Target`), for each member of their
+    batch, within the joints' bounds.
+
+    ``joints``: those solved for (default: every joint that moves on its own); the others hold
+    where ``seed_rad`` has them (a mapping by joint name), or at 0. ``seed_rad``: where to start,
+    by name, or an array (joints,) or (batch, joints) in the order of ``joints`` (default: 0,
+    within the bounds). ``bounds``: joint name -> (lower, upper), radians (metres for a
+    prismatic joint), in place of the URDF's limits. ``strict``: an InputError for a target
+    that is not met (how far it is out of reach, in millimetres); else see ``converged``.
+    """
+    asked_targets = [targets] if isinstance(targets, Target) else list(targets)
+    if not asked_targets:
+        raise InputError("inverse kinematics needs at least one target")
+    names = tuple(joints) if joints is not None else tuple(j.name for j in description.movable)
+    if not names:
+        raise InputError(f"{description.source}: no joint to solve for")
+    if len(set(names)) != len(names):
+        raise InputError("joints lists a joint twice")
+    chain = _Chain(description, names, bounds)
+    asks = [_asked(t, description.links, f"target {k} ({t.link})") for k, t in enumerate(asked_targets)]
+    sizes = {
+        a.shape[0] for ask in asks for a in (ask.xyz, ask.rotation, ask.axis, ask.direction, ask.point) if a is not None
+    }
+    sizes.discard(1)
+    if len(sizes) > 1:
+        raise InputError(f"the targets' batches differ in length: {sorted(sizes)}")
+    held: dict[str, float] = {}
+    seeds = np.zeros((1, len(names)))
+    if isinstance(seed_rad, Mapping):
+        for name, value in seed_rad.items():
+            description.joint(name)
+            if name in chain.column:
+                seeds[0, chain.column[name]] = float(value)
+            else:
+                held[name] = float(value)
+    elif seed_rad is not None:
+        given = np.asarray(seed_rad, dtype=np.float64)
+        seeds = given[None] if given.ndim == 1 else given
+        if seeds.ndim != 2 or seeds.shape[1] != len(names):
+            raise InputError(
+                f"seed_rad must have {len(names)} values a row (joints {', '.join(names)}), got {given.shape}"
+            )
+        if seeds.shape[0] > 1:
+            sizes.add(seeds.shape[0])
+    if len(sizes) > 1:
+        raise InputError(f"the seeds and the targets' batches differ in length: {sorted(sizes)}")
+    if not np.all(np.isfinite(seeds)):
+        raise InputError("seed_rad must be finite")
+    batch = sizes.pop() if sizes else 1
+    rows = np.arange(batch)
+    q, distance, angle = _solve(chain, asks, np.broadcast_to(seeds, (batch, len(names))).copy(), held, rows)
+    best = (q, distance, angle)
+    rng = np.random.default_rng(0)
+    starts = 1
+    # a member whose starts keep ending as close as its best, and no closer, is as close as it
+    # gets: the target is out of reach (or met only in a basin no start has found)
+    again = np.zeros(batch, dtype=int)
+    for _ in range(_RESTARTS):
+        missing = np.flatnonzero(~_done(best[1], best[2]) & (again < _AGAIN))
+        if not missing.size:
+            break
+        starts += 1
+        q2, d2, a2 = _solve(chain, asks, chain.random(rng, missing.size), held, missing)
+        score, before = _score(d2, a2), _score(best[1][missing], best[2][missing])
+        better = score < before
+        take = missing[better]
+        best[0][take], best[1][take], best[2][take] = q2[better], d2[better], a2[better]
+        same = np.abs(score - before) <= 1e-3 * POSITION_TOLERANCE_M + 1e-6 * before
+        again[missing] = np.where(better & ~same, 0, again[missing] + same)
+    q, distance, angle = best
+    converged = _done(distance, angle)
+    if strict and not converged.all():
+        k = int(np.flatnonzero(~converged)[0])
+        t = int(np.argmax(np.maximum(distance[k] / POSITION_TOLERANCE_M, angle[k] / ANGLE_TOLERANCE_RAD)))
+        raise InputError(_unreached(asks[t], k, batch, float(distance[k, t]), float(angle[k, t])))
+    return IKResult(names, q, distance, angle, converged, starts, held)
+
+
+def _score(distance: FloatArray, angle: FloatArray) -> FloatArray:
+    """How far a member is from meeting its targets: its worst distance and angle, as metres."""
+    result: FloatArray = distance.max(axis=1) + ORIENTATION_WEIGHT_M * angle.max(axis=1)
+    return result
+
+
+def _unreached(ask: _Asked, member: int, batch: int, distance_m: float, angle_rad: float) -> str:
+    which = f" (batch member {member})" if batch > 1 else ""
+    if ask.xyz is not None and distance_m > POSITION_TOLERANCE_M:
+        goal = ask.xyz[member if ask.xyz.shape[0] > 1 else 0] * 1e3
+        where = f"({goal[0]:.1f}, {goal[1]:.1f}, {goal[2]:.1f}) mm"
+        return (
+            f"link {ask.link!r}{which}: {where} is out of reach: the closest it gets within the joints' limits "
+            f"is {distance_m * 1e3:.1f} mm away"
+        )
+    what = "the rotation asked" if ask.rotation is not None else "pointing as asked"
+    return (
+        f"link {ask.link!r}{which}: {what} is out of reach: the closest it gets within the joints' limits is "
+        f"{math.degrees(angle_rad):.1f} deg off"
+    )
+
+
+__all__ = ["ANGLE_TOLERANCE_RAD", "POSITION_TOLERANCE_M", "IKResult", "Target", "inverse"]
