@@ -32,8 +32,9 @@ POSITION_TOLERANCE_M = 1e-5  # a hundredth of a millimetre
 ANGLE_TOLERANCE_RAD = 1e-4  # 0.006 deg
 ORIENTATION_WEIGHT_M = 0.1  # metres a radian of orientation error counts as, beside positions
 _ITERATIONS = 300  # per start
-_RESTARTS = 40
-_AGAIN = 12  # starts that end no closer than the best, before a member is given up
+_RESTARTS = 8  # rounds of restarts, each of _FAN starts a member
+_FAN = 6
+_AGAIN = 3  # rounds that end no closer than the best, before a member is given up
 _DAMPING = (1e-9, 1e-1, 1e4)  # least, first, most (LM's lambda squared, in the units of J^T J)
 _CONTINUOUS_SPAN = math.pi  # where a continuous joint's random restarts are drawn
 _EYE = np.eye(3)
@@ -189,9 +190,12 @@ class _Chain:
             rows = []
             for joint in ordered:
                 x, y, z = joint.axis
-                skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-                turn = joint.origin[:3, :3]  # the origin's rotation, and it with the motion's two terms
-                rows.append((joint, turn.copy(), joint.origin[:3, 3].copy(), turn @ skew, turn @ skew @ skew))
+                skew = np.zeros((4, 4))
+                skew[:3, :3] = joint.origin[:3, :3] @ np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+                square = np.zeros((4, 4))
+                square[:3, :3] = skew[:3, :3] @ np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+                # the origin (4 x 4), and with the motion's two Rodrigues terms; the axis in the parent's frame
+                rows.append((joint, joint.origin.copy(), skew, square, joint.origin[:3, :3] @ joint.axis))
             self._path_cache[key] = rows
         return self._path_cache[key]
 
@@ -203,28 +207,33 @@ class _Chain:
         axes and origins of the joints that move on that way, in the root's frame (members, 3,
         moving): the Jacobian's columns are made of them."""
         members = q.shape[0]
-        root = (np.broadcast_to(_EYE, (members, 3, 3)), np.zeros((members, 3)))
-        placed = {self.description.root: root}
+        placed = {self.description.root: np.broadcast_to(np.eye(4), (members, 4, 4))}
         axes: list[FloatArray] = []
         origins: list[FloatArray] = []
-        for joint, turn, offset, turn_skew, turn_square in self.path(links):
-            r_parent, p_parent = placed[joint.parent]
-            p_joint = p_parent + r_parent @ offset
+        for joint, origin, turn_skew, turn_square, parent_axis in self.path(links):
+            parent = placed[joint.parent]
             if joint.kind == "fixed":
-                placed[joint.child] = (r_parent @ turn, p_joint)
+                placed[joint.child] = parent @ origin
                 continue
             value = self._value(joint, q, held, members)
-            r_joint = r_parent @ turn
-            axis = r_joint @ joint.axis
-            axes.append(axis)
-            origins.append(p_joint)
+            axes.append(parent[:, :3, :3] @ parent_axis)
             if joint.kind == "prismatic":
-                placed[joint.child] = (r_joint, p_joint + value[:, None] * axis)
+                at = parent @ origin
+                origins.append(at[:, :3, 3])
+                moved = at.copy()
+                moved[:, :3, 3] += value[:, None] * axes[-1]
+                placed[joint.child] = moved
                 continue
             s, c = np.sin(value)[:, None, None], np.cos(value)[:, None, None]
-            # Rodrigues, after the origin's rotation: turn (I + s K + (1 - c) K^2)
-            placed[joint.child] = (r_parent @ (turn + s * turn_skew + (1.0 - c) * turn_square), p_joint)
-        return placed, np.stack(axes, axis=2), np.stack(origins, axis=2)
+            # Rodrigues, after the origin: origin (I + s K + (1 - c) K^2), its offset untouched
+            child = parent @ (origin + s * turn_skew + (1.0 - c) * turn_square)
+            origins.append(child[:, :3, 3])
+            placed[joint.child] = child
+        return (
+            {link: (f[:, :3, :3], f[:, :3, 3]) for link, f in placed.items()},
+            np.stack(axes, 2),
+            np.stack(origins, 2),
+        )
 
     def maps(self, links: Sequence[str]) -> dict[str, tuple[FloatArray, FloatArray]]:
         """For each of ``links``: how the moving joints on the way (in :meth:`frames`' order)
@@ -347,58 +356,76 @@ def _done(distance: FloatArray, angle: FloatArray) -> NDArray[np.bool_]:
     return result
 
 
-def _step(jacobian: FloatArray, residual: FloatArray, damping: FloatArray, free: NDArray[np.bool_]) -> FloatArray:
-    """The damped least-squares step of each member over its free joints (members, joints)."""
-    masked = jacobian * free[:, None, :]
-    normal = np.einsum("bri,brj->bij", masked, masked)
-    n = normal.shape[1]
-    scale = np.maximum(np.einsum("bii->bi", normal), 1e-12)  # Marquardt: damping along each joint's own scale
-    system = normal + (damping[:, None] * scale)[:, :, None] * np.eye(n)[None] + (~free)[:, :, None] * np.eye(n)[None]
-    gradient = np.einsum("bri,br->bi", masked, residual)
-    step: FloatArray = -np.linalg.solve(system, gradient[:, :, None])[:, :, 0]
-    return step * free
+def _step(
+    jacobian: FloatArray, residual: FloatArray, damping: FloatArray, free: NDArray[np.bool_] | None
+) -> FloatArray:
+    """The damped least-squares step of each member over its free joints (members, joints;
+    None: all free)."""
+    masked = jacobian if free is None else jacobian * free[:, None, :]
+    transposed = masked.transpose(0, 2, 1)
+    system = transposed @ masked
+    n = system.shape[1]
+    diagonal = np.arange(n)
+    scale = np.maximum(system[:, diagonal, diagonal], 1e-12)  # Marquardt: damping along each joint's own scale
+    system[:, diagonal, diagonal] += damping[:, None] * scale + (0.0 if free is None else ~free)
+    step = np.asarray(-np.linalg.solve(system, transposed @ residual[:, :, None])[:, :, 0], dtype=np.float64)
+    return step if free is None else np.where(free, step, 0.0)
 
 
 def _solve(
-    chain: _Chain, asks: Sequence[_Asked], seeds: FloatArray, held: Mapping[str, float], rows: NDArray[np.intp]
+    chain: _Chain,
+    asks: Sequence[_Asked],
+    seeds: FloatArray,
+    held: Mapping[str, float],
+    rows: NDArray[np.intp],
+    fanned: bool = False,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Levenberg-Marquardt from ``seeds`` for the members ``rows``: the joints reached, and per
-    target the distance and angle left."""
+    target the distance and angle left. ``fanned``: rows repeat members (several starts each),
+    and a member's starts all stop once one of them has met its targets."""
     q = np.clip(seeds, chain.lower, chain.upper)
     residual, jacobian, distance, angle = _evaluate(chain, asks, q, held, rows)
     cost = np.einsum("br,br->b", residual, residual)
     damping = np.full(q.shape[0], _DAMPING[1])
     active = ~_done(distance, angle)
     idle = np.zeros(q.shape[0], dtype=int)  # accepted steps in a row that helped by next to nothing
+    lower, upper = chain.lower, chain.upper
     for _ in range(_ITERATIONS):
         if not active.any():
             break
         at = np.flatnonzero(active)
-        free = np.ones((at.size, q.shape[1]), dtype=bool)
-        step = _step(jacobian[at], residual[at], damping[at], free)
-        for _ in range(q.shape[1]):  # joints the step would carry past a bound: held at it, solved again
-            moved = q[at] + step
-            out = (moved < chain.lower) | (moved > chain.upper)
-            if not out.any():
-                break
-            free &= ~out
-            step = _step(jacobian[at], residual[at], damping[at], free)
-            pinned = np.clip(q[at] + step, chain.lower, chain.upper)
-            step = np.where(out, np.clip(q[at], chain.lower, chain.upper) - q[at], pinned - q[at])
-        trial = np.clip(q[at] + step, chain.lower, chain.upper)
+        q_at, jac_at, res_at, damp_at, cost_at = q[at], jacobian[at], residual[at], damping[at], cost[at]
+        step = _step(jac_at, res_at, damp_at, None)
+        out = (q_at + step < lower) | (q_at + step > upper)
+        if out.any():  # joints the step would carry past a bound: taken to it and held, the rest solved again
+            free = ~out
+            to_bound = np.where(out, np.clip(q_at + step, lower, upper) - q_at, 0.0)
+            for _ in range(q.shape[1]):
+                step = _step(jac_at, res_at, damp_at, free)
+                more = free & ((q_at + step < lower) | (q_at + step > upper))
+                if not more.any():
+                    break
+                to_bound = np.where(more, np.clip(q_at + step, lower, upper) - q_at, to_bound)
+                free &= ~more
+            step = np.where(free, step, to_bound)
+        trial = np.clip(q_at + step, lower, upper)
         t_res, t_jac, t_dist, t_angle = _evaluate(chain, asks, trial, held, rows[at])
         t_cost = np.einsum("br,br->b", t_res, t_res)
-        better = t_cost < cost[at]
+        better = t_cost < cost_at
         # a step that helps by next to nothing, where the targets are not met: a stationary point
         # (the closest place to a target out of reach, or a local minimum); restarts do the rest
-        idle[at] = np.where(better, np.where(cost[at] - t_cost <= 1e-9 * cost[at], idle[at] + 1, 0), idle[at])
+        idle[at] = np.where(better, np.where(cost_at - t_cost <= 1e-2 * cost_at, idle[at] + 1, 0), idle[at])
         keep = at[better]
         q[keep], residual[keep], jacobian[keep] = trial[better], t_res[better], t_jac[better]
         distance[keep], angle[keep], cost[keep] = t_dist[better], t_angle[better], t_cost[better]
-        damping[at] = np.clip(np.where(better, damping[at] / 3.0, damping[at] * 10.0), _DAMPING[0], _DAMPING[2])
+        damp_at = np.clip(np.where(better, damp_at / 3.0, damp_at * 10.0), _DAMPING[0], _DAMPING[2])
+        damping[at] = damp_at
         # no step helps, or none moves: a local minimum (or the target is out of reach)
-        stuck = (damping[at] >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle[at] >= 5)
-        active[at] = ~_done(distance[at], angle[at]) & ~stuck
+        stuck = (damp_at >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle[at] >= 3)
+        met = _done(distance[at], angle[at])
+        active[at] = ~met & ~stuck
+        if fanned and met.any():
+            active &= ~np.isin(rows, rows[at[met]])
     return q, distance, angle
 
 
@@ -471,8 +498,12 @@ def inverse(
         missing = np.flatnonzero(~_done(best[1], best[2]) & (again < _AGAIN))
         if not missing.size:
             break
-        starts += 1
-        q2, d2, a2 = _solve(chain, asks, chain.random(rng, missing.size), held, missing)
+        starts += _FAN
+        # _FAN random starts a member at once: a batch costs little more than one start
+        fanned = np.repeat(missing, _FAN)
+        q2, d2, a2 = _solve(chain, asks, chain.random(rng, fanned.size), held, fanned, fanned=True)
+        pick = _score(d2, a2).reshape(missing.size, _FAN).argmin(axis=1) + np.arange(missing.size) * _FAN
+        q2, d2, a2 = q2[pick], d2[pick], a2[pick]
         score, before = _score(d2, a2), _score(best[1][missing], best[2][missing])
         better = score < before
         take = missing[better]

@@ -163,6 +163,22 @@ def bench_compose(
     finish(all(r.met is not False for r in rows))
 
 
+@bench_app.command("ik")
+def bench_ik(
+    points: Annotated[int, typer.Option(min=1, max=100_000, help="Reachable random points a chain.")] = 200,
+    seed: Annotated[int, typer.Option(help="Seed of the points and of the starts.")] = 1,
+) -> None:
+    """Inverse kinematics of reachable random points, each solved alone from a random start, on the
+    shipped arm and a humanoid leg, beside ikpy on the same points from the same starts (targets:
+    >= 99.5 % within 0.1 mm, median time <= 0.2 x ikpy's)."""
+    from motionkit.bench.ik import ik_rows, render_ik
+
+    typer.echo(f"solving {points} points on each chain, with motionkit and with ikpy...", err=True)
+    rows = ik_rows(points, seed)
+    typer.echo(render_ik(rows))
+    finish(all(r.met is not False for r in rows))
+
+
 @bench_app.command("retime")
 def bench_retime(
     motions: Annotated[int, typer.Option(min=1, max=1000, help="Random motions to retime.")] = 30,
