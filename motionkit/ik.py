@@ -34,6 +34,7 @@ ORIENTATION_WEIGHT_M = 0.1  # metres a radian of orientation error counts as, be
 _ITERATIONS = 300  # per start
 _RESTARTS = 8  # rounds of restarts, each of _FAN starts a member
 _FAN = 6
+_NEAR = (0.1, 0.3)  # the first restart rounds' spread about the seed, a share of the way to anywhere
 _AGAIN = 3  # rounds that end no closer than the best, before a member is given up
 _DAMPING = (1e-9, 1e-1, 1e4)  # least, first, most (LM's lambda squared, in the units of J^T J)
 _CONTINUOUS_SPAN = math.pi  # where a continuous joint's random restarts are drawn
@@ -494,14 +495,20 @@ def inverse(
     # a member whose starts keep ending as close as its best, and no closer, is as close as it
     # gets: the target is out of reach (or met only in a basin no start has found)
     again = np.zeros(batch, dtype=int)
-    for _ in range(_RESTARTS):
+    first = np.clip(np.broadcast_to(seeds, (batch, len(names))), chain.lower, chain.upper)
+    for round_ in range(_RESTARTS):
         missing = np.flatnonzero(~_done(best[1], best[2]) & (again < _AGAIN))
         if not missing.size:
             break
         starts += _FAN
-        # _FAN random starts a member at once: a batch costs little more than one start
+        # _FAN random starts a member at once (a batch costs little more than one start), the
+        # first rounds near its seed (a solution close to where it started: the next keyframe
+        # of a motion, the next goal of a tracker), then anywhere within the bounds
         fanned = np.repeat(missing, _FAN)
-        q2, d2, a2 = _solve(chain, asks, chain.random(rng, fanned.size), held, fanned, fanned=True)
+        near = _NEAR[round_] if round_ < len(_NEAR) else 1.0
+        anywhere = chain.random(rng, fanned.size)
+        tries = first[fanned] + near * (anywhere - np.where(np.isfinite(first[fanned]), first[fanned], 0.0))
+        q2, d2, a2 = _solve(chain, asks, tries, held, fanned, fanned=True)
         pick = _score(d2, a2).reshape(missing.size, _FAN).argmin(axis=1) + np.arange(missing.size) * _FAN
         q2, d2, a2 = q2[pick], d2[pick], a2[pick]
         score, before = _score(d2, a2), _score(best[1][missing], best[2][missing])

@@ -181,3 +181,18 @@ def test_a_batch_is_solved_as_its_members_would_be_alone() -> None:
     for k in range(5):
         alone = inverse(arm, Target("fingertip", xyz_m=xyz[k]), seed_rad=seeds[k])
         assert np.allclose(alone.positions_rad[0], batch.positions_rad[k], atol=1e-9)
+
+
+def test_bench_ik_prints_each_chain_beside_ikpy() -> None:
+    from tests.clirun import invoke
+
+    result = invoke(["bench", "ik", "--points", "20"])
+    lines = result.stdout.splitlines()
+    assert lines[0].split()[:3] == ["chain", "points", "ours"]
+    rows = [line for line in lines if line.startswith(("arm", "Bioloid GP leg"))]
+    assert len(rows) == 2
+    for row in rows:
+        cells = row.split()
+        assert "100.0%" in cells or "95.0%" in cells  # ours: every point, or all but one, of 20
+        assert cells[-1] in ("met", "MISSED") and float(cells[-2]) > 0  # a ratio beside ikpy, measured
+    assert result.exit_code == (1 if any(row.endswith("MISSED") for row in rows) else 0), result.output

@@ -14,9 +14,11 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from motionkit.compose import MirrorMap, as_joint_curve, mirror
 from motionkit.files import resolve
-from motionkit.profiles.motion import Motion
+from motionkit.profiles.motion import CARTESIAN_KEYS, Motion
 from motionkit.profiles.writer import render_document
 
 # the keys that hold one value per joint (a number for every joint, an array or a table)
@@ -41,7 +43,13 @@ def mirrored_motion(loaded: Motion, target: Path, mirroring: MirrorMap) -> str:
     joints = loaded.joints
     document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
     head = document["motion"]
-    for table in document["keyframe"]:
+    cartesian = 0
+    for k, table in enumerate(document["keyframe"]):
+        if "link" in table:  # a place on one side: mirrored as the joints it was resolved into
+            for key in CARTESIAN_KEYS:
+                table.pop(key, None)
+            table["pose_deg"] = [float(v) for v in np.degrees(loaded.poses_rad[k])]
+            cartesian += 1
         for key in _PER_JOINT:
             if key in table:
                 table[key] = _mirrored(table[key], joints, mirroring)
@@ -50,4 +58,8 @@ def mirrored_motion(loaded: Motion, target: Path, mirroring: MirrorMap) -> str:
     head["name"] = f"{head['name']}-mirrored"
     head["robot"] = os.path.relpath(resolve(loaded.robot.path), target.parent)
     comments = [f"Mirrored by `motionkit mirror` from {loaded.path.name}: each joint's keys are its counterpart's."]
+    if cartesian:
+        comments.append(
+            f"Its {cartesian} Cartesian keyframe(s) are written as the joint angles they were resolved into."
+        )
     return render_document(document, comments, {})

@@ -51,7 +51,10 @@ KEYFRAME_OPTIONS = {
 # A keyframe's ``ease``: the segment to the next keyframe eased (from rest to rest), or held.
 KEY_EASES = ("minjerk", "linear", "ease-in-out", "cartoon", "hold")
 MOTION_KEYS = ("name", "robot", "method", "loop", "period_s", "joints", *MOTION_OPTIONS)
-KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS)
+# A Cartesian keyframe: a link's place (and optionally its orientation, or one axis pointing),
+# resolved into joint angles by inverse kinematics on the robot's URDF when the file loads.
+CARTESIAN_KEYS = ("link", "xyz_m", "rpy_deg", "axis", "look_at_m", "direction")
+KEYFRAME_KEYS = ("t_s", "pose_deg", *KEYFRAME_OPTIONS, *CARTESIAN_KEYS)
 TIMING_KEYS = ("t_s", "path_s")
 
 
@@ -127,6 +130,80 @@ class _Reader:
 
     def __init__(self, path: Path, robot: Robot, joints: tuple[str, ...]) -> None:
         self.path, self.file, self.robot, self.joints = path, str(path), robot, joints
+        self._description: Any = None
+
+    def description(self, section: Section) -> Any:
+        """The robot's URDF, parsed once (for Cartesian keyframes); fails where it has none."""
+        if self._description is None:
+            from motionkit.kinematics import load_urdf
+
+            if self.robot.urdf is None:
+                section.fail(
+                    "link = ... makes a Cartesian keyframe, resolved on the robot's URDF: "
+                    f'{self.robot.path} names no urdf = "..."'
+                )
+            try:
+                self._description = load_urdf(self.robot.urdf)
+            except InputError as err:
+                section.fail(str(err))
+        return self._description
+
+    def triple(self, section: Section, key: str) -> FloatArray:
+        """Three numbers, e.g. ``xyz_m = [0.1, 0.0, 0.2]``."""
+        value = section.raw(key)
+        if not isinstance(value, list) or len(value) != 3:
+            section.fail(f"{key} must be an array of 3 numbers")
+        return np.array([section.as_number(v, key) for v in value])
+
+    def cartesian(self, section: Section, previous: FloatArray | None) -> FloatArray:
+        """A Cartesian keyframe's pose: the motion's joints that ``pose_deg`` names (a table) as
+        given, the others solved so the link meets the keyframe's target, starting from the
+        previous keyframe's pose (the robot's other joints at 0), within the robot's limits."""
+        from motionkit.ik import Target, inverse
+        from motionkit.kinematics import rpy_matrix
+
+        description = self.description(section)
+        fixed: dict[str, float] = {}
+        if section.has("pose_deg"):
+            given = section.raw("pose_deg")
+            if not isinstance(given, dict):
+                section.fail(
+                    "pose_deg on a Cartesian keyframe is a table of the joints held as given (the rest are solved)"
+                )
+            for name, value in given.items():
+                if name not in self.joints:
+                    section.fail(f"pose_deg names {name!r}, which the motion does not move{suggest(name, self.joints)}")
+                fixed[name] = math.radians(section.as_number(value, "pose_deg", joint=name))
+        urdf_joints = {j.name for j in description.movable}
+        free = [name for name in self.joints if name not in fixed and name in urdf_joints]
+        if not free:
+            section.fail(
+                "every joint of a Cartesian keyframe is held by pose_deg (or is not in the URDF): none to solve for"
+            )
+        rotation = None
+        if section.has("rpy_deg"):
+            rotation = rpy_matrix(*np.radians(self.triple(section, "rpy_deg")))
+        target = Target(
+            section.string("link"),
+            self.triple(section, "xyz_m") if section.has("xyz_m") else None,
+            rotation,
+            self.triple(section, "axis") if section.has("axis") else None,
+            self.triple(section, "direction") if section.has("direction") else None,
+            self.triple(section, "look_at_m") if section.has("look_at_m") else None,
+        )
+        seed = {name: 0.0 for name in urdf_joints if name not in self.joints}  # joints the motion does not move
+        for j, name in enumerate(self.joints):
+            joint = self.robot.joint(name)
+            start = previous[j] if previous is not None else min(max(0.0, joint.min_rad), joint.max_rad)
+            if name in urdf_joints:
+                seed[name] = fixed.get(name, float(start))
+        bounds = {name: (self.robot.joint(name).min_rad, self.robot.joint(name).max_rad) for name in free}
+        try:
+            result = inverse(description, target, seed, free, bounds)
+        except InputError as err:
+            section.fail(str(err))
+        solved = result.pose()
+        return np.array([fixed.get(name, solved.get(name, 0.0)) for name in self.joints])
 
     def vector(self, section: Section, key: str, value: object, scalar_ok: bool) -> FloatArray:
         """Per-joint degrees: an array in ``joints`` order, a table by joint name, or (where
@@ -190,7 +267,13 @@ def _keyframes(reader: _Reader, top: Section, method: str) -> tuple[FloatArray, 
             section.fail(f"t_s ({t:g}) is not after keyframe {k - 1} ({times[-1]:g})")
         if times and t - times[-1] < MIN_SPACING_S:
             section.fail(f"t_s ({t:.9g}) is {t - times[-1]:.3g} s after keyframe {k - 1}; at least {MIN_SPACING_S:g} s")
-        pose = np.radians(reader.vector(section, "pose_deg", section.raw("pose_deg"), scalar_ok=False))
+        if section.has("link"):
+            pose = reader.cartesian(section, poses[-1] if poses else None)
+        else:
+            for key in CARTESIAN_KEYS[1:]:
+                if section.has(key):
+                    section.fail(f'{key} is a key of a Cartesian keyframe, which names its link = "..."')
+            pose = np.radians(reader.vector(section, "pose_deg", section.raw("pose_deg"), scalar_ok=False))
         for j, name in enumerate(reader.joints):
             joint = reader.robot.joint(name)
             if not joint.min_rad - 1e-12 <= pose[j] <= joint.max_rad + 1e-12:
