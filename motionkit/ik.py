@@ -441,8 +441,9 @@ def inverse(
     """Joint angles that meet every target (each a :class:`Target`), for each member of their
     batch, within the joints' bounds.
 
-    ``joints``: those solved for (default: every joint that moves on its own); the others hold
-    where ``seed_rad`` has them (a mapping by joint name), or at 0. ``seed_rad``: where to start,
+    ``joints``: those solved for (default: every joint that moves on its own; of them, only those
+    on the way to a target's link ever move); the others hold where ``seed_rad`` has them (a
+    mapping by joint name), or at 0. ``seed_rad``: where to start,
     by name, or an array (joints,) or (batch, joints) in the order of ``joints`` (default: 0,
     within the bounds). ``bounds``: joint name -> (lower, upper), radians (metres for a
     prismatic joint), in place of the URDF's limits. ``strict``: an InputError for a target
@@ -488,6 +489,10 @@ def inverse(
         raise InputError("seed_rad must be finite")
     batch = sizes.pop() if sizes else 1
     rows = np.arange(batch)
+    relevant = np.zeros(len(names), dtype=bool)
+    for ask in asks:
+        for _, column, _ in chain.movers(ask.link):
+            relevant[column] = True
     q, distance, angle = _solve(chain, asks, np.broadcast_to(seeds, (batch, len(names))).copy(), held, rows)
     best = (q, distance, angle)
     rng = np.random.default_rng(0)
@@ -506,7 +511,8 @@ def inverse(
         # of a motion, the next goal of a tracker), then anywhere within the bounds
         fanned = np.repeat(missing, _FAN)
         near = _NEAR[round_] if round_ < len(_NEAR) else 1.0
-        anywhere = chain.random(rng, fanned.size)
+        # (only the joints that move some target's link: the others stay where they were)
+        anywhere = np.where(relevant, chain.random(rng, fanned.size), first[fanned])
         tries = first[fanned] + near * (anywhere - np.where(np.isfinite(first[fanned]), first[fanned], 0.0))
         q2, d2, a2 = _solve(chain, asks, tries, held, fanned, fanned=True)
         pick = _score(d2, a2).reshape(missing.size, _FAN).argmin(axis=1) + np.arange(missing.size) * _FAN

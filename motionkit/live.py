@@ -329,6 +329,9 @@ class LiveRobot:
         self.limits: JointLimits = robot.limits()
         self.names = robot.names
         self._torque_off = torque_off_at_exit
+        self._description: Any = None  # the robot's URDF, parsed when a place is first asked
+        self._tracked: dict[str, float] = {}  # the last solve of track(), where the next starts
+        self.last_line: Any = None  # the last move_linear's line (motionkit.cartesian.StraightLine)
         self._reports: dict[int, MoveReport] = {}
         self._cues: dict[int, Any] = {}  # move id -> the sound started with it (motionkit.audio.Cue)
         self._fault: MotionkitError | None = None
@@ -378,9 +381,16 @@ class LiveRobot:
         queue: bool = False,
         strict: bool = False,
         amount: float | None = None,
+        link: str | None = None,
+        xyz_m: ArrayLike | None = None,
+        rpy_deg: ArrayLike | None = None,
+        joints: Sequence[str] | None = None,
     ) -> Move:
         """Move to a pose (radians, by joint name or a full array; or ``pose_deg``, degrees);
-        joints not named keep their target. ``duration_s``: that long with the ``ease`` curve
+        joints not named keep their target. Or to a place: ``link`` (of the robot's URDF) at
+        ``xyz_m`` (metres, the URDF's root frame), optionally in the orientation ``rpy_deg``,
+        the joints that move it (or ``joints``) solved from the present commanded pose (see
+        :meth:`place`). ``duration_s``: that long with the ``ease`` curve
         (stretched where it would break a limit: the report says so; with ``strict``, refused
         instead: ``wait`` raises LimitError saying what the limits need); None: as fast as the
         limits allow. ``amount``: the cartoon ease's anticipation and overshoot, a fraction of
@@ -402,10 +412,108 @@ class LiveRobot:
                     f"duration_s must be a number of seconds in (0, {_LONGEST_MOVE_S:g}], got {duration_s!r}"
                 )
             duration_s = float(duration_s)
+        if link is not None:
+            if positions_rad is not None or pose_deg is not None:
+                raise InputError("give a pose (positions_rad or pose_deg) or a place (link and xyz_m), not both")
+            positions_rad = self.place(link, xyz_m, rpy_deg=rpy_deg, joints=joints)
+        elif xyz_m is not None or rpy_deg is not None or joints is not None:
+            raise InputError("xyz_m, rpy_deg and joints place a link: give link too")
         target = self._pose(positions_rad, pose_deg)
         move = self._new_move()
         self._send(Goto(move.id, target, duration_s, ease, bool(queue), bool(strict), amount))
         return move
+
+    def place(
+        self,
+        link: str,
+        xyz_m: ArrayLike | None = None,
+        *,
+        rpy_deg: ArrayLike | None = None,
+        axis: ArrayLike | None = None,
+        look_at_m: ArrayLike | None = None,
+        direction: ArrayLike | None = None,
+        joints: Sequence[str] | None = None,
+    ) -> dict[str, float]:
+        """The joint angles (radians, by name) that put ``link`` of the robot's URDF at ``xyz_m``
+        (metres, the URDF's root frame), optionally in the orientation ``rpy_deg``, or point its
+        ``axis`` (in its own frame) at ``look_at_m`` or along ``direction``: the joints that move
+        the link (or ``joints``), solved by inverse kinematics from the present commanded pose
+        within their limits (:mod:`motionkit.ik`). Nothing moves. InputError where the place is
+        out of reach, saying by how much."""
+        from motionkit.cartesian import solve_place, target_of
+
+        present = dict(zip(self.names, self.state().positions_rad.tolist(), strict=True))
+        target = target_of(link, xyz_m, rpy_deg, axis, look_at_m, direction)
+        return solve_place(self._urdf(), self.robot, present, target, joints)
+
+    def look_at(
+        self,
+        xyz_m: ArrayLike,
+        link: str = "head",
+        axis: ArrayLike = (1.0, 0.0, 0.0),
+        *,
+        duration_s: float | None = None,
+        ease: str = "minjerk",
+        queue: bool = False,
+        joints: Sequence[str] | None = None,
+    ) -> Move:
+        """Turn ``link`` so its ``axis`` (its own frame: x, forward, by default) points at the
+        point ``xyz_m``: a :meth:`goto` of the joints that move it (as fast as the limits allow,
+        or over ``duration_s`` with ``ease``)."""
+        pose = self.place(link, axis=axis, look_at_m=xyz_m, joints=joints)
+        return self.goto(pose, duration_s=duration_s, ease=ease, queue=queue)
+
+    def track(
+        self,
+        xyz_m: ArrayLike,
+        link: str = "head",
+        axis: ArrayLike = (1.0, 0.0, 0.0),
+        *,
+        look: bool = True,
+        joints: Sequence[str] | None = None,
+    ) -> None:
+        """:meth:`set_target` for a tracker (call it at 50-100 Hz): ``link``'s ``axis`` pointed
+        at ``xyz_m`` (``look``), or the link's origin put there (``look=False``), each solve
+        started from the last one so the joints follow the point on one branch."""
+        from motionkit.cartesian import solve_place, target_of
+
+        seed = dict(zip(self.names, self.state().positions_rad.tolist(), strict=True))
+        seed.update(self._tracked)
+        target = target_of(link, None, None, axis, xyz_m, None) if look else target_of(link, xyz_m)
+        pose = solve_place(self._urdf(), self.robot, seed, target, joints)
+        self._tracked = pose
+        self._send(Target(self._pose(pose, None)))
+
+    def move_linear(
+        self,
+        link: str,
+        xyz_m: ArrayLike,
+        speed_m_s: float,
+        *,
+        joints: Sequence[str] | None = None,
+        hold_orientation: bool = False,
+    ) -> Move:
+        """Carry ``link`` from where the robot stands to ``xyz_m`` along a straight line in
+        space, at ``speed_m_s`` at most (rest to rest), within 0.5 mm of the line and within
+        every joint limit (proven before it starts: slowed where the limits need it), keeping
+        its orientation with ``hold_orientation``: a play of the joint curve
+        (:func:`motionkit.cartesian.straight_line`; ``last_line`` keeps its figures). The robot
+        should be at rest: a move under way is blended into the line's start, off the line."""
+        from motionkit.cartesian import straight_line
+
+        present = dict(zip(self.names, self.state().positions_rad.tolist(), strict=True))
+        line = straight_line(
+            self._urdf(), self.robot, present, link, xyz_m, speed_m_s, self.limits, joints, hold_orientation
+        )
+        self.last_line = line
+        return self.play(line.motion)
+
+    def _urdf(self) -> Any:
+        if self._description is None:
+            from motionkit.cartesian import description_of
+
+            self._description = description_of(self.robot)
+        return self._description
 
     def play(
         self,

@@ -196,3 +196,17 @@ def test_bench_ik_prints_each_chain_beside_ikpy() -> None:
         assert "100.0%" in cells or "95.0%" in cells  # ours: every point, or all but one, of 20
         assert cells[-1] in ("met", "MISSED") and float(cells[-2]) > 0  # a ratio beside ikpy, measured
     assert result.exit_code == (1 if any(row.endswith("MISSED") for row in rows) else 0), result.output
+
+
+def test_joints_that_do_not_move_the_link_stay_where_they_start() -> None:
+    """Solving a hand on a whole humanoid (every joint free) moves that arm only: the legs and
+    the other arm keep their seed, through the restarts too (a place out of reach makes many)."""
+    gp = load_urdf(GP)
+    names = tuple(j.name for j in gp.movable)
+    seed = {name: 0.1 for name in names}
+    arm = ("l_shoulder", "l_arm", "l_hand")
+    for place in ([0.05, 0.2, 0.1], [0.0, 0.0, 5.0]):
+        result = inverse(gp, Target("l_hand", xyz_m=place), seed_rad=seed, joints=names, strict=False)
+        pose = result.pose()
+        assert all(pose[n] == 0.1 for n in names if n not in arm)
+    assert result.starts > 1 and not result.converged[0]
