@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -70,6 +71,29 @@ def test_a_pan_tilt_follows_another_posed_by_hand(tmp_path: Path) -> None:
     assert "followed: completed" in out and "the follower ended at pan 0.0, tilt 20.0 deg" in out
     assert "recorded take.toml: within limits True" in out
     assert mk.load_motion(tmp_path / "take.toml").joints == ("pan", "tilt")
+
+
+@pytest.mark.realtime
+def test_the_head_looks_at_things_and_follows_a_ball() -> None:
+    out = run("08_look_at_things.py")
+    offs = [float(v) for v in re.findall(r"([\d.]+) deg off", out)]
+    assert "looked at the door: completed" in out and "looked at the desk: completed" in out
+    assert len(offs) == 3 and max(offs) < 0.05, out
+
+
+@pytest.mark.realtime
+def test_the_arm_picks_and_places_in_places_then_draws_a_line() -> None:
+    out = run("09_pick_and_place_in_places.py")
+    assert "pick and place: completed" in out and "a straight line of 128 mm: completed" in out
+    within = float(out.split("within ")[1].split(" mm")[0])
+    assert within <= 0.5 and "hand at [200.0, -100.0, 200.0] mm" in out
+
+
+@pytest.mark.realtime
+def test_the_humanoid_lifts_a_foot_with_the_other_planted() -> None:
+    out = run("10_lift_a_foot.py")
+    assert "left foot up 30.0 mm, right foot moved 0.000 mm" in out
+    assert "lifted and put down: completed" in out
 
 
 @pytest.mark.realtime
