@@ -46,7 +46,7 @@ VIEWS = {
 FORMATS = (".gif", ".mp4", ".png")
 TRACE_S = 1.0
 MAX_GIF_FRAMES = 900  # 30 s at 30 fps: about 370 MB of 640 x 640 frames before the GIF is written
-LIMIT_COLOUR, JOINT_COLOUR, TIP_COLOUR = "#d62728", "#1f77b4", "#2ca02c"
+LIMIT_COLOUR, JOINT_COLOUR, TIP_COLOUR, TARGET_COLOUR = "#d62728", "#1f77b4", "#2ca02c", "#9467bd"
 
 
 @dataclass
@@ -58,6 +58,8 @@ class Preview:
     tips: tuple[str, ...]
     tip_pixels: list[FloatArray] = field(default_factory=list)  # one (tips, 2) array a frame
     at_limit: NDArray[np.bool_] = field(default_factory=lambda: np.zeros((0, 0), bool))  # (frames, joints)
+    # the places the motion's Cartesian keyframes ask (link, keyframe time, where drawn, pixels)
+    targets: list[tuple[str, float, FloatArray]] = field(default_factory=list)
 
 
 def description_of(motion: AnyMotion) -> Description:
@@ -73,6 +75,21 @@ def description_of(motion: AnyMotion) -> Description:
     if missing:
         raise InputError(f"{urdf}: the URDF has no joint {missing[0]!r}, which the motion moves")
     return description
+
+
+def cartesian_targets(motion: AnyMotion) -> list[tuple[str, float, FloatArray]]:
+    """The places a keyframe motion's Cartesian keyframes ask (link, when the keyframe is
+    reached, the point in the URDF's root frame); none for other motions."""
+    from motionkit.profiles import Motion
+
+    if not isinstance(motion, Motion):
+        return []
+    tables = motion.document.get("keyframe", [])
+    return [
+        (str(table["link"]), float(t), np.asarray(table["xyz_m"], dtype=np.float64))
+        for table, t in zip(tables, motion.reached_s, strict=True)
+        if "link" in table and "xyz_m" in table
+    ]
 
 
 def _expect_view(view: str) -> None:
@@ -165,7 +182,16 @@ class Stage:
             far = np.append(points[int(np.argmax(np.linalg.norm(points, axis=1)))], 1.0)
             self.ends[tip] = (frames[tip] @ far)[:, :3] @ VIEWS[view].T
 
-        everything = np.concatenate([*self.screen.values(), *self.ends.values()])
+        self.targets = cartesian_targets(motion)  # (link, time, point in the root frame)
+        self.target_screen = np.array([point for _, _, point in self.targets]).reshape(-1, 3) @ VIEWS[view].T
+        if anchor is not None and self.targets:  # each drawn as the anchoring moves its keyframe's frame
+            at = [int(np.argmin(np.abs(self.times - t))) for _, t, _ in self.targets]
+            moved = [
+                (held[0] @ np.linalg.inv(held[k]) @ np.append(point, 1.0))[:3]
+                for k, (_, _, point) in zip(at, self.targets, strict=True)
+            ]
+            self.target_screen = np.array(moved).reshape(-1, 3) @ VIEWS[view].T
+        everything = np.concatenate([*self.screen.values(), *self.ends.values(), self.target_screen])
         low, high = everything.min(axis=0), everything.max(axis=0)
         middle, half = (low + high) / 2, max(float((high - low).max()) / 2, 1e-3) * 1.15
         self.fig = fig = plt.figure(figsize=(size_px[0] / 100, size_px[1] / 100), dpi=100)
@@ -188,6 +214,9 @@ class Stage:
         legend = "; ".join(text for text in (drawn, missing if self.unseen else "") if text)
         self.legend = fig.text(0.01, 0.005, legend, fontsize=6, color="#555555", wrap=True) if legend else None
         self.tip_dots = ax.plot([], [], "o", linestyle="none", color=TIP_COLOUR, markersize=6, zorder=4)[0]
+        if self.targets:  # the places asked, drawn throughout as crosses
+            ax.plot(*self.target_screen.T, "x", linestyle="none", color=TARGET_COLOUR, markersize=8, zorder=5)
+            fig.text(0.99, 0.005, "x: the places the keyframes ask", fontsize=6, color=TARGET_COLOUR, ha="right")
         self.title = fig.suptitle("", fontsize=11)
 
     def draw(self, k: int) -> None:
@@ -227,6 +256,10 @@ class Stage:
         self.draw(k)
         self.fig.canvas.draw()
         preview.tip_pixels.append(self.tip_pixels(k))
+        if self.targets and not preview.targets:  # (the axes take their final place at the first draw)
+            drawn = self.ax.transData.transform(self.target_screen)
+            drawn[:, 1] = self.fig.canvas.get_width_height()[1] - drawn[:, 1]
+            preview.targets = [(link, t, pixels) for (link, t, _), pixels in zip(self.targets, drawn, strict=True)]
         return self.fig.canvas.buffer_rgba()
 
 

@@ -404,3 +404,38 @@ def test_a_gif_longer_than_the_bound_is_refused_before_a_frame_is_drawn(
     assert code == 2 and len(err.splitlines()) == 1, err
     assert "1,080 frames (36 s at 30 fps) are more than the 900 a GIF is written with" in err
     assert not out.exists()
+
+
+def test_a_cartesian_keyframe_s_place_is_drawn_where_its_link_arrives(tmp_path: Path) -> None:
+    """The arm's pick-and-place told in places: each keyframe's place drawn as a cross (its
+    colour, in every frame), where the hand's frame is drawn when that keyframe is reached."""
+    from motionkit.kinematics import link_frames
+    from motionkit.preview import VIEWS, render
+
+    motion = load_motion(PROFILES / "arm" / "pick-and-place-xyz.toml")
+    out = tmp_path / "pick.gif"
+    drawn = render(motion, out, "side", fps=10.0)
+    assert [link for link, _, _ in drawn.targets] == ["hand"] * 8
+    assert [t for _, t, _ in drawn.targets] == [1.5, 2.5, 3.2, 4.2, 6.0, 7.0, 7.7, 8.7]
+    image = Image.open(out)
+    image.seek(0)
+    pixels = np.asarray(image.convert("RGB")).astype(int)
+    cross = np.array([0x94, 0x67, 0xBD])
+    for _, _, (x, y) in drawn.targets:
+        near = pixels[int(y) - 3 : int(y) + 4, int(x) - 3 : int(x) + 4].reshape(-1, 3)
+        assert (np.abs(near - cross).sum(axis=1) < 60).any(), (x, y)
+    # where the hand is when each keyframe is reached, mapped to the screen as the drawing maps
+    # every point (one scale, y down, one offset): the crosses sit there, within a pixel
+    from motionkit.kinematics import load_urdf
+
+    description = load_urdf(motion.robot.urdf)
+    hands = np.array(
+        [
+            link_frames(description, dict(zip(motion.joints, pose, strict=True)))["hand"][0, :3, 3] @ VIEWS["side"].T
+            for pose in motion.poses_rad[1:-1]
+        ]
+    )
+    crosses = np.array([pixels_at for _, _, pixels_at in drawn.targets])
+    design = np.column_stack([np.concatenate([hands[:, 0], -hands[:, 1]]), np.repeat(np.eye(2), len(hands), axis=0)])
+    fit, *_ = np.linalg.lstsq(design, np.concatenate([crosses[:, 0], crosses[:, 1]]), rcond=None)
+    assert fit[0] > 0 and np.abs(design @ fit - np.concatenate([crosses[:, 0], crosses[:, 1]])).max() < 1.0
