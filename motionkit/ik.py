@@ -33,8 +33,8 @@ ANGLE_TOLERANCE_RAD = 1e-4  # 0.006 deg
 ORIENTATION_WEIGHT_M = 0.1  # metres a radian of orientation error counts as, beside positions
 _ITERATIONS = 300  # per start
 _RESTARTS = 8  # rounds of restarts, each of _FAN starts a member
-_FAN = 6
-_NEAR = (0.1, 0.3)  # the first restart rounds' spread about the seed, a share of the way to anywhere
+_FAN = 8
+_NEAR = (0.1, 0.3, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)  # the first restarts' spreads about the seed (1: anywhere)
 _AGAIN = 3  # rounds that end no closer than the best, before a member is given up
 _DAMPING = (1e-9, 1e-1, 1e4)  # least, first, most (LM's lambda squared, in the units of J^T J)
 _CONTINUOUS_SPAN = math.pi  # where a continuous joint's random restarts are drawn
@@ -422,7 +422,7 @@ def _solve(
         damp_at = np.clip(np.where(better, damp_at / 3.0, damp_at * 10.0), _DAMPING[0], _DAMPING[2])
         damping[at] = damp_at
         # no step helps, or none moves: a local minimum (or the target is out of reach)
-        stuck = (damp_at >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle[at] >= 3)
+        stuck = (damp_at >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle[at] >= 2)
         met = _done(distance[at], angle[at])
         active[at] = ~met & ~stuck
         if fanned and met.any():
@@ -506,11 +506,11 @@ def inverse(
         if not missing.size:
             break
         starts += _FAN
-        # _FAN random starts a member at once (a batch costs little more than one start), the
-        # first rounds near its seed (a solution close to where it started: the next keyframe
-        # of a motion, the next goal of a tracker), then anywhere within the bounds
+        # _FAN random starts a member at once (a batch costs little more than one start), in the
+        # first round two of them near its seed (a solution close to where it started: the next
+        # keyframe of a motion, the next goal of a tracker), the others anywhere within the bounds
         fanned = np.repeat(missing, _FAN)
-        near = _NEAR[round_] if round_ < len(_NEAR) else 1.0
+        near = np.tile(_NEAR, missing.size)[:, None] if round_ == 0 else 1.0
         # (only the joints that move some target's link: the others stay where they were)
         anywhere = np.where(relevant, chain.random(rng, fanned.size), first[fanned])
         tries = first[fanned] + near * (anywhere - np.where(np.isfinite(first[fanned]), first[fanned], 0.0))

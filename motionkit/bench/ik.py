@@ -12,6 +12,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -111,21 +112,9 @@ def _judged(description: Description, chain: Chain, q: np.ndarray, points: np.nd
     return float(ok.mean()), float(error[ok].max()) if ok.any() else math.inf
 
 
-def ours(description: Description, chain: Chain, points: np.ndarray, starts: np.ndarray) -> Solver:
-    q = np.zeros_like(starts)
-    times = []
-    for k in range(points.shape[0]):
-        began = time.perf_counter()
-        result = inverse(description, Target(chain.link, xyz_m=points[k]), starts[k], chain.joints, strict=False)
-        times.append(time.perf_counter() - began)
-        q[k] = result.positions_rad[0]
-    success, worst = _judged(description, chain, q, points)
-    return Solver(success, worst, float(np.median(times)))
-
-
-def reference(description: Description, chain: Chain, points: np.ndarray, starts: np.ndarray) -> Solver | None:
-    """ikpy on the same points from the same starts (its chain built from the same URDF, the
-    joints solved for marked active); None where it is not installed."""
+def _ikpy(chain: Chain) -> tuple[Any, list[int]] | None:
+    """ikpy's chain of the same URDF (the joints solved for marked active) and where those joints
+    sit in it; None where ikpy is not installed."""
     try:
         from ikpy.chain import Chain as IkpyChain
     except ImportError:
@@ -137,20 +126,40 @@ def reference(description: Description, chain: Chain, points: np.ndarray, starts
         built = IkpyChain.from_urdf_file(
             str(chain.urdf), base_elements=list(chain.ikpy_elements), active_links_mask=mask
         )
-        where = [k for k, link in enumerate(built.links) if link.name in chain.joints]
-        if [built.links[k].name for k in where] != list(chain.joints):
-            raise InputError(f"ikpy's chain of {chain.urdf.name} is not {', '.join(chain.joints)}")
-        q = np.zeros_like(starts)
-        times = []
-        for k in range(points.shape[0]):
+    where = [k for k, link in enumerate(built.links) if link.name in chain.joints]
+    if [built.links[k].name for k in where] != list(chain.joints):
+        raise InputError(f"ikpy's chain of {chain.urdf.name} is not {', '.join(chain.joints)}")
+    return built, where
+
+
+def solve_both(
+    description: Description, chain: Chain, points: np.ndarray, starts: np.ndarray
+) -> tuple[Solver, Solver | None]:
+    """Each point solved by ours, then by ikpy from the same start, in turn (so a machine that
+    slows for a while slows both alike); each judged by forward kinematics and the bounds."""
+    reference = _ikpy(chain)
+    mine, theirs = np.zeros_like(starts), np.zeros_like(starts)
+    my_times: list[float] = []
+    their_times: list[float] = []
+    for k in range(points.shape[0]):
+        began = time.perf_counter()
+        result = inverse(description, Target(chain.link, xyz_m=points[k]), starts[k], chain.joints, strict=False)
+        my_times.append(time.perf_counter() - began)
+        mine[k] = result.positions_rad[0]
+        if reference is not None:
+            built, where = reference
             initial = np.zeros(len(built.links))
             initial[where] = starts[k]
-            began = time.perf_counter()
-            solution = built.inverse_kinematics(points[k], initial_position=initial)
-            times.append(time.perf_counter() - began)
-            q[k] = np.asarray(solution)[where]
-    success, worst = _judged(description, chain, q, points)
-    return Solver(success, worst, float(np.median(times)))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                began = time.perf_counter()
+                solution = built.inverse_kinematics(points[k], initial_position=initial)
+                their_times.append(time.perf_counter() - began)
+            theirs[k] = np.asarray(solution)[where]
+    ours = Solver(*_judged(description, chain, mine, points), float(np.median(my_times)))
+    if reference is None:
+        return ours, None
+    return ours, Solver(*_judged(description, chain, theirs, points), float(np.median(their_times)))
 
 
 def ik_rows(count: int, seed: int) -> list[IkRow]:
@@ -158,8 +167,7 @@ def ik_rows(count: int, seed: int) -> list[IkRow]:
     for chain in chains():
         description = load_urdf(chain.urdf)
         points, starts = problems(description, chain, count, seed)
-        mine = ours(description, chain, points, starts)
-        rows.append(IkRow(chain.name, count, mine, reference(description, chain, points, starts)))
+        rows.append(IkRow(chain.name, count, *solve_both(description, chain, points, starts)))
     return rows
 
 
