@@ -159,8 +159,7 @@ class _Reader:
         """A Cartesian keyframe's pose: the motion's joints that ``pose_deg`` names (a table) as
         given, the others solved so the link meets the keyframe's target, starting from the
         previous keyframe's pose (the robot's other joints at 0), within the robot's limits."""
-        from motionkit.ik import Target, inverse
-        from motionkit.kinematics import rpy_matrix
+        from motionkit.cartesian import solve_place, target_of
 
         description = self.description(section)
         fixed: dict[str, float] = {}
@@ -180,30 +179,18 @@ class _Reader:
             section.fail(
                 "every joint of a Cartesian keyframe is held by pose_deg (or is not in the URDF): none to solve for"
             )
-        rotation = None
-        if section.has("rpy_deg"):
-            rotation = rpy_matrix(*np.radians(self.triple(section, "rpy_deg")))
-        target = Target(
-            section.string("link"),
-            self.triple(section, "xyz_m") if section.has("xyz_m") else None,
-            rotation,
-            self.triple(section, "axis") if section.has("axis") else None,
-            self.triple(section, "direction") if section.has("direction") else None,
-            self.triple(section, "look_at_m") if section.has("look_at_m") else None,
-        )
         seed = {name: 0.0 for name in urdf_joints if name not in self.joints}  # joints the motion does not move
         for j, name in enumerate(self.joints):
             joint = self.robot.joint(name)
             start = previous[j] if previous is not None else min(max(0.0, joint.min_rad), joint.max_rad)
-            if name in urdf_joints:
-                seed[name] = fixed.get(name, float(start))
-        bounds = {name: (self.robot.joint(name).min_rad, self.robot.joint(name).max_rad) for name in free}
+            seed[name] = fixed.get(name, float(start))
+        triples = {key: self.triple(section, key) if section.has(key) else None for key in CARTESIAN_KEYS[1:]}
         try:
-            result = inverse(description, target, seed, free, bounds)
+            target = target_of(section.string("link"), **triples)
+            solved = solve_place(description, self.robot, seed, target, free)
         except InputError as err:
             section.fail(str(err))
-        solved = result.pose()
-        return np.array([fixed.get(name, solved.get(name, 0.0)) for name in self.joints])
+        return np.array([fixed.get(name, solved.get(name, seed[name])) for name in self.joints])
 
     def vector(self, section: Section, key: str, value: object, scalar_ok: bool) -> FloatArray:
         """Per-joint degrees: an array in ``joints`` order, a table by joint name, or (where
