@@ -126,6 +126,19 @@ def test_status_return_level_zero_answers_only_ping(x_chain: tuple[PortHandler, 
 @pytest.mark.realtime
 def test_the_trace_holds_every_instruction_decoded(x_chain: tuple[PortHandler, PacketHandler, Path]) -> None:
     port, ph, trace = x_chain
+    led = X["LED"]
+    # every instruction once, here (the test stands alone, in any order): each is answered
+    assert ph.ping(port, 1)[1] == COMM_SUCCESS
+    assert ph.read1ByteTxRx(port, 12, led)[1] == COMM_SUCCESS
+    assert ph.write1ByteTxRx(port, 12, led, 0) == (COMM_SUCCESS, 0)
+    assert ph.regWriteTxRx(port, 12, led, 1, [0]) == (COMM_SUCCESS, 0)
+    ph.action(port, 12)
+    reader = GroupSyncRead(port, ph, led, 1)
+    assert reader.addParam(12) and reader.addParam(13)
+    assert reader.txRxPacket() == COMM_SUCCESS and reader.fastSyncRead() == COMM_SUCCESS
+    bulk = GroupBulkRead(port, ph)
+    assert bulk.addParam(12, led, 1) and bulk.txRxPacket() == COMM_SUCCESS
+    assert ph.reboot(port, 12)[0] == COMM_SUCCESS
     writer = GroupSyncWrite(port, ph, GOAL, 4)
     writer.addParam(10, (2100).to_bytes(4, "little"))
     writer.addParam(11, (1990).to_bytes(4, "little"))
