@@ -418,18 +418,17 @@ class Session:
                 if bits & TORQUE_OFF_ERRORS:
                     self.limp.add(j)
                     self.to_torque_off.append(j)
-        suspect = min(SUSPECT_LAG_RAD, self.tracking.tolerance_rad / 2)
-        if (
-            not self.stopping
-            and t_s - self.watchdog_read_s >= WATCHDOG_S
-            and float(self.tracking.last_error.max()) >= suspect
-            and self.watchdog_tripped()
-        ):
-            return  # standing still because they stopped listening
+        if self.stopping:
+            return
+        # servos that stopped listening stand still: a lag of a few degrees (read back at most
+        # once every WATCHDOG_S), and any lag long enough to be a tracking fault, reads their
+        # watchdog back once before anything is blamed on an overload
         lag = self.tracking.lagging(t_s)
-        if lag is not None and not self.stopping:
-            if self.watchdog_tripped():
-                return  # they stand still because they stopped listening: that is the fault
+        suspect = min(SUSPECT_LAG_RAD, self.tracking.tolerance_rad / 2)
+        due = t_s - self.watchdog_read_s >= WATCHDOG_S and float(self.tracking.last_error.max()) >= suspect
+        if (lag is not None or due) and self.watchdog_tripped():
+            return
+        if lag is not None:
             j, seconds = lag
             self.fault(
                 f"joint {self.names[j]} lags its goal by {math.degrees(self.tracking.last_error[j]):.1f} deg for "

@@ -378,20 +378,15 @@ class DynamixelBus:
         servo heard nothing for its period, and from then on it stands still and refuses goals
         (answering reads all the same) until the watchdog is cleared."""
         joints = self.robot.joints
-        addresses = {
-            j.model.control_table["Bus Watchdog"][0] for j in joints if "Bus Watchdog" in j.model.control_table
-        }
-        if self.protocol == 2 and len(addresses) == 1 and all("Bus Watchdog" in j.model.control_table for j in joints):
+        tables = [j.model.control_table for j in joints]
+        addresses = {t["Bus Watchdog"][0] for t in tables if "Bus Watchdog" in t}
+        if self.protocol == 2 and len(addresses) == 1 and all("Bus Watchdog" in t for t in tables):
             # one (fast) sync read of the byte, about a millisecond: the player reads it back mid-play
             self._take_answer()
-            address = addresses.pop()
-            if (
-                self.handler.syncReadTx(self.port, address, 1, self._ids, len(self._ids), self.fast_read)
-                == COMM_SUCCESS
-            ):
-                blocks, _, _ = self._receive_blocks(1)
-                if blocks is not None:
-                    return tuple(k for k, (data, _) in enumerate(blocks) if data[0] >= 0x80)
+            sent = self.handler.syncReadTx(self.port, addresses.pop(), 1, self._ids, len(self._ids), self.fast_read)
+            blocks = self._receive_blocks(1)[0] if sent == COMM_SUCCESS else None
+            if blocks is not None:
+                return tuple(k for k, (data, _) in enumerate(blocks) if data[0] >= 0x80)
             self._drain(1)  # then servo by servo, each with its retries
         tripped = []
         for index, joint in enumerate(joints):
