@@ -16,7 +16,7 @@ from motionkit.errors import KeyframeError, LimitError
 from motionkit.families import INTERPOLATING, fit
 from motionkit.families.keyframes import Keyframes, make_keyframes
 from motionkit.limits import RETIME_MARGIN, JointLimits, LimitReport, check_limits, expect_limits
-from motionkit.topp import retime_path
+from motionkit.topp import compose, path_time, retime_path
 
 _MAX_ITERATIONS = 60
 # Options in units per second: a curve refitted at new times could not keep them as given
@@ -55,25 +55,25 @@ class Retiming:
         return iter((self.times_s, self.curve))
 
 
-def _incurable(report: LimitReport, method: str) -> None:
-    """Raise for violations that no timing can cure."""
+_OVERSHOOT = "time cannot cure a position overshoot: use method 'monotone' (never overshoots) or move the keyframe"
+
+
+def _incurable(report: LimitReport, source: str, overshoot: str = _OVERSHOOT) -> None:
+    """Raise for violations that no timing can cure; ``source`` says what made the curve (e.g.
+    "with method 'linear'"), ``overshoot`` what to do of a position beyond a limit."""
     for v in report.violations:
         if v.quantity == "position":
-            remedy = (
-                "time cannot cure a position overshoot: use method 'monotone' (never overshoots) or move the keyframe"
-            )
             raise LimitError(
-                f"{v.joint} reaches {v.value:.4g} rad at t={v.t_s:.3f} s, beyond its limit {v.limit:.4g} rad; {remedy}",
+                f"{v.joint} reaches {v.value:.4g} rad at t={v.t_s:.3f} s, beyond its limit {v.limit:.4g} rad; "
+                f"{overshoot}",
                 v,
-                remedy,
+                overshoot,
             )
         if math.isinf(v.value):
             below = {"velocity": "position", "acceleration": "velocity", "jerk": "acceleration"}[v.quantity]
             need = {"velocity": "C0", "acceleration": "C1 (e.g. catmull-rom)", "jerk": "C2 (e.g. natural)"}
             remedy = f"the {v.quantity} is unbounded whatever the timing; use a {need[v.quantity]} method"
-            raise LimitError(
-                f"{v.joint}: with method {method!r} the {below} steps at t={v.t_s:.3f} s, so {remedy}", v, remedy
-            )
+            raise LimitError(f"{v.joint}: {source} the {below} steps at t={v.t_s:.3f} s, so {remedy}", v, remedy)
 
 
 def _segment_bounds(keys: Keyframes, limits: JointLimits) -> FloatArray:
@@ -181,7 +181,7 @@ def fit_to_limits(
         raise KeyframeError(f"limits are for {limits.joints} joints, the keyframes have {keys.joints}")
     refit = _Refitter(keys, method, dict(options), limits)
     original = refit.at(keys.durations_s)
-    _incurable(original.report, method)
+    _incurable(original.report, f"with method {method!r}")
     ratios = original.report.segment_stretch(limits)
     given = np.asarray(times_s, dtype=np.float64)
     if float(ratios.max()) <= 0:  # no joint moves: a pose held, within every limit at any pace
@@ -246,36 +246,51 @@ def fit_to_limits(
 
 def retime_along(
     curve: PiecewisePolynomial,
-    times_s: ArrayLike,
-    poses_rad: ArrayLike,
     limits: JointLimits,
-    periodic: bool = False,
+    times_s: ArrayLike | None = None,
+    poses_rad: ArrayLike | None = None,
     period_s: float | None = None,
+    source: str = "with its eases",
+    overshoot: str = _OVERSHOOT,
 ) -> Retiming:
-    """``curve`` (through the keyframes ``times_s``/``poses_rad``, but made otherwise than by one
-    method refitted: a file's eased keys) retimed along its own path (:mod:`motionkit.topp`),
-    with ``timing`` set; ``times_s`` of the result is when each keyframe is reached. Raises
-    LimitError where no timing cures the curve (a position overshoot, a held key's step)."""
+    """``curve`` (made otherwise than by one method refitted: a file's eased keys, a layered
+    file's composition) retimed along its own path, with ``timing`` set: the time-optimal timing
+    of the path (:mod:`motionkit.topp`), or the curve scaled uniformly onto its limits where that
+    is shorter (the path's timing models no jerk limit, and its grid costs a little). With the
+    keyframes it passes through, ``times_s`` of the result is when each is reached and
+    ``lower_bound_s`` their bound; without, ``times_s`` is empty and the bound NaN. Raises
+    LimitError where no timing cures the curve (``source`` and ``overshoot`` word it)."""
     expect_limits(limits)
-    keys = make_keyframes(times_s, poses_rad, periodic, period_s)
-    if limits.joints != keys.joints:
-        raise KeyframeError(f"limits are for {limits.joints} joints, the keyframes have {keys.joints}")
+    periodic = curve.periodic
     report = check_limits(curve, limits)
-    _incurable(report, "its eases")
-    uniform_s = curve.duration_s * float(report.segment_stretch(limits).max()) * (1 + RETIME_MARGIN)
+    _incurable(report, source, overshoot)
+    factor = float(report.segment_stretch(limits).max()) * (1 + RETIME_MARGIN)
     path = retime_path(curve, limits)
-    given = np.asarray(times_s, dtype=np.float64)
-    reached = path.table_t_s[np.searchsorted(path.table_path_s, given)]
+    table_t, table_path, timed, timed_report = path.table_t_s, path.table_path_s, path.curve, path.report
+    if curve.duration_s * factor < timed.duration_s:
+        uniform_path = curve.breakpoints_s
+        uniform_t = curve.start_s + (uniform_path - curve.start_s) * factor
+        scaled = compose(curve, path_time(uniform_t, uniform_path, periodic), periodic)
+        scaled_report = check_limits(scaled, limits)
+        if scaled_report.ok:
+            table_t, table_path, timed, timed_report = uniform_t, uniform_path, scaled, scaled_report
+    reached, lower = np.zeros(0), math.nan
+    if times_s is not None and poses_rad is not None:
+        keys = make_keyframes(times_s, poses_rad, periodic, period_s)
+        if limits.joints != keys.joints:
+            raise KeyframeError(f"limits are for {limits.joints} joints, the keyframes have {keys.joints}")
+        reached = table_t[np.searchsorted(table_path, np.asarray(times_s, dtype=np.float64))]
+        lower = float(_segment_bounds(keys, limits).sum())
     return Retiming(
         reached,
-        path.curve.duration_s if (periodic and period_s is not None) else None,
-        path.curve,
-        path.report,
-        path.curve.duration_s,
-        uniform_s,
-        float(_segment_bounds(keys, limits).sum()),
+        timed.duration_s if (periodic and period_s is not None) else None,
+        timed,
+        timed_report,
+        timed.duration_s,
+        curve.duration_s * factor,
+        lower,
         path.rounds,
-        (path.table_t_s, path.table_path_s),
+        (table_t, table_path),
     )
 
 

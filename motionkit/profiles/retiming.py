@@ -19,7 +19,7 @@ import numpy as np
 from motionkit.curve import PiecewisePolynomial
 from motionkit.errors import LimitError, ProfileError
 from motionkit.files import resolve
-from motionkit.limits import RETIME_MARGIN, UNITS_DEG, Violation, check_limits
+from motionkit.limits import UNITS_DEG, Violation
 from motionkit.profiles.layered import LayeredMotion
 from motionkit.profiles.motion import Motion
 from motionkit.profiles.sequence import SequenceMotion
@@ -56,9 +56,7 @@ def retimed_motion(loaded: Motion, target: Path, source_name: str) -> RetimedFil
     try:
         if loaded.eased:  # its own path: a refit at new times would be the method's, not the eases'
             untimed = loaded.curve() if loaded.timing is None else _untimed(loaded)
-            result = retime_along(
-                untimed, loaded.times_s, loaded.poses_rad, loaded.limits, loaded.loop, loaded.period_s
-            )
+            result = retime_along(untimed, loaded.limits, loaded.times_s, loaded.poses_rad, loaded.period_s)
         else:
             result = fit_to_limits(
                 loaded.times_s,
@@ -69,24 +67,8 @@ def retimed_motion(loaded: Motion, target: Path, source_name: str) -> RetimedFil
                 loaded.period_s,
                 **loaded.options,
             )
-    except LimitError as err:  # said again in the file's degrees and keys
-        v = err.violation
-        if not isinstance(v, Violation):
-            raise
-        unit = UNITS_DEG[v.quantity]
-        value = "unbounded" if math.isinf(v.value) else f"{math.degrees(v.value):.4g} {unit}"
-        key = {
-            "position": "min_deg/max_deg",
-            "velocity": "max_velocity_deg_s",
-            "acceleration": "max_acceleration_deg_s2",
-            "jerk": "max_jerk_deg_s3",
-        }[v.quantity]
-        raise LimitError(
-            f"{loaded.path}: joint {v.joint}: {v.quantity} {value} at t={v.t_s:.3f} s, beyond its limit "
-            f"{math.degrees(v.limit):.4g} {unit} ({key} in {loaded.robot.path.name}); {err.remedy}",
-            v,
-            err.remedy,
-        ) from None
+    except LimitError as err:
+        raise _in_file_terms(err, loaded) from None
     document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
     document.pop("timing", None)
     before = loaded.curve().duration_s
@@ -114,32 +96,44 @@ def retimed_motion(loaded: Motion, target: Path, source_name: str) -> RetimedFil
     return RetimedFile(target, render_document(document, comments, notes), before, result)
 
 
+def _in_file_terms(err: LimitError, loaded: Motion | LayeredMotion) -> LimitError:
+    """A retiming's LimitError said again in the file's degrees and keys."""
+    v = err.violation
+    if not isinstance(v, Violation):
+        return err
+    unit = UNITS_DEG[v.quantity]
+    value = "unbounded" if math.isinf(v.value) else f"{math.degrees(v.value):.4g} {unit}"
+    key = {
+        "position": "min_deg/max_deg",
+        "velocity": "max_velocity_deg_s",
+        "acceleration": "max_acceleration_deg_s2",
+        "jerk": "max_jerk_deg_s3",
+    }[v.quantity]
+    return LimitError(
+        f"{loaded.path}: joint {v.joint}: {v.quantity} {value} at t={v.t_s:.3f} s, beyond its limit "
+        f"{math.degrees(v.limit):.4g} {unit} ({key} in {loaded.robot.path.name}); {err.remedy}",
+        v,
+        err.remedy,
+    )
+
+
 def retimed_layered(loaded: LayeredMotion, target: Path, source_name: str) -> RetimedFile:
-    """A layered motion's composition on the time-optimal timing of its own path, as the text
-    of the layered file ``target``: its layers as they were, with a [timing] table (the paths it
-    names rewritten relative to ``target``)."""
+    """A layered motion's composition retimed along its own path (:func:`retime_along`), as the
+    text of the layered file ``target``: its layers as they were, with a [timing] table (the
+    paths it names rewritten relative to ``target``)."""
     from motionkit.files import beside
-    from motionkit.topp import retime_path
 
     untimed = loaded.path_curve if loaded.path_curve is not None else loaded.curve()
-    report = check_limits(untimed, loaded.limits)
-    position = next((v for v in report.violations if v.quantity == "position"), None)
-    if position is not None:
-        raise LimitError(
-            f"{loaded.path}: joint {position.joint}: the composition reaches {math.degrees(position.value):.4g} deg "
-            f"at t={position.t_s:.3f} s, beyond its limit {math.degrees(position.limit):.4g} deg; time cannot cure a "
-            "position, lower a layer's weight",
-            position,
+    try:
+        result = retime_along(
+            untimed,
+            loaded.limits,
+            source="with its layers",
+            overshoot="time cannot cure a position beyond a limit: lower a layer's weight",
         )
-    timed = retime_path(untimed, loaded.limits)
-    table_t, table_path, duration = timed.table_t_s, timed.table_path_s, timed.curve.duration_s
-    # never slower than the composition scaled uniformly onto its limits (where the path's
-    # timing is, its grid and the limits it does not model, jerk, cost more than they gain)
-    factor = float(report.segment_stretch(loaded.limits).max()) * (1 + RETIME_MARGIN)
-    if factor > 0 and untimed.duration_s * factor < duration:
-        table_path = untimed.breakpoints_s
-        table_t = untimed.start_s + (table_path - untimed.start_s) * factor
-        duration = untimed.duration_s * factor
+    except LimitError as err:
+        raise _in_file_terms(err, loaded) from None
+    assert result.timing is not None
     document = json.loads(json.dumps(loaded.document))  # a deep copy of plain TOML data
     document.pop("timing", None)
     folder = target.parent
@@ -148,10 +142,10 @@ def retimed_layered(loaded: LayeredMotion, target: Path, source_name: str) -> Re
     for layer in document["layer"]:
         if "motion" in layer:
             layer["motion"] = _relative(beside(loaded.path, layer["motion"]), folder)
-    document["timing"] = {"t_s": table_t.tolist(), "path_s": table_path.tolist()}
+    document["timing"] = {"t_s": result.timing[0].tolist(), "path_s": result.timing[1].tolist()}
     before = loaded.curve().duration_s
     comments = [
-        f"Retimed by `motionkit retime` from {source_name}: duration {before:g} s -> {duration:.6g} s.",
+        f"Retimed by `motionkit retime` from {source_name}: duration {before:g} s -> {result.duration_s:.6g} s.",
         "The layers are as they were: [timing] says when their composition is where (docs/formats.md).",
     ]
     return RetimedFile(target, render_document(document, comments, {}), before, None)
