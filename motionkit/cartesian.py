@@ -97,13 +97,7 @@ def solve_place(
 
 def _moving(description: Description, link: str) -> set[str]:
     """The joints on the way from the root to ``link`` (and the joints their mimics follow)."""
-    parent = {j.child: j for j in description.joints}
-    found: set[str] = set()
-    while link in parent:
-        joint = parent[link]
-        found.add(joint.name if joint.mimic is None else joint.mimic[0])
-        link = joint.parent
-    return found
+    return {joint.name if joint.mimic is None else joint.mimic[0] for joint in description.lineage(link)}
 
 
 @dataclass(frozen=True, eq=False)

@@ -38,7 +38,6 @@ _NEAR = (0.1, 0.3, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)  # the first restarts' spreads 
 _AGAIN = 3  # rounds that end no closer than the best, before a member is given up
 _DAMPING = (1e-9, 1e-1, 1e4)  # least, first, most (LM's lambda squared, in the units of J^T J)
 _CONTINUOUS_SPAN = math.pi  # where a continuous joint's random restarts are drawn
-_EYE = np.eye(3)
 _STALLED = 1e-12  # a step this small (radians) changes nothing: a local minimum
 
 
@@ -169,7 +168,6 @@ class _Chain:
         if np.any(self.lower > self.upper):
             bad = self.names[int(np.argmax(self.lower > self.upper))]
             raise InputError(f"joint {bad!r}: its lower bound is above its upper bound")
-        self.parent_joint = {j.child: j for j in description.joints}
         self.order = {j.name: k for k, j in enumerate(description.joints)}
         self._maps: dict[tuple[str, ...], dict[str, tuple[FloatArray, FloatArray]]] = {}
         self._path_cache: dict[
@@ -177,25 +175,19 @@ class _Chain:
         ] = {}
 
     def path(self, links: Sequence[str]) -> list[tuple[UrdfJoint, FloatArray, FloatArray, FloatArray, FloatArray]]:
-        """The joints that place ``links``, parents first, each with its origin's rotation and
-        offset and its axis's cross-product matrix (constants of the frames' recursion)."""
+        """The joints that place ``links``, parents first, each with the constants of the frames'
+        recursion: its origin (4 x 4), the origin's rotation times the axis's cross-product matrix
+        K and times K squared (the Rodrigues terms, 4 x 4), and the axis in the parent's frame."""
         key = tuple(links)
         if key not in self._path_cache:
-            needed: dict[str, UrdfJoint] = {}
-            for link in links:
-                while link in self.parent_joint:
-                    joint = self.parent_joint[link]
-                    needed[joint.name] = joint
-                    link = joint.parent
-            ordered = sorted(needed.values(), key=lambda j: self.order[j.name])
+            needed = {joint.name: joint for link in links for joint in self.description.lineage(link)}
             rows = []
-            for joint in ordered:
+            for joint in sorted(needed.values(), key=lambda j: self.order[j.name]):
                 x, y, z = joint.axis
-                skew = np.zeros((4, 4))
-                skew[:3, :3] = joint.origin[:3, :3] @ np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-                square = np.zeros((4, 4))
-                square[:3, :3] = skew[:3, :3] @ np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-                # the origin (4 x 4), and with the motion's two Rodrigues terms; the axis in the parent's frame
+                cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+                skew, square = np.zeros((4, 4)), np.zeros((4, 4))
+                skew[:3, :3] = joint.origin[:3, :3] @ cross
+                square[:3, :3] = skew[:3, :3] @ cross
                 rows.append((joint, joint.origin.copy(), skew, square, joint.origin[:3, :3] @ joint.axis))
             self._path_cache[key] = rows
         return self._path_cache[key]
@@ -240,7 +232,7 @@ class _Chain:
         """For each of ``links``: how the moving joints on the way (in :meth:`frames`' order)
         enter its Jacobian's columns: (moving, joints) factors of the revolute ones and of the
         prismatic ones (a mimic joint counts for its master, by its multiplier)."""
-        key = ("maps", *links)
+        key = tuple(links)
         if key not in self._maps:
             moving = [row[0] for row in self.path(links) if row[0].kind != "fixed"]
             where = {joint.name: k for k, joint in enumerate(moving)}
@@ -263,13 +255,11 @@ class _Chain:
     def movers(self, link: str) -> list[tuple[UrdfJoint, int, float]]:
         """The joints between the root and ``link`` that move it: (joint, column, factor)."""
         found: list[tuple[UrdfJoint, int, float]] = []
-        while link in self.parent_joint:
-            joint = self.parent_joint[link]
+        for joint in self.description.lineage(link):
             if joint.kind != "fixed":
                 master, factor = (joint.name, 1.0) if joint.mimic is None else (joint.mimic[0], joint.mimic[1])
                 if master in self.column:
                     found.append((joint, self.column[master], factor))
-            link = joint.parent
         return found
 
     def random(self, rng: np.random.Generator, count: int) -> FloatArray:

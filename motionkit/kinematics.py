@@ -84,6 +84,15 @@ class Description:
                 return joint
         raise InputError(f"{self.source}: no joint {name!r}")
 
+    def lineage(self, link: str) -> tuple[UrdfJoint, ...]:
+        """The joints from the root link down to ``link``, in that order (fixed ones too)."""
+        parent = {j.child: j for j in self.joints}
+        found: list[UrdfJoint] = []
+        while link in parent:
+            found.append(parent[link])
+            link = parent[link].parent
+        return tuple(reversed(found))
+
     @property
     def movable(self) -> tuple[UrdfJoint, ...]:
         """The joints that move on their own (not fixed, not mimicking another)."""
