@@ -140,7 +140,8 @@ def test_a_foot_lifted_with_the_other_planted_and_mirrored(tmp_path: Path) -> No
     assert np.allclose(after["l_foot"][0, :3, 3], lifted, atol=1e-5)
     assert np.allclose(after["l_foot"][0, :3, :3], level, atol=1e-4)  # level
     assert np.allclose(after["r_foot"][0], frames["r_foot"][0], atol=1e-12)  # planted
-    assert invoke(["check", str(path)]).exit_code in (0, 1)  # proven (whether its pace fits the limits or not)
+    checked = invoke(["check", str(path)])
+    assert checked.exit_code == 0 and "OK: every joint stays within" in checked.output, checked.output
     mirrored = tmp_path / "lift-mirrored.toml"
     result = invoke(["mirror", str(path), "-o", str(mirrored)])
     assert result.exit_code == 0, result.output
