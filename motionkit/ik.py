@@ -27,6 +27,7 @@ from motionkit.errors import InputError
 from motionkit.kinematics import Description, UrdfJoint
 
 FloatArray = NDArray[np.float64]
+_EYE = np.eye(4)[None]  # the root's frame, for a batch of any size
 
 POSITION_TOLERANCE_M = 1e-5  # a hundredth of a millimetre
 ANGLE_TOLERANCE_RAD = 1e-4  # 0.006 deg
@@ -138,6 +139,41 @@ def _asked(target: Target, links: Sequence[str], where: str) -> _Asked:
     return _Asked(target.link, xyz, rotation, axis, direction, point)
 
 
+class _Way:
+    """The joints that place some links, parents first (each with its index among the moving
+    ones, -1 for a fixed joint), and the constants of their frames, stacked over the moving ones:
+    each one's origin (4 x 4), the origin's rotation times the axis's cross-product matrix K and
+    times K squared (the Rodrigues terms), the slide of a prismatic joint, its axis, and how its
+    value follows the joints solved for (a mimic joint its master's)."""
+
+    def __init__(self, joints: Sequence[UrdfJoint], column: Mapping[str, int]) -> None:
+        moving = [joint for joint in joints if joint.kind != "fixed"]
+        index = iter(range(len(moving)))
+        self.rows = [(joint, -1 if joint.kind == "fixed" else next(index)) for joint in joints]
+        self.moving = moving
+        self.axis = np.array([joint.axis for joint in moving], dtype=float).reshape(-1, 3)
+        count = len(moving)
+        self.origin, self.skew, self.square, self.slide = (np.zeros((count, 4, 4)) for _ in range(4))
+        self.value_of = np.zeros((len(column), count))
+        self.offset = np.zeros(count)
+        self.held: list[tuple[int, str, float]] = []  # (moving index, master not solved for, factor)
+        for m, joint in enumerate(moving):
+            x, y, z = joint.axis
+            cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+            self.origin[m] = joint.origin
+            if joint.kind == "prismatic":
+                self.slide[m, :3, 3] = joint.origin[:3, :3] @ joint.axis
+            else:
+                self.skew[m, :3, :3] = joint.origin[:3, :3] @ cross
+                self.square[m, :3, :3] = self.skew[m, :3, :3] @ cross
+            master, factor, offset = (joint.name, 1.0, 0.0) if joint.mimic is None else joint.mimic
+            self.offset[m] = offset
+            if master in column:
+                self.value_of[column[master], m] = factor
+            else:
+                self.held.append((m, master, factor))
+
+
 class _Chain:
     """The solver's view of a URDF: the joints solved for, their bounds, and for each target
     link the URDF joints that move it, each with the column it belongs to and its factor (a
@@ -169,28 +205,16 @@ class _Chain:
             bad = self.names[int(np.argmax(self.lower > self.upper))]
             raise InputError(f"joint {bad!r}: its lower bound is above its upper bound")
         self.order = {j.name: k for k, j in enumerate(description.joints)}
-        self._maps: dict[tuple[str, ...], dict[str, tuple[FloatArray, FloatArray]]] = {}
-        self._path_cache: dict[
-            tuple[str, ...], list[tuple[UrdfJoint, FloatArray, FloatArray, FloatArray, FloatArray]]
-        ] = {}
+        self._maps: dict[tuple[str, ...], dict[str, tuple[FloatArray, FloatArray | None]]] = {}
+        self._ways: dict[tuple[str, ...], _Way] = {}
 
-    def path(self, links: Sequence[str]) -> list[tuple[UrdfJoint, FloatArray, FloatArray, FloatArray, FloatArray]]:
-        """The joints that place ``links``, parents first, each with the constants of the frames'
-        recursion: its origin (4 x 4), the origin's rotation times the axis's cross-product matrix
-        K and times K squared (the Rodrigues terms, 4 x 4), and the axis in the parent's frame."""
+    def way(self, links: Sequence[str]) -> _Way:
+        """The joints that place ``links``, parents first, and the constants of their frames."""
         key = tuple(links)
-        if key not in self._path_cache:
+        if key not in self._ways:
             needed = {joint.name: joint for link in links for joint in self.description.lineage(link)}
-            rows = []
-            for joint in sorted(needed.values(), key=lambda j: self.order[j.name]):
-                x, y, z = joint.axis
-                cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-                skew, square = np.zeros((4, 4)), np.zeros((4, 4))
-                skew[:3, :3] = joint.origin[:3, :3] @ cross
-                square[:3, :3] = skew[:3, :3] @ cross
-                rows.append((joint, joint.origin.copy(), skew, square, joint.origin[:3, :3] @ joint.axis))
-            self._path_cache[key] = rows
-        return self._path_cache[key]
+            self._ways[key] = _Way(sorted(needed.values(), key=lambda j: self.order[j.name]), self.column)
+        return self._ways[key]
 
     def frames(
         self, links: Sequence[str], q: FloatArray, held: Mapping[str, float]
@@ -199,42 +223,38 @@ class _Chain:
         3) in the root's frame, at the joints ``q`` (members, joints) and ``held``; and the
         axes and origins of the joints that move on that way, in the root's frame (members, 3,
         moving): the Jacobian's columns are made of them."""
-        members = q.shape[0]
-        placed = {self.description.root: np.broadcast_to(np.eye(4), (members, 4, 4))}
-        axes: list[FloatArray] = []
-        origins: list[FloatArray] = []
-        for joint, origin, turn_skew, turn_square, parent_axis in self.path(links):
+        way = self.way(links)
+        value = q @ way.value_of + way.offset
+        for m, master, factor in way.held:
+            value[:, m] += factor * held.get(master, 0.0)
+        s, c = np.sin(value)[:, :, None, None], np.cos(value)[:, :, None, None]
+        # each moving joint's frame in its parent's: Rodrigues after the origin, origin (I + s K +
+        # (1 - c) K^2), for a revolute joint; the origin slid along the axis for a prismatic one
+        local = way.origin + s * way.skew + (1.0 - c) * way.square + value[:, :, None, None] * way.slide
+        placed: dict[str, FloatArray] = {self.description.root: _EYE}
+        moved = np.empty_like(local)  # each moving joint's child frame (members, moving, 4, 4)
+        for joint, m in way.rows:
             parent = placed[joint.parent]
-            if joint.kind == "fixed":
-                placed[joint.child] = parent @ origin
-                continue
-            value = self._value(joint, q, held, members)
-            axes.append(parent[:, :3, :3] @ parent_axis)
-            if joint.kind == "prismatic":
-                at = parent @ origin
-                origins.append(at[:, :3, 3])
-                moved = at.copy()
-                moved[:, :3, 3] += value[:, None] * axes[-1]
-                placed[joint.child] = moved
-                continue
-            s, c = np.sin(value)[:, None, None], np.cos(value)[:, None, None]
-            # Rodrigues, after the origin: origin (I + s K + (1 - c) K^2), its offset untouched
-            child = parent @ (origin + s * turn_skew + (1.0 - c) * turn_square)
-            origins.append(child[:, :3, 3])
-            placed[joint.child] = child
-        return (
-            {link: (f[:, :3, :3], f[:, :3, 3]) for link, f in placed.items()},
-            np.stack(axes, 2),
-            np.stack(origins, 2),
-        )
+            if m < 0:
+                placed[joint.child] = joint.origin[None] if parent is _EYE else parent @ joint.origin
+            else:
+                if parent is _EYE:
+                    moved[:, m] = local[:, m]
+                else:
+                    np.matmul(parent, local[:, m], out=moved[:, m])
+                placed[joint.child] = moved[:, m]
+        # a joint's axis is the same in its child's frame as in its parent's (it turns about it)
+        axes = (moved[:, :, :3, :3] @ way.axis[:, :, None])[..., 0].transpose(0, 2, 1)
+        ends = moved[:, :, :3, 3].transpose(0, 2, 1)
+        return {link: (f[:, :3, :3], f[:, :3, 3]) for link, f in placed.items()}, axes, ends
 
-    def maps(self, links: Sequence[str]) -> dict[str, tuple[FloatArray, FloatArray]]:
+    def maps(self, links: Sequence[str]) -> dict[str, tuple[FloatArray, FloatArray | None]]:
         """For each of ``links``: how the moving joints on the way (in :meth:`frames`' order)
         enter its Jacobian's columns: (moving, joints) factors of the revolute ones and of the
-        prismatic ones (a mimic joint counts for its master, by its multiplier)."""
+        prismatic ones (None where none is), a mimic joint counting for its master by its multiplier."""
         key = tuple(links)
         if key not in self._maps:
-            moving = [row[0] for row in self.path(links) if row[0].kind != "fixed"]
+            moving = [joint for joint, m in self.way(links).rows if m >= 0]
             where = {joint.name: k for k, joint in enumerate(moving)}
             result = {}
             for link in links:
@@ -242,15 +262,9 @@ class _Chain:
                 for joint, column, factor in self.movers(link):
                     target = prismatic if joint.kind == "prismatic" else revolute
                     target[where[joint.name], column] += factor
-                result[link] = (revolute, prismatic)
+                result[link] = (revolute, prismatic if prismatic.any() else None)
             self._maps[key] = result
         return self._maps[key]
-
-    def _value(self, joint: UrdfJoint, q: FloatArray, held: Mapping[str, float], members: int) -> FloatArray:
-        master, factor, offset = (joint.name, 1.0, 0.0) if joint.mimic is None else joint.mimic
-        base = q[:, self.column[master]] if master in self.column else np.full(members, held.get(master, 0.0))
-        result: FloatArray = factor * base + offset
-        return result
 
     def movers(self, link: str) -> list[tuple[UrdfJoint, int, float]]:
         """The joints between the root and ``link`` that move it: (joint, column, factor)."""
@@ -301,7 +315,9 @@ def _evaluate(
         rot, x = frames[ask.link]
         revolute, prismatic = maps[ask.link]
         omega = axes @ revolute  # the angular velocity each joint gives the link (members, 3, joints)
-        d_x = _cross(axes, x[:, :, None] - origins) @ revolute + axes @ prismatic  # d(origin)/dq
+        d_x = _cross(axes, x[:, :, None] - origins) @ revolute  # d(origin)/dq
+        if prismatic is not None:
+            d_x += axes @ prismatic
         if ask.xyz is not None:
             offset = x - _pick(ask.xyz, rows)
             residuals.append(offset)
@@ -341,26 +357,24 @@ def _evaluate(
 
 
 def _done(distance: FloatArray, angle: FloatArray) -> NDArray[np.bool_]:
-    result: NDArray[np.bool_] = np.all(distance <= POSITION_TOLERANCE_M, axis=1) & np.all(
-        angle <= ANGLE_TOLERANCE_RAD, axis=1
-    )
+    met = (distance <= POSITION_TOLERANCE_M) & (angle <= ANGLE_TOLERANCE_RAD)
+    result: NDArray[np.bool_] = np.all(met, axis=1)
     return result
 
 
-def _step(
-    jacobian: FloatArray, residual: FloatArray, damping: FloatArray, free: NDArray[np.bool_] | None
-) -> FloatArray:
+def _step(system: FloatArray, gradient: FloatArray, damping: FloatArray, free: NDArray[np.bool_] | None) -> FloatArray:
     """The damped least-squares step of each member over its free joints (members, joints;
-    None: all free)."""
-    masked = jacobian if free is None else jacobian * free[:, None, :]
-    transposed = masked.transpose(0, 2, 1)
-    system = transposed @ masked
-    n = system.shape[1]
-    diagonal = np.arange(n)
-    scale = np.maximum(system[:, diagonal, diagonal], 1e-12)  # Marquardt: damping along each joint's own scale
-    system[:, diagonal, diagonal] += damping[:, None] * scale + (0.0 if free is None else ~free)
-    step = np.asarray(-np.linalg.solve(system, transposed @ residual[:, :, None])[:, :, 0], dtype=np.float64)
-    return step if free is None else np.where(free, step, 0.0)
+    None: all free), from the normal equations J^T J (``system``) and J^T r (``gradient``)."""
+    members, n = gradient.shape
+    if free is not None:  # a held joint's row and column out, its step 0
+        system = np.where(free[:, :, None] & free[:, None, :], system, 0.0)
+        gradient = np.where(free, gradient, 0.0)
+    damped = system.copy()
+    diagonal = damped.reshape(members, n * n)[:, :: n + 1]  # a view of each member's diagonal
+    # Marquardt: damping along each joint's own scale (a held joint's diagonal 1)
+    diagonal += damping[:, None] * np.maximum(diagonal, 1e-12) + (0.0 if free is None else ~free)
+    step = np.asarray(-np.linalg.solve(damped, gradient[:, :, None])[:, :, 0], dtype=np.float64)
+    return step
 
 
 def _solve(
@@ -384,39 +398,45 @@ def _solve(
     for _ in range(_ITERATIONS):
         if not active.any():
             break
-        at = np.flatnonzero(active)
-        q_at, jac_at, res_at, damp_at, cost_at = q[at], jacobian[at], residual[at], damping[at], cost[at]
-        step = _step(jac_at, res_at, damp_at, None)
-        out = (q_at + step < lower) | (q_at + step > upper)
+        # (every member still going, as a single start mostly is: views, not copies)
+        at: slice | NDArray[np.intp] = slice(None) if active.all() else np.flatnonzero(active)
+        q_at, jac_at, damp_at, cost_at = q[at], jacobian[at], damping[at], cost[at]
+        transposed = jac_at.transpose(0, 2, 1)
+        system, gradient = transposed @ jac_at, (transposed @ residual[at][:, :, None])[:, :, 0]
+        step = _step(system, gradient, damp_at, None)
+        trial = q_at + step
+        out = (trial < lower) | (trial > upper)
         if out.any():  # joints the step would carry past a bound: taken to it and held, the rest solved again
             free = ~out
-            to_bound = np.where(out, np.clip(q_at + step, lower, upper) - q_at, 0.0)
+            to_bound = np.where(out, np.minimum(np.maximum(trial, lower), upper) - q_at, 0.0)
             for _ in range(q.shape[1]):
-                step = _step(jac_at, res_at, damp_at, free)
-                more = free & ((q_at + step < lower) | (q_at + step > upper))
+                step = _step(system, gradient, damp_at, free)
+                trial = q_at + step
+                more = free & ((trial < lower) | (trial > upper))
                 if not more.any():
                     break
-                to_bound = np.where(more, np.clip(q_at + step, lower, upper) - q_at, to_bound)
+                to_bound = np.where(more, np.minimum(np.maximum(trial, lower), upper) - q_at, to_bound)
                 free &= ~more
             step = np.where(free, step, to_bound)
-        trial = np.clip(q_at + step, lower, upper)
+        trial = np.minimum(np.maximum(q_at + step, lower), upper)
         t_res, t_jac, t_dist, t_angle = _evaluate(chain, asks, trial, held, rows[at])
         t_cost = np.einsum("br,br->b", t_res, t_res)
         better = t_cost < cost_at
         # a step that helps by next to nothing, where the targets are not met: a stationary point
         # (the closest place to a target out of reach, or a local minimum); restarts do the rest
-        idle[at] = np.where(better, np.where(cost_at - t_cost <= 1e-2 * cost_at, idle[at] + 1, 0), idle[at])
-        keep = at[better]
+        idle_at = np.where(better, np.where(cost_at - t_cost <= 1e-2 * cost_at, idle[at] + 1, 0), idle[at])
+        idle[at] = idle_at
+        keep = np.flatnonzero(better) if isinstance(at, slice) else at[better]
         q[keep], residual[keep], jacobian[keep] = trial[better], t_res[better], t_jac[better]
         distance[keep], angle[keep], cost[keep] = t_dist[better], t_angle[better], t_cost[better]
-        damp_at = np.clip(np.where(better, damp_at / 3.0, damp_at * 10.0), _DAMPING[0], _DAMPING[2])
+        damp_at = np.minimum(np.maximum(damp_at * np.where(better, 1.0 / 3.0, 10.0), _DAMPING[0]), _DAMPING[2])
         damping[at] = damp_at
         # no step helps, or none moves: a local minimum (or the target is out of reach)
-        stuck = (damp_at >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle[at] >= 2)
+        stuck = (damp_at >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle_at >= 2)
         met = _done(distance[at], angle[at])
         active[at] = ~met & ~stuck
         if fanned and met.any():
-            active &= ~np.isin(rows, rows[at[met]])
+            active &= ~np.isin(rows, rows[at][met])
     return q, distance, angle
 
 
@@ -483,6 +503,9 @@ def inverse(
     for ask in asks:
         for _, column, _ in chain.movers(ask.link):
             relevant[column] = True
+    if not relevant.any():
+        links = ", ".join(sorted({ask.link for ask in asks}))
+        raise InputError(f"none of the joints solved for ({', '.join(names)}) moves {links}")
     q, distance, angle = _solve(chain, asks, np.broadcast_to(seeds, (batch, len(names))).copy(), held, rows)
     best = (q, distance, angle)
     rng = np.random.default_rng(0)

@@ -112,7 +112,12 @@ def test_the_head_looks_at_a_point_and_along_a_direction() -> None:
 def test_the_analytic_jacobian_is_the_derivative_of_the_frames() -> None:
     from motionkit.ik import _asked, _Chain, _evaluate
 
-    for urdf, names, link in ((ARM, None, "fingertip"), (OMX, ("joint1", "joint2", "joint3", "joint4"), "link5")):
+    omx_joints = ("joint1", "joint2", "joint3", "joint4")
+    for urdf, names, link in (
+        (ARM, None, "fingertip"),
+        (OMX, omx_joints, "link5"),
+        (OMX, (*omx_joints, "gripper_left_joint"), "gripper_right_link"),  # prismatic, and a mimic of it
+    ):
         description = load_urdf(urdf)
         joints = names or tuple(j.name for j in description.movable)
         chain = _Chain(description, joints, None)
@@ -170,6 +175,13 @@ def test_an_unreachable_target_says_how_far_out_of_reach_in_millimetres() -> Non
 def test_bad_targets_are_refused_saying_what_is_wrong(target: Target, message: str) -> None:
     with pytest.raises(InputError, match=message):
         inverse(load_urdf(ARM), target)
+
+
+def test_a_link_none_of_the_joints_moves_is_refused_naming_them() -> None:
+    with pytest.raises(InputError, match=r"none of the joints solved for \(elbow\) moves base_link, turret"):
+        inverse(
+            load_urdf(ARM), [Target("base_link", xyz_m=[0, 0, 1]), Target("turret", xyz_m=[0, 0, 1])], joints=["elbow"]
+        )
 
 
 def test_a_batch_is_solved_as_its_members_would_be_alone() -> None:
