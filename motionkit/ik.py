@@ -219,10 +219,10 @@ class _Chain:
     def frames(
         self, links: Sequence[str], q: FloatArray, held: Mapping[str, float]
     ) -> tuple[dict[str, tuple[FloatArray, FloatArray]], FloatArray, FloatArray]:
-        """Each link on the way to ``links``: its rotation (members, 3, 3) and origin (members,
-        3) in the root's frame, at the joints ``q`` (members, joints) and ``held``; and the
-        axes and origins of the joints that move on that way, in the root's frame (members, 3,
-        moving): the Jacobian's columns are made of them."""
+        """Each of ``links``: its rotation (members, 3, 3) and origin (members, 3) in the root's
+        frame (a batch of 1 where no joint moves it), at the joints ``q`` (members, joints) and
+        ``held``; and the axes and origins of the joints that move on the way to them, in the
+        root's frame (members, 3, moving): the Jacobian's columns are made of them."""
         way = self.way(links)
         value = q @ way.value_of + way.offset
         for m, master, factor in way.held:
@@ -246,7 +246,7 @@ class _Chain:
         # a joint's axis is the same in its child's frame as in its parent's (it turns about it)
         axes = (moved[:, :, :3, :3] @ way.axis[:, :, None])[..., 0].transpose(0, 2, 1)
         ends = moved[:, :, :3, 3].transpose(0, 2, 1)
-        return {link: (f[:, :3, :3], f[:, :3, 3]) for link, f in placed.items()}, axes, ends
+        return {link: (placed[link][:, :3, :3], placed[link][:, :3, 3]) for link in links}, axes, ends
 
     def maps(self, links: Sequence[str]) -> dict[str, tuple[FloatArray, FloatArray | None]]:
         """For each of ``links``: how the moving joints on the way (in :meth:`frames`' order)
@@ -281,6 +281,30 @@ class _Chain:
         high = np.where(np.isfinite(self.upper), self.upper, _CONTINUOUS_SPAN)
         result: FloatArray = rng.uniform(low, high, size=(count, len(self.names)))
         return result
+
+
+_CHAINS: dict[tuple[int, tuple[str, ...], tuple[tuple[str, str, str], ...]], tuple[Description, _Chain]] = {}
+_KEPT_CHAINS = 32
+
+
+def _chain_of(
+    description: Description, names: tuple[str, ...], bounds: Mapping[str, tuple[float, float]] | None
+) -> _Chain:
+    """The solver's view of ``description`` for these joints and bounds, kept from an earlier
+    call where there was one (a tracker solves at 100 Hz; building it costs a tenth of a solve).
+    Kept with the description itself, so the id in the key cannot be another's."""
+    given = (
+        () if bounds is None else tuple(sorted((str(name), repr(lo), repr(hi)) for name, (lo, hi) in bounds.items()))
+    )
+    key = (id(description), names, given)
+    kept = _CHAINS.get(key)
+    if kept is not None and kept[0] is description:
+        return kept[1]
+    chain = _Chain(description, names, bounds)
+    if len(_CHAINS) >= _KEPT_CHAINS:
+        del _CHAINS[next(iter(_CHAINS))]  # the oldest
+    _CHAINS[key] = (description, chain)
+    return chain
 
 
 def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
@@ -467,7 +491,7 @@ def inverse(
         raise InputError(f"{description.source}: no joint to solve for")
     if len(set(names)) != len(names):
         raise InputError("joints lists a joint twice")
-    chain = _Chain(description, names, bounds)
+    chain = _chain_of(description, names, bounds)
     asks = [_asked(t, description.links, f"target {k} ({t.link})") for k, t in enumerate(asked_targets)]
     sizes = {
         a.shape[0] for ask in asks for a in (ask.xyz, ask.rotation, ask.axis, ask.direction, ask.point) if a is not None

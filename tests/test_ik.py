@@ -184,6 +184,21 @@ def test_a_link_none_of_the_joints_moves_is_refused_naming_them() -> None:
         )
 
 
+def test_bounds_given_in_a_call_hold_in_that_call_only() -> None:
+    """The solver keeps its view of a URDF between calls (a tracker solves at 100 Hz): a call
+    with narrower bounds gets them, and the next call without them gets the URDF's again."""
+    arm = load_urdf(ARM)
+    names = ("base_yaw", "shoulder", "elbow", "wrist_pitch")
+    target = Target("fingertip", xyz_m=[0.0, 0.2, 0.2])
+    free = inverse(arm, target, joints=names)
+    assert free.positions_rad[0, 0] > 1.0  # the point is to the side: the base turns toward it
+    held = {"base_yaw": (-0.5, 0.5)}
+    narrowed = inverse(arm, target, joints=names, bounds=held, strict=False)
+    assert not narrowed.converged[0] and -0.5 <= narrowed.positions_rad[0, 0] <= 0.5
+    again = inverse(arm, target, joints=names)
+    assert again.converged[0] and np.allclose(again.positions_rad, free.positions_rad)
+
+
 def test_a_batch_is_solved_as_its_members_would_be_alone() -> None:
     arm = load_urdf(ARM)
     names = tuple(j.name for j in arm.movable)
