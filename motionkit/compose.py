@@ -80,7 +80,7 @@ def _union(lo: float, hi: float, *curves: PiecewisePolynomial) -> FloatArray:
     """Breakpoints on [lo, hi]: its ends and every curve's inside, near twins merged."""
     every = np.unique(np.concatenate([[lo, hi], *(_breaks_within(c, lo, hi) for c in curves)]))
     keep = np.concatenate(([True], np.diff(every) > _SAME_S * max(1.0, hi - lo)))
-    out = every[keep]
+    out: FloatArray = every[keep]
     out[-1] = hi
     return out
 

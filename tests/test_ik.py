@@ -215,14 +215,35 @@ def test_bench_ik_prints_each_chain_beside_ikpy() -> None:
 
     result = invoke(["bench", "ik", "--points", "20"])
     lines = result.stdout.splitlines()
-    assert lines[0].split()[:3] == ["chain", "points", "ours"]
-    rows = [line for line in lines if line.startswith(("arm", "Bioloid GP leg"))]
-    assert len(rows) == 2
-    for row in rows:
-        cells = row.split()
-        assert "100.0%" in cells or "95.0%" in cells  # ours: every point, or all but one, of 20
+    assert lines[0].split()[:3] == ["chain", "points", "solver"]
+    rows = [line.split() for line in lines if line.startswith(("arm", "Bioloid GP leg"))]
+    ours = [cells for cells in rows if "motionkit" in cells]
+    ikpy = [cells for cells in rows if "ikpy" in cells]
+    assert len(ours) == 2 and len(ikpy) == 2  # ikpy is in the test extras: always measured here
+    for cells in ours:
+        assert "100.0%" in cells or "95.0%" in cells  # every point, or all but one, of 20
         assert cells[-1] in ("met", "MISSED") and float(cells[-2]) > 0  # a ratio beside ikpy, measured
-    assert result.exit_code == (1 if any(row.endswith("MISSED") for row in rows) else 0), result.output
+    for cells in ikpy:
+        assert cells[-1] == "1.000"  # the reference, against itself
+    verdicts = [cells[-1] for cells in ours]
+    assert result.exit_code == (1 if "MISSED" in verdicts else 0), result.output
+
+
+def test_placo_in_bench_ik_solves_the_same_robot_where_it_is_installed() -> None:
+    """PlaCo (the compare extra; not in the test extras, it holds numpy below 2.4) reads each
+    chain's URDF with its joints renamed and its meshes left out: where it says it reached a point,
+    motionkit's forward kinematics finds the link there."""
+    pytest.importorskip("placo")
+    from motionkit.bench.ik import _judged, _placo, chains, problems
+
+    for chain in chains():
+        description = load_urdf(chain.urdf)
+        points, starts = problems(description, chain, 20, seed=3)
+        solve = _placo(chain)
+        assert solve is not None
+        reached = np.array([solve(points[k], starts[k]) for k in range(20)])
+        success, worst = _judged(description, chain, reached, points)
+        assert success >= 0.3 and worst <= 1e-4
 
 
 def test_joints_that_do_not_move_the_link_stay_where_they_start() -> None:

@@ -1,25 +1,27 @@
 """``motionkit bench ik``: inverse kinematics of reachable random points, each solved alone from a
-random start, by :func:`motionkit.ik.inverse` and by ikpy (the reference, measured in the same
-run on the same targets from the same starts) on the shipped arm and on the Bioloid GP
-humanoid's left leg (a public URDF). A solve succeeds when forward kinematics puts the link within 0.1 mm
-of the point with every joint within its bounds.
+random start, by :func:`motionkit.ik.inverse`, by ikpy (the reference of the time target) and by
+PlaCo (where they are installed; measured in the same run on the same targets from the same
+starts) on the shipped arm and on the Bioloid GP humanoid's left leg (a public URDF). A solve
+succeeds when forward kinematics puts the link within 0.1 mm of the point with every joint
+within its bounds.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import time
 import warnings
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from motionkit.bench.report import format_time, percent, table, verdict
 from motionkit.errors import InputError
 from motionkit.files import shipped
-from motionkit.ik import Target, inverse
+from motionkit.ik import POSITION_TOLERANCE_M, Target, inverse
 from motionkit.kinematics import Description, link_frames, load_urdf
 
 SUCCESS_TARGET = 0.995
@@ -42,7 +44,7 @@ class Chain:
 @dataclass(frozen=True)
 class Solver:
     """One solver's results on a workload: successes, the worst error among them, and the
-    median and total solve time."""
+    median solve time."""
 
     success: float
     worst_error_m: float
@@ -51,20 +53,25 @@ class Solver:
 
 @dataclass(frozen=True)
 class IkRow:
+    """A workload's results: motionkit's, and each reference's where it is installed (None where
+    it is not)."""
+
     chain: str
     targets: int
     ours: Solver
-    ikpy: Solver | None  # None where ikpy is not installed
+    others: Mapping[str, Solver | None]
 
     @property
     def ratio(self) -> float:
-        return math.nan if self.ikpy is None else self.ours.median_s / self.ikpy.median_s
+        """Our median time over ikpy's (the target's reference)."""
+        ikpy = self.others.get("ikpy")
+        return math.nan if ikpy is None else self.ours.median_s / ikpy.median_s
 
     @property
     def met(self) -> bool | None:
         if self.ours.success < SUCCESS_TARGET or self.ours.worst_error_m > ERROR_TARGET_M:
             return False
-        return None if self.ikpy is None else self.ratio <= RATIO_TARGET
+        return None if math.isnan(self.ratio) else self.ratio <= RATIO_TARGET
 
 
 def chains() -> list[Chain]:
@@ -112,9 +119,12 @@ def _judged(description: Description, chain: Chain, q: np.ndarray, points: np.nd
     return float(ok.mean()), float(error[ok].max()) if ok.any() else math.inf
 
 
-def _ikpy(chain: Chain) -> tuple[Any, list[int]] | None:
-    """ikpy's chain of the same URDF (the joints solved for marked active) and where those joints
-    sit in it; None where ikpy is not installed."""
+Solve = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (point, start) -> the joints reached
+
+
+def _ikpy(chain: Chain) -> Solve | None:
+    """ikpy's solve on the same URDF (the joints solved for marked active); None where ikpy is
+    not installed."""
     try:
         from ikpy.chain import Chain as IkpyChain
     except ImportError:
@@ -129,37 +139,83 @@ def _ikpy(chain: Chain) -> tuple[Any, list[int]] | None:
     where = [k for k, link in enumerate(built.links) if link.name in chain.joints]
     if [built.links[k].name for k in where] != list(chain.joints):
         raise InputError(f"ikpy's chain of {chain.urdf.name} is not {', '.join(chain.joints)}")
-    return built, where
+
+    def solve(point: np.ndarray, start: np.ndarray) -> np.ndarray:
+        initial = np.zeros(len(built.links))
+        initial[where] = start
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return np.asarray(built.inverse_kinematics(point, initial_position=initial))[where]
+
+    return solve
 
 
-def solve_both(
+def _placo(chain: Chain) -> Solve | None:
+    """PlaCo's kinematics solver (quadratic programs on pinocchio, in C++) on the same URDF: a
+    position task on the link, the other joints masked, its joint limits on, stepped until the
+    link is within motionkit's own tolerance or 200 steps have gone by; None where PlaCo is not
+    installed. PlaCo names a link's frame and its joint's alike: its joints are renamed for it,
+    and its meshes left out (it would look for them)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # its pinocchio warns of a module it renamed
+            import placo
+    except ImportError:
+        return None
+    text = re.sub(r'<joint\s+name="([^"]+)"', r'<joint name="\1__joint"', chain.urdf.read_text(encoding="utf-8"))
+    text = re.sub(r"<(visual|collision)\b.*?</\1>", "", text, flags=re.S)
+    robot = placo.RobotWrapper("", placo.Flags.ignore_collisions, text)
+    solver = placo.KinematicsSolver(robot)
+    solver.mask_fbase(True)
+    solver.enable_joint_limits(True)
+    names = [f"{name}__joint" for name in chain.joints]
+    for name in robot.joint_names():
+        if name not in names:
+            solver.mask_dof(name)
+    task = solver.add_position_task(chain.link, np.zeros(3))
+
+    def solve(point: np.ndarray, start: np.ndarray) -> np.ndarray:
+        for name, value in zip(names, start, strict=True):
+            robot.set_joint(name, float(value))
+        robot.update_kinematics()
+        task.target_world = point
+        for _ in range(200):
+            solver.solve(True)
+            robot.update_kinematics()
+            if np.linalg.norm(robot.get_T_world_frame(chain.link)[:3, 3] - point) <= POSITION_TOLERANCE_M:
+                break
+        return np.array([robot.get_joint(name) for name in names])
+
+    return solve
+
+
+REFERENCES: dict[str, Callable[[Chain], Solve | None]] = {"ikpy": _ikpy, "PlaCo": _placo}
+
+
+def solve_all(
     description: Description, chain: Chain, points: np.ndarray, starts: np.ndarray
-) -> tuple[Solver, Solver | None]:
-    """Each point solved by ours, then by ikpy from the same start, in turn (so a machine that
-    slows for a while slows both alike); each judged by forward kinematics and the bounds."""
-    reference = _ikpy(chain)
-    mine, theirs = np.zeros_like(starts), np.zeros_like(starts)
-    my_times: list[float] = []
-    their_times: list[float] = []
+) -> tuple[Solver, dict[str, Solver | None]]:
+    """Each point solved by ours, then by each reference from the same start, in turn (so a
+    machine that slows for a while slows all alike); each judged by forward kinematics and the
+    bounds."""
+    references = {name: make(chain) for name, make in REFERENCES.items()}
+    present = {name: solve for name, solve in references.items() if solve is not None}
+    reached = {name: np.zeros_like(starts) for name in ("motionkit", *present)}
+    times: dict[str, list[float]] = {name: [] for name in reached}
     for k in range(points.shape[0]):
         began = time.perf_counter()
         result = inverse(description, Target(chain.link, xyz_m=points[k]), starts[k], chain.joints, strict=False)
-        my_times.append(time.perf_counter() - began)
-        mine[k] = result.positions_rad[0]
-        if reference is not None:
-            built, where = reference
-            initial = np.zeros(len(built.links))
-            initial[where] = starts[k]
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                began = time.perf_counter()
-                solution = built.inverse_kinematics(points[k], initial_position=initial)
-                their_times.append(time.perf_counter() - began)
-            theirs[k] = np.asarray(solution)[where]
-    ours = Solver(*_judged(description, chain, mine, points), float(np.median(my_times)))
-    if reference is None:
-        return ours, None
-    return ours, Solver(*_judged(description, chain, theirs, points), float(np.median(their_times)))
+        times["motionkit"].append(time.perf_counter() - began)
+        reached["motionkit"][k] = result.positions_rad[0]
+        for name, solve in present.items():
+            began = time.perf_counter()
+            reached[name][k] = solve(points[k], starts[k])
+            times[name].append(time.perf_counter() - began)
+    judged = {
+        name: Solver(*_judged(description, chain, reached[name], points), float(np.median(times[name])))
+        for name in reached
+    }
+    return judged.pop("motionkit"), {name: judged.get(name) for name in references}
 
 
 def ik_rows(count: int, seed: int) -> list[IkRow]:
@@ -167,39 +223,46 @@ def ik_rows(count: int, seed: int) -> list[IkRow]:
     for chain in chains():
         description = load_urdf(chain.urdf)
         points, starts = problems(description, chain, count, seed)
-        rows.append(IkRow(chain.name, count, *solve_both(description, chain, points, starts)))
+        rows.append(IkRow(chain.name, count, *solve_all(description, chain, points, starts)))
     return rows
 
 
 def render_ik(rows: list[IkRow]) -> str:
-    def cells(solver: Solver | None) -> list[str]:
-        if solver is None:
-            return ["-", "-", "-"]
-        worst = "-" if math.isinf(solver.worst_error_m) else f"{solver.worst_error_m * 1e3:.4f} mm"
-        return [percent(solver.success), worst, format_time(solver.median_s)]
-
-    body = [
-        [
-            r.chain,
-            str(r.targets),
-            *cells(r.ours),
-            *cells(r.ikpy),
-            "-" if r.ikpy is None else f"{r.ratio:.3f}",
-            verdict(r.met),
-        ]
-        for r in rows
+    """A line a chain and solver: successes, the worst error, the median time and its ratio to
+    ikpy's; the targets' verdict on motionkit's line."""
+    body = []
+    missing = sorted({name for r in rows for name, solver in r.others.items() if solver is None})
+    for r in rows:
+        reference = r.others.get("ikpy")
+        for name, solver in [("motionkit", r.ours), *r.others.items()]:
+            if solver is None:
+                continue
+            worst = "-" if math.isinf(solver.worst_error_m) else f"{solver.worst_error_m * 1e3:.4f} mm"
+            ratio = "-" if reference is None else f"{solver.median_s / reference.median_s:.3f}"
+            mark = verdict(r.met) if name == "motionkit" else ""
+            body.append(
+                [
+                    r.chain,
+                    str(r.targets),
+                    name,
+                    percent(solver.success),
+                    worst,
+                    format_time(solver.median_s),
+                    ratio,
+                    mark,
+                ]
+            )
+    notes = [
+        "(each point solved alone from a random start, the same for all; ok: within "
+        f"{ERROR_TARGET_M * 1e3:g} mm and the bounds, by forward kinematics; x ikpy: the median time over ikpy's;",
+        f" targets: ok >= {SUCCESS_TARGET:.1%}, worst <= {ERROR_TARGET_M * 1e3:g} mm, median <= {RATIO_TARGET:g}"
+        " x ikpy's; motionkit restarts from other starts where one fails, ikpy and PlaCo solve from the one start)",
     ]
-    return table(
-        ["chain", "points", "ours ok", "worst", "median", "ikpy ok", "worst", "median", "ratio", "targets"],
-        body,
-        "l",
-        notes=[
-            "(each point solved alone from a random start, the same for both; ok: within "
-            f"{ERROR_TARGET_M * 1e3:g} mm and the bounds, by forward kinematics; targets: ok >= "
-            f"{SUCCESS_TARGET:.1%}, worst <= {ERROR_TARGET_M * 1e3:g} mm, median <= {RATIO_TARGET:g} x ikpy's;",
-            " ikpy not installed: pip install ikpy)",
-        ],
-    )
+    if missing:
+        extras = {"ikpy": "test", "PlaCo": "compare"}
+        brings = "; ".join(f'pip install -e ".[{extras[name]}]" brings {name}' for name in missing)
+        notes.append(f"(not installed: {', '.join(missing)}: {brings})")
+    return table(["chain", "points", "solver", "ok", "worst", "median", "x ikpy", "targets"], body, "lll", notes=notes)
 
 
 __all__ = ["IkRow", "chains", "ik_rows", "render_ik"]

@@ -173,7 +173,9 @@ def bench_ik(
     >= 99.5 % within 0.1 mm, median time <= 0.2 x ikpy's)."""
     from motionkit.bench.ik import ik_rows, render_ik
 
-    typer.echo(f"solving {points} points on each chain, with motionkit and with ikpy...", err=True)
+    typer.echo(
+        f"solving {points} points on each chain, with motionkit and each reference installed (ikpy, PlaCo)...", err=True
+    )
     rows = ik_rows(points, seed)
     typer.echo(render_ik(rows))
     finish(all(r.met is not False for r in rows))
