@@ -11,11 +11,13 @@ places, for a whole batch of targets at once.
 The joint limits are constraints of every step, not a clip of the answer: a step that would
 carry a joint past a bound is solved again with that joint held at it (an active set), so each
 iterate stays inside. A batch member that does not converge from its seed starts again from
-random seeds inside the bounds (a fixed generator: the same call gives the same answer).
+random seeds inside the bounds (drawn from a generator seeded by the member's own targets and
+seed: the same call gives the same answer, and a member of a batch the answer it gets alone).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -532,7 +534,7 @@ def inverse(
         raise InputError(f"none of the joints solved for ({', '.join(names)}) moves {links}")
     q, distance, angle = _solve(chain, asks, np.broadcast_to(seeds, (batch, len(names))).copy(), held, rows)
     best = (q, distance, angle)
-    rng = np.random.default_rng(0)
+    streams: dict[int, np.random.Generator] = {}
     starts = 1
     # a member whose starts keep ending as close as its best, and no closer, is as close as it
     # gets: the target is out of reach (or met only in a basin no start has found)
@@ -549,7 +551,8 @@ def inverse(
         fanned = np.repeat(missing, _FAN)
         near = np.tile(_NEAR, missing.size)[:, None] if round_ == 0 else 1.0
         # (only the joints that move some target's link: the others stay where they were)
-        anywhere = np.where(relevant, chain.random(rng, fanned.size), first[fanned])
+        drawn = [chain.random(_stream(streams, m, asks, first), _FAN) for m in missing.tolist()]
+        anywhere = np.where(relevant, np.concatenate(drawn), first[fanned])
         tries = first[fanned] + near * (anywhere - np.where(np.isfinite(first[fanned]), first[fanned], 0.0))
         q2, d2, a2 = _solve(chain, asks, tries, held, fanned, fanned=True)
         pick = _score(d2, a2).reshape(missing.size, _FAN).argmin(axis=1) + np.arange(missing.size) * _FAN
@@ -567,6 +570,24 @@ def inverse(
         t = int(np.argmax(np.maximum(distance[k] / POSITION_TOLERANCE_M, angle[k] / ANGLE_TOLERANCE_RAD)))
         raise InputError(_unreached(asks[t], k, batch, float(distance[k, t]), float(angle[k, t])))
     return IKResult(names, q, distance, angle, converged, starts, held)
+
+
+def _stream(
+    streams: dict[int, np.random.Generator], member: int, asks: Sequence[_Asked], first: FloatArray
+) -> np.random.Generator:
+    """Batch member ``member``'s random restarts, drawn from a generator seeded by what it asks
+    and where it starts: the same call gives the same answer, and a member of a batch is solved
+    as it would be alone."""
+    if member not in streams:
+        digest = hashlib.blake2b(digest_size=16)
+        digest.update(np.ascontiguousarray(first[member]).tobytes())
+        for ask in asks:
+            digest.update(ask.link.encode())
+            for values in (ask.xyz, ask.rotation, ask.axis, ask.direction, ask.point):
+                if values is not None:
+                    digest.update(np.ascontiguousarray(values[member if values.shape[0] > 1 else 0]).tobytes())
+        streams[member] = np.random.default_rng(int.from_bytes(digest.digest(), "little"))
+    return streams[member]
 
 
 def _score(distance: FloatArray, angle: FloatArray) -> FloatArray:

@@ -210,6 +210,22 @@ def test_a_batch_is_solved_as_its_members_would_be_alone() -> None:
         assert np.allclose(alone.positions_rad[0], batch.positions_rad[k], atol=1e-9)
 
 
+def test_a_batch_member_that_restarts_gets_the_restarts_it_gets_alone() -> None:
+    """Random starts on the Bioloid GP's leg end in local minima often (at the joints' bounds):
+    a member's restarts are drawn for it alone, so a batch does not change its answer (a shared
+    generator gave one of 1,000 members other draws, and it was given up 0.08 mm short)."""
+    gp = load_urdf(GP)
+    leg = ("l_hip", "l_thigh", "l_shin", "l_heel", "l_foot")
+    _, xyz, _ = random_frames(gp, leg, "l_foot", 24, seed=11)
+    low, high = bounds_of(gp, leg)
+    seeds = np.random.default_rng(12).uniform(low, high, size=(24, len(leg)))
+    batch = inverse(gp, Target("l_foot", xyz_m=xyz), seed_rad=seeds, joints=leg)
+    alone = [inverse(gp, Target("l_foot", xyz_m=xyz[k]), seed_rad=seeds[k], joints=leg) for k in range(24)]
+    assert sum(result.starts > 1 for result in alone) >= 5  # restarts happened
+    for k, result in enumerate(alone):
+        assert np.allclose(result.positions_rad[0], batch.positions_rad[k], atol=1e-9)
+
+
 def test_bench_ik_prints_each_chain_beside_ikpy() -> None:
     from tests.clirun import invoke
 
