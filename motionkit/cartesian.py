@@ -23,8 +23,7 @@ from numpy.typing import ArrayLike
 from motionkit.curve import FloatArray, JointCurve
 from motionkit.errors import InputError, LimitError
 from motionkit.families import interpolate
-from motionkit.ik import Target, inverse
-from motionkit.kinematics import Description, link_frames, load_urdf, rpy_matrix
+from motionkit.kinematics import Description, Target, inverse, link_frames, load_urdf, rpy_matrix
 from motionkit.limits import RETIME_MARGIN, JointLimits, check_limits
 
 LINE_TOLERANCE_M = 5e-4  # a straight line is kept within half a millimetre
@@ -65,7 +64,7 @@ def target_of(
     look_at_m: ArrayLike | None = None,
     direction: ArrayLike | None = None,
 ) -> Target:
-    """A :class:`~motionkit.ik.Target` from a place in the words of the files: an orientation as
+    """A :class:`~motionkit.kinematics.Target` from a place in the words of the files: an orientation as
     ``rpy_deg`` (roll about x, pitch about y, yaw about z, fixed axes)."""
     rotation = None
     if rpy_deg is not None:

@@ -438,7 +438,7 @@ class LiveRobot:
         (metres, the URDF's root frame), optionally in the orientation ``rpy_deg``, or point its
         ``axis`` (in its own frame) at ``look_at_m`` or along ``direction``: the joints that move
         the link (or ``joints``), solved by inverse kinematics from the present commanded pose
-        within their limits (:mod:`motionkit.ik`). Nothing moves. InputError where the place is
+        within their limits (:func:`motionkit.kinematics.inverse`). Nothing moves. InputError where the place is
         out of reach, saying by how much."""
         from motionkit.cartesian import solve_place, target_of
 

@@ -1,4 +1,4 @@
-"""Inverse kinematics (motionkit.ik) on this project's arm and on robots it did not design: the
+"""Inverse kinematics (motionkit.kinematics.inverse) on this project's arm and on robots it did not design: the
 Poppy Humanoid's leg, the Bioloid GP's legs, the OpenManipulator-X (a mimic joint), the pan-tilt
 head looking at things. Targets are made by forward kinematics from random joints, so each is
 reachable; the solver starts from other random joints."""
@@ -11,8 +11,15 @@ import numpy as np
 import pytest
 
 from motionkit.errors import InputError
-from motionkit.ik import ANGLE_TOLERANCE_RAD, POSITION_TOLERANCE_M, Target, inverse
-from motionkit.kinematics import Description, link_frames, load_urdf
+from motionkit.kinematics import (
+    ANGLE_TOLERANCE_RAD,
+    POSITION_TOLERANCE_M,
+    Description,
+    Target,
+    inverse,
+    link_frames,
+    load_urdf,
+)
 from tests.paths import ROOT
 
 ARM = ROOT / "profiles" / "arm" / "arm.urdf"
@@ -110,7 +117,7 @@ def test_the_head_looks_at_a_point_and_along_a_direction() -> None:
 
 
 def test_the_analytic_jacobian_is_the_derivative_of_the_frames() -> None:
-    from motionkit.ik import _asked, _Chain, _evaluate
+    from motionkit.kinematics.ik import _asked, _Chain, _evaluate
 
     omx_joints = ("joint1", "joint2", "joint3", "joint4")
     for urdf, names, link in (

@@ -1,5 +1,5 @@
 """``motionkit bench ik``: inverse kinematics of reachable random points, each solved alone from a
-random start, by :func:`motionkit.ik.inverse`, by ikpy (the reference of the time target) and by
+random start, by :func:`motionkit.kinematics.inverse`, by ikpy (the reference of the time target) and by
 PlaCo (where they are installed; measured in the same run on the same targets from the same
 starts) on the shipped arm and on the Bioloid GP humanoid's left leg (a public URDF). A solve
 succeeds when forward kinematics puts the link within 0.1 mm of the point with every joint
@@ -21,8 +21,7 @@ import numpy as np
 from motionkit.bench.report import format_time, percent, table, verdict
 from motionkit.errors import InputError
 from motionkit.files import shipped
-from motionkit.ik import POSITION_TOLERANCE_M, Target, inverse
-from motionkit.kinematics import Description, link_frames, load_urdf
+from motionkit.kinematics import POSITION_TOLERANCE_M, Description, Target, inverse, link_frames, load_urdf
 
 SUCCESS_TARGET = 0.995
 ERROR_TARGET_M = 1e-4

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motionkit.errors import InputError
-from motionkit.kinematics import Description, UrdfJoint
+from motionkit.kinematics.urdf import Description, UrdfJoint
 
 FloatArray = NDArray[np.float64]
 _EYE = np.eye(4)[None]  # the root's frame, for a batch of any size
