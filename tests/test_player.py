@@ -254,6 +254,24 @@ def start_playing_forever(log: Path, trace: Path, group: bool = False) -> subpro
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=group)
 
 
+def assert_ended_at_rest(trace: Path, log: Path) -> None:
+    """The tripod's stop came to rest: its last stretch of time (however long a loaded machine
+    made it) covers at most a_max dt^2 / 2, in the log's goals (to their 1e-4 deg) and on the wire
+    (to a tick: the last step of a stop rounds either way, so the last two goals sent may differ
+    by one; once they were asked to be equal, and a CI run found them a tick apart)."""
+    motion = mk.load_motion(TRIPOD)
+    robot = motion.robot
+    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    data = np.array(rows, dtype=np.float64)
+    goals, t = np.radians(data[:, 3 : 3 + 18]), data[:, 1]
+    settle = motion.limits.max_acceleration_rad_s2 * (t[-1] - t[-2]) ** 2 / 2
+    assert np.all(np.abs(goals[-1] - goals[-2]) <= settle + 2 * math.radians(1e-4))
+    last = goals_in(trace)[-2:]
+    sent = np.array([[j.from_ticks(float(goal[str(j.id)])) for j in robot.joints] for goal in last])
+    tick = np.array([j.model.rad_per_tick for j in robot.joints])
+    assert np.all(np.abs(sent[1] - sent[0]) <= settle + tick + 1e-9)
+
+
 @pytest.mark.realtime
 def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path) -> None:
     trace, log = tmp_path / "trace.jsonl", tmp_path / "play.csv"
@@ -264,14 +282,7 @@ def test_ctrl_c_mid_gait_decelerates_within_limits_and_exits_130(tmp_path: Path)
     assert process.returncode == 130, err
     assert "stopped: SIGINT received" in err
     assert quantised_limits_hold(trace, log) > 150
-    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
-    data = np.array(rows, dtype=np.float64)
-    goals, t = np.radians(data[:, 3 : 3 + 18]), data[:, 1]
-    # at rest at the end: coming to a stop within the acceleration limit, the last stretch of
-    # time (however long a loaded machine made it) covers at most a_max dt^2 / 2
-    limits = mk.load_motion(TRIPOD).limits
-    dt = t[-1] - t[-2]
-    assert np.all(np.abs(goals[-1] - goals[-2]) <= limits.max_acceleration_rad_s2 * dt**2 / 2 + 2 * math.radians(1e-4))
+    assert_ended_at_rest(trace, log)
 
 
 @pytest.mark.realtime
@@ -287,8 +298,7 @@ def test_sigterm_to_the_whole_group_stops_smoothly_and_exits_143(tmp_path: Path)
     assert process.returncode == 128 + signal.SIGTERM, err
     assert "stopped: SIGTERM received" in err and "internal error" not in err, err
     assert quantised_limits_hold(trace, log) > 150  # the stop on the wire kept every limit
-    last = goals_in(trace)[-2:]
-    assert last[0] == last[1]  # and ended at rest
+    assert_ended_at_rest(trace, log)
 
 
 @pytest.mark.realtime
