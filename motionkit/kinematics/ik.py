@@ -285,7 +285,7 @@ class _Chain:
         return result
 
 
-_CHAINS: dict[tuple[int, tuple[str, ...], tuple[tuple[str, str, str], ...]], tuple[Description, _Chain]] = {}
+_CHAINS: dict[tuple[int, tuple[str, ...], tuple[tuple[str, str], ...]], tuple[Description, _Chain]] = {}
 _KEPT_CHAINS = 32
 
 
@@ -295,9 +295,7 @@ def _chain_of(
     """The solver's view of ``description`` for these joints and bounds, kept from an earlier
     call where there was one (a tracker solves at 100 Hz; building it costs a tenth of a solve).
     Kept with the description itself, so the id in the key cannot be another's."""
-    given = (
-        () if bounds is None else tuple(sorted((str(name), repr(lo), repr(hi)) for name, (lo, hi) in bounds.items()))
-    )
+    given = () if bounds is None else tuple(sorted((str(name), repr(pair)) for name, pair in bounds.items()))
     key = (id(description), names, given)
     kept = _CHAINS.get(key)
     if kept is not None and kept[0] is description:
