@@ -45,6 +45,24 @@ def _falling_factorials(size: int) -> FloatArray:
     return table
 
 
+def locate(breaks: list[float], periodic: bool, t_s: float) -> tuple[int, float]:
+    """The segment of the breakpoints ``breaks`` (a list: one time is cheaper in plain floats)
+    that holds ``t_s``, and the time into it: a loop (``periodic``) wraps, an open curve's time is
+    clamped to its span. The one lookup of every evaluation at one time."""
+    t = float(t_s)
+    if not math.isfinite(t):
+        raise InputError("t_s must be finite")
+    first, last = breaks[0], breaks[-1]
+    if periodic:
+        t = first + math.fmod(t - first, last - first)
+        if t < first:
+            t += last - first
+    else:
+        t = min(max(t, first), last)
+    segment = min(max(bisect.bisect_right(breaks, t) - 1, 0), len(breaks) - 2)
+    return segment, t - breaks[segment]
+
+
 @dataclass(frozen=True, eq=False)
 class PiecewisePolynomial:
     """Piecewise polynomial in joint space, vectorised over joints.
@@ -218,7 +236,7 @@ class PiecewisePolynomial:
         return out
 
     @cached_property
-    def _state_table(self) -> FloatArray:
+    def state_table(self) -> FloatArray:
         """Per segment, the block that takes the powers of ``u`` to p, v and a of every joint at
         once: (segments, order + 1, 3 * joints)."""
         size = self.order + 1
@@ -231,24 +249,18 @@ class PiecewisePolynomial:
         """(3, joints): position, velocity and acceleration at one time, in one product (a
         loop's cycle: the cheapest way to the state). A loop wraps; an open curve's time is
         clamped to its span (its end's velocity and acceleration there, as they are)."""
-        breaks = self._break_list
-        t = float(t_s)
-        if not math.isfinite(t):
-            raise InputError("t_s must be finite")
-        if self.periodic:
-            t = breaks[0] + math.fmod(t - breaks[0], breaks[-1] - breaks[0])
-            if t < breaks[0]:
-                t += breaks[-1] - breaks[0]
-        else:
-            t = min(max(t, breaks[0]), breaks[-1])
-        segment = min(max(bisect.bisect_right(breaks, t) - 1, 0), self.segments - 1)
-        u = t - breaks[segment]
+        segment, u = self.locate_one(t_s)
         size = self.order + 1
         powers = [1.0] * size
         for k in range(1, size):
             powers[k] = powers[k - 1] * u
-        result: FloatArray = (np.array(powers) @ self._state_table[segment]).reshape(3, self.joints)
+        result: FloatArray = (np.array(powers) @ self.state_table[segment]).reshape(3, self.joints)
         return result
+
+    def locate_one(self, t_s: float) -> tuple[int, float]:
+        """The segment and the time into it at one time, as :meth:`state_at` takes it: a loop
+        wraps, an open curve's time is clamped to its span."""
+        return locate(self._break_list, self.periodic, t_s)
 
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         """Segment index and local time for each time; wraps periodic curves."""

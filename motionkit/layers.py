@@ -2,8 +2,9 @@
 
 A live layer is a curve on some of the robot's joints, added to the goals every cycle with a
 weight that changes only along eased envelopes (a fade in, a new weight, a fade out). Each
-cycle's work is two evaluations a layer and the product rule; everything that could break a
-limit is decided before, in the planning thread (DESIGN.md, invariant 6):
+cycle's work is one product for all the layers (:class:`LayerSum`) and the product rule;
+everything that could break a limit is decided before, in the planning thread (DESIGN.md,
+invariant 6):
 
 - A layer starts (or changes weight) only if the moves already on the timeline and every layer,
   each at its peak, stay within the limits together (:func:`prove`): the triangle inequality
@@ -22,14 +23,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from motionkit.compose import _on, _shifted, _times, _union
-from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.curve import FloatArray, PiecewisePolynomial, locate
 from motionkit.errors import LimitError
 from motionkit.limits import JointLimits, position_range, segment_peaks
 
@@ -109,48 +110,115 @@ class LiveLayer:
     peaks: Peaks
     weight: float  # where the envelope is headed
     fading_out: bool = False
-    whole: bool = False  # columns are every joint, in order
     fade_in_s: float = 0.5  # how long it faded in: after a gap it fades in again as long
 
-    @staticmethod
-    def every_joint(columns: NDArray[np.intp], joints: int) -> bool:
-        return bool(columns.size == joints and np.array_equal(columns, np.arange(joints)))
+    def weight_at(self, t_s: float) -> tuple[float, float, float]:
+        """The envelope's value, rate and acceleration at loop time ``t_s`` (0 before it starts,
+        the weight it is headed for, at rest, after it ends)."""
+        return _Weighing(self).at(t_s)
+
+
+class _Weighing:
+    """A layer's envelope in plain floats, for one time at a time: its breakpoints, and per
+    segment the coefficients of its value, its rate and its acceleration (ascending powers)."""
+
+    def __init__(self, layer: LiveLayer) -> None:
+        env = layer.envelope
+        self.start, self.end, self.weight = env.start_s, env.end_s, layer.weight
+        self.breaks = [float(b) for b in env.breakpoints_s]
+        self.rows: list[tuple[list[float], list[float], list[float]]] = []
+        for segment in range(env.segments):
+            c = env.coeffs[:, segment, 0].tolist()
+            rate = [k * c[k] for k in range(1, len(c))]
+            self.rows.append((c, rate, [k * rate[k] for k in range(1, len(rate))]))
+
+    def at(self, t_s: float) -> tuple[float, float, float]:
+        if t_s <= self.start:
+            return 0.0, 0.0, 0.0
+        if t_s >= self.end:
+            return self.weight, 0.0, 0.0
+        segment, u = locate(self.breaks, False, t_s)
+        value, rate, acceleration = self.rows[segment]
+        return _horner(value, u), _horner(rate, u), _horner(acceleration, u)
+
+
+def _horner(coefficients: list[float], u: float) -> float:
+    total = 0.0
+    for c in reversed(coefficients):
+        total = total * u + c
+    return total
+
+
+class LayerSum:
+    """The live layers' p, v and a at one loop time, added in one product for all of them (a
+    cycle's work: a few scalar steps a layer and a handful of array operations, however many).
+
+    Each layer's state table (the block that takes the powers of its segment's time to p, v and
+    a of its joints) is laid, at its columns among ``joints``, into one table of every layer's
+    segments; a cycle picks each layer's segment and the powers of its time, takes the states of
+    all in one product, and mixes each by its envelope (the product rule: (w q)' = w' q + w q',
+    (w q)'' = w'' q + 2 w' q' + w q'') in another."""
+
+    def __init__(self, layers: tuple[LiveLayer, ...], joints: int) -> None:
+        self.layers = layers
+        self.size = max((layer.curve.order for layer in layers), default=0) + 1
+        table = np.zeros((sum(layer.curve.segments for layer in layers), self.size, 3, joints))
+        # per layer, in plain floats: its first row in the table, its curve's breakpoints, whether
+        # it loops, its span, its order, the loop time its curve starts at, and its envelope
+        self.plan: list[tuple[int, list[float], bool, float, float, int, float, _Weighing]] = []
+        at = 0
+        for layer in layers:
+            curve = layer.curve
+            own = curve.state_table.reshape(curve.segments, curve.order + 1, 3, curve.joints)
+            table[at : at + curve.segments, : curve.order + 1][:, :, :, layer.columns] = own
+            breaks = [float(b) for b in curve.breakpoints_s]
+            offset = curve.start_s - layer.t0_s
+            self.plan.append((at, breaks, curve.periodic, breaks[0], breaks[-1], curve.order, offset, _Weighing(layer)))
+            at += curve.segments
+        self.table = table.reshape(table.shape[0], self.size, 3 * joints)
+        self.joints = joints
 
     def add_to(self, state: FloatArray, t_s: float) -> None:
-        """Add the layer's p, v, a at loop time ``t_s`` to ``state`` (3, joints), in place."""
-        env = self.envelope
-        if t_s <= env.start_s:
-            return  # every envelope starts with a fade in from 0
-        if t_s >= env.end_s:
-            w0, w1, w2 = self.weight, 0.0, 0.0  # held where its last change took it, at rest
-        else:
-            w0, w1, w2 = env.state_at(t_s)[:, 0].tolist()
-        curve = self.curve
-        local = curve.start_s + t_s - self.t0_s
-        q = curve.state_at(local)
-        if not curve.periodic and not curve.start_s < local < curve.end_s:
-            q[1:] = 0.0  # a one-shot held at its end (it ends at rest), or before its start
-        if w1 == 0.0 and w2 == 0.0:
-            added = q if w0 == 1.0 else w0 * q
-        else:  # the product rule: (w q)' = w' q + w q', (w q)'' = w'' q + 2 w' q' + w q''
-            added = np.array([[w0, 0.0, 0.0], [w1, w0, 0.0], [w2, 2.0 * w1, w0]]) @ q
-        if self.whole:
-            state += added
-        else:
-            state[:, self.columns] += added
+        """Add every layer's p, v and a at loop time ``t_s`` to ``state`` (3, joints), in place."""
+        rows: list[int] = []
+        powers: list[list[float]] = []  # each layer's powers of its time
+        weighted: list[float] = []  # the same times the layer's weight, all in a row, while steady
+        mixes: list[list[list[float]]] = []
+        steady = True  # every layer at its weight and on its curve: the weights fold into the powers
+        size = self.size
+        for first, breaks, periodic, start, end, order, offset, weighing in self.plan:
+            if t_s <= weighing.start:
+                continue  # every envelope starts with a fade in from 0
+            w0, w1, w2 = weighing.at(t_s)
+            local = t_s + offset
+            segment, u = locate(breaks, periodic, local)
+            row = [0.0] * size
+            power = 1.0
+            for k in range(order + 1):
+                row[k] = power
+                power *= u
+            rows.append(first + segment)
+            powers.append(row)
+            if not periodic and not start < local < end:
+                # a one-shot held at its end (it ends at rest), or before its start: its position only
+                mixes.append([[w0, 0.0, 0.0], [w1, 0.0, 0.0], [w2, 0.0, 0.0]])
+                steady = False
+            else:
+                mixes.append([[w0, 0.0, 0.0], [w1, w0, 0.0], [w2, 2.0 * w1, w0]])
+                steady = steady and w1 == 0.0 and w2 == 0.0
+            if steady:
+                weighted += [w0 * x for x in row]
+        if not rows:
+            return
+        picked = self.table[rows]
+        if steady:  # one product: every layer's weighted powers against its segment's block
+            state += (np.array(weighted) @ picked.reshape(-1, 3 * self.joints)).reshape(3, self.joints)
+            return
+        states = (np.array(powers)[:, None, :] @ picked).reshape(len(rows), 3, self.joints)
+        state += (np.array(mixes) @ states).sum(axis=0)
 
-    def weight_at(self, t_s: float) -> FloatArray:
-        """(3,): the envelope's value, rate and acceleration at loop time ``t_s``."""
-        env = self.envelope
-        if t_s <= env.start_s:
-            return np.zeros(3)
-        if t_s >= env.end_s:
-            return np.array([self.weight, 0.0, 0.0])
-        w: FloatArray = env.state_at(t_s)[:, 0]
-        return w
 
-
-def eased_weight(start: FloatArray, target: float, t_s: float, over_s: float) -> PiecewisePolynomial:
+def eased_weight(start: Sequence[float] | FloatArray, target: float, t_s: float, over_s: float) -> PiecewisePolynomial:
     """The quintic from the weight state ``start`` (value, rate, acceleration) at loop time
     ``t_s`` to ``target`` at rest ``over_s`` later: from rest, the minimum-jerk ease."""
     w0, v0, a0 = (float(x) for x in start)

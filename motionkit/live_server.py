@@ -268,6 +268,7 @@ class _Server:
         if fresh and session.outcome != "fault" and not self.stop_request.requested:
             if plan.layers is not None:
                 session.layers, session.layers_version = plan.layers, session.layers_version + 1
+                session.layer_sum = plan.layer_sum
                 session.beside = plan.generator
                 for layer in plan.layers:
                     self.began.setdefault(layer.owner, plan.switch_s)

@@ -28,6 +28,7 @@ from motionkit.eases import eased
 from motionkit.errors import LimitError
 from motionkit.layers import (
     AT_REST,
+    LayerSum,
     LiveLayer,
     Peaks,
     contribution_peaks,
@@ -87,6 +88,7 @@ class Plan:
     commands: dict[int, Planned] = field(default_factory=dict)
     # a layer's plan: every layer from switch_s on, made on the layers of ``layers_version``
     layers: tuple[LiveLayer, ...] | None = None
+    layer_sum: LayerSum | None = None  # the layers laid out for the loop's sum, here, not in the loop
     layers_version: int = -1
     paused: Paused | None = None  # the motion paused once the plan is taken (None: none)
     generator: MoveGenerator | None = None  # a layer's plan: moves within what its layers leave
@@ -175,6 +177,7 @@ class Planner:
         headroom(self.full, taken + layer.peaks.spread())  # LimitError where the moves would have no room
         plan = Plan(copy.version, switch_s, copy.pieces, commands=dict(self.commands), paused=self.paused)
         plan.layers, plan.layers_version = (*others, layer), version
+        plan.layer_sum = LayerSum(plan.layers, joints)
         # the move generator the loop brings the robot back onto the timeline with after a gap
         plan.generator = MoveGenerator(headroom(self.full, reserved(plan.layers, joints)))
         if isinstance(command, LayerChange):
@@ -193,7 +196,6 @@ class Planner:
             if np.abs(end[0]).max() <= AT_REST:
                 ends = switch_s + curve.duration_s  # it ends by itself, adding nothing
         envelope = eased_weight(np.zeros(3), command.weight, switch_s, command.fade_in_s)
-        whole = LiveLayer.every_joint(columns, self.full.joints)
         layer = LiveLayer(
             command.layer_id,
             columns,
@@ -203,7 +205,6 @@ class Planner:
             ends,
             Peaks.none(0),
             command.weight,
-            whole=whole,
             fade_in_s=command.fade_in_s,
         )
         return dataclasses.replace(layer, peaks=self._peaks(layer, switch_s))

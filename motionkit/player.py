@@ -23,7 +23,7 @@ import numpy as np
 from motionkit.bus.base import TORQUE_OFF_ERRORS, BusState, PipelinedBus, ServoBus, describe_hardware_error
 from motionkit.curve import FloatArray, JointCurve, PiecewisePolynomial
 from motionkit.errors import BusError, LimitError, MotionkitError, PlayError, ServoError
-from motionkit.layers import LiveLayer, faded_in_again
+from motionkit.layers import LayerSum, LiveLayer, faded_in_again
 from motionkit.limits import JointLimits, check_limits
 from motionkit.moves import JointState, MoveGenerator, at_rest
 from motionkit.profiles.motion import Playable
@@ -248,6 +248,9 @@ class Session:
         # tuple each change, and ``layers_version`` counts the changes, so a plan made on them can tell
         self.layers: tuple[LiveLayer, ...] = ()
         self.layers_version = 0
+        # the layers' sum, laid out for the tuple it holds (by the planner for a plan's layers; here
+        # only when layers end or come back after a gap)
+        self.layer_sum: LayerSum | None = None
         self.layer_endings: list[tuple[int, bool, str, float]] = []  # (owner, completed, why, loop time)
         self.beside: MoveGenerator | None = None  # moves within what the layers leave (after a gap)
 
@@ -378,9 +381,10 @@ class Session:
             for layer in over:
                 why = "faded out" if layer.fading_out else "played to its end"
                 self.layer_endings.append((layer.owner, True, why, layer.ends_s))
+        if self.layer_sum is None or self.layer_sum.layers is not self.layers:
+            self.layer_sum = LayerSum(self.layers, state.shape[1])
         total = np.array(state)
-        for layer in self.layers:
-            layer.add_to(total, t_s)
+        self.layer_sum.add_to(total, t_s)
         return total
 
     def layers_again(self, t_s: float) -> None:

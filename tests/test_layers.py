@@ -15,7 +15,18 @@ import motionkit as mk
 from motionkit import compose as cp
 from motionkit.curve import JointCurve, PiecewisePolynomial
 from motionkit.errors import LimitError
-from motionkit.layers import contribution_peaks, eased_weight, headroom, joined, prove, reserved, timeline_peaks
+from motionkit.layers import (
+    LayerSum,
+    LiveLayer,
+    Peaks,
+    contribution_peaks,
+    eased_weight,
+    headroom,
+    joined,
+    prove,
+    reserved,
+    timeline_peaks,
+)
 from motionkit.messages import Goto, LayerChange, LayerStart
 from motionkit.moves import JointState, MoveGenerator
 from motionkit.planning import Planner
@@ -46,8 +57,9 @@ def test_a_layer_adds_its_weighted_curve_with_the_product_rule_and_its_peaks_are
     (layer,) = plan.layers
     t = np.linspace(0.0, 3.0, 30001)
     state = np.zeros((t.size, 3, 2))
+    summed = LayerSum((layer,), 2)
     for k, tk in enumerate(t):
-        layer.add_to(state[k], float(tk))
+        summed.add_to(state[k], float(tk))
     assert np.all(state[t <= 0.3] == 0.0)  # nothing before it starts
     v, a = sampled(state[:, 0, 1], t)
     inside = slice(5, -5)
@@ -61,6 +73,59 @@ def test_a_layer_adds_its_weighted_curve_with_the_product_rule_and_its_peaks_are
     assert peaks.velocity[1] == pytest.approx(np.abs(state[:, 1, 1]).max(), rel=1e-3)
     assert peaks.acceleration[1] == pytest.approx(np.abs(state[:, 2, 1]).max(), rel=1e-3)
     assert peaks.high_rad[1] == pytest.approx(state[:, 0, 1].max(), rel=1e-6) and peaks.velocity[0] == 0.0
+
+
+def one_layer_alone(layer: LiveLayer, t: float, joints: int) -> np.ndarray:
+    """One layer's p, v, a at loop time ``t`` by the curves' array evaluation: the reference a
+    layer sum is held to (before its envelope starts: nothing; a one-shot outside its span: held
+    there, at rest)."""
+    out = np.zeros((3, joints))
+    env = layer.envelope
+    if t <= env.start_s:
+        return out
+    w = env.evaluate([min(t, env.end_s)])[:, 0, 0] if t < env.end_s else np.array([layer.weight, 0.0, 0.0])
+    curve = layer.curve
+    local = curve.start_s + t - layer.t0_s
+    q = curve.evaluate([local if curve.periodic else min(max(local, curve.start_s), curve.end_s)])[:, 0, :]
+    if not curve.periodic and not curve.start_s < local < curve.end_s:
+        q[1:] = 0.0
+    out[:, layer.columns] = np.array([[w[0], 0.0, 0.0], [w[1], w[0], 0.0], [w[2], 2.0 * w[1], w[0]]]) @ q
+    return out
+
+
+def test_the_layers_sum_is_each_layer_alone_added_up() -> None:
+    """Five layers of other kinds at once (loops and one-shots, cubic and quintic, on joints in
+    another order, faded in, mid-fade, not begun): the sum in one product is each alone, added."""
+    joints = 6
+    wave = cp.oscillator(("a", "b"), [0.1, 0.2], 1.3).curve  # a quintic loop
+    knots = np.array([0.0, 0.4, 1.0, 1.7])
+    cubic = PiecewisePolynomial(knots, np.random.default_rng(5).normal(size=(4, 3, 3)))  # a one-shot
+    nothing = Peaks.none(joints)
+
+    def live(curve: PiecewisePolynomial, columns: list[int], t0: float, envelope: PiecewisePolynomial) -> LiveLayer:
+        target = float(envelope.evaluate([envelope.end_s])[0, 0, 0])
+        return LiveLayer(1, np.array(columns), curve, t0, envelope, math.inf, nothing, target)
+
+    layers = (
+        live(wave, [4, 1], 0.2, eased_weight(np.zeros(3), 0.8, 0.0, 0.5)),  # faded in long before
+        live(wave, [0, 2], 1.0, eased_weight(np.zeros(3), 1.0, 2.0, 1.5)),  # mid-fade at t = 2.6
+        live(cubic, [5, 3, 0], 2.3, eased_weight(np.zeros(3), -0.5, 2.3, 0.2)),  # a one-shot under way
+        live(cubic, [1, 2, 3], 0.0, eased_weight(np.zeros(3), 0.3, 0.1, 0.3)),  # a one-shot long over
+        live(wave, [5, 4], 0.0, eased_weight(np.zeros(3), 1.0, 9.0, 0.5)),  # not begun
+    )
+    summed = LayerSum(layers, joints)
+    for t in (2.6, 2.95, 3.4, 7.77):
+        state = np.zeros((3, joints))
+        summed.add_to(state, t)
+        alone = sum(one_layer_alone(layer, t, joints) for layer in layers)
+        assert np.allclose(state, alone, rtol=1e-12, atol=1e-12), t
+        assert np.any(state[1:] != 0.0)  # something moves, at every one of these times
+    steady = LayerSum(layers[:2], joints)  # both loops at their weights: the weights fold in
+    for t in (7.77, 8.1):
+        state = np.ones((3, joints))
+        steady.add_to(state, t)
+        alone = 1.0 + sum(one_layer_alone(layer, t, joints) for layer in layers[:2])
+        assert np.allclose(state, alone, rtol=1e-12, atol=1e-12), t
 
 
 def test_a_weight_changed_mid_fade_stays_c2() -> None:

@@ -16,7 +16,7 @@ from motionkit.bench.report import format_time, table, verdict
 from motionkit.compose import Layer, as_joint_curve, compose, mirror, noise, oscillator
 from motionkit.curve import JointCurve, PiecewisePolynomial
 from motionkit.files import shipped
-from motionkit.layers import LiveLayer, Peaks, eased_weight
+from motionkit.layers import LayerSum, LiveLayer, Peaks, eased_weight
 from motionkit.limits import check_limits
 
 PROOF_TARGET_S = 50e-3
@@ -100,11 +100,12 @@ def compose_rows(repeat: int = 20, cycles: int = 2000) -> list[ComposeRow]:
 
     live = live_layers(base, layers)
 
-    def layered() -> None:  # a live robot's cycle: the base's state, and each layer added to it
+    summed_live = LayerSum(tuple(live), len(base.joints))
+
+    def layered() -> None:  # a live robot's cycle: the base's state, and the layers' sum added to it
         for t in times:
             state = base.curve.state_at(t)
-            for layer in live:
-                layer.add_to(state, t)
+            summed_live.add_to(state, t)
 
     def base_state() -> None:
         for t in times:
@@ -146,9 +147,8 @@ def live_layers(base: JointCurve, layers: list[Layer]) -> list[LiveLayer]:
         picked = PiecewisePolynomial(curve.breakpoints_s, curve.coeffs[:, :, keep], curve.periodic)
         columns = np.array([base.joints.index(n) for n in names], dtype=np.intp)
         envelope = eased_weight(np.zeros(3), layer.weight, -2.0, 1.0)
-        whole = LiveLayer.every_joint(columns, len(base.joints))
         peaks = Peaks.none(len(base.joints))
-        out.append(LiveLayer(k + 1, columns, picked, 0.0, envelope, math.inf, peaks, layer.weight, whole=whole))
+        out.append(LiveLayer(k + 1, columns, picked, 0.0, envelope, math.inf, peaks, layer.weight))
     return out
 
 

@@ -45,9 +45,17 @@ class Row:
         return None if self.reference_s is None else self.ours_s / self.reference_s
 
 
+WARM_UP_S = 0.2  # a machine that sat idle runs the next tenth of a second at half speed, or slower
+
+
 def best_of(work: Callable[[], object], repeat: int) -> float:
-    """Median of ``repeat`` timings after one warm-up run, seconds."""
+    """Median of ``repeat`` timings after warming up (the work run again until ``WARM_UP_S``
+    have gone by, once at least: a virtual machine back from idle ran a cycle at 48 us, then at
+    28 us, the same work a few runs later), seconds."""
+    began = time.perf_counter()
     work()
+    while time.perf_counter() - began < WARM_UP_S:
+        work()
     runs = []
     for _ in range(repeat):
         start = time.perf_counter()
