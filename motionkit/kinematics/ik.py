@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -287,6 +288,7 @@ class _Chain:
 
 _CHAINS: dict[tuple[int, tuple[str, ...], tuple[tuple[str, str], ...]], tuple[Description, _Chain]] = {}
 _KEPT_CHAINS = 32
+_CHAINS_LOCK = threading.Lock()
 
 
 def _chain_of(
@@ -301,9 +303,10 @@ def _chain_of(
     if kept is not None and kept[0] is description:
         return kept[1]
     chain = _Chain(description, names, bounds)
-    if len(_CHAINS) >= _KEPT_CHAINS:
-        del _CHAINS[next(iter(_CHAINS))]  # the oldest
-    _CHAINS[key] = (description, chain)
+    with _CHAINS_LOCK:  # a live robot's planning thread solves beside the script's
+        while len(_CHAINS) >= _KEPT_CHAINS:
+            del _CHAINS[next(iter(_CHAINS))]  # the oldest
+        _CHAINS[key] = (description, chain)
     return chain
 
 
