@@ -205,7 +205,8 @@ class PiecewisePolynomial:
         return out
 
     @cached_property
-    def _break_list(self) -> list[float]:
+    def break_list(self) -> list[float]:
+        """The breakpoints as plain floats (one time at a time is cheaper so; not to be changed)."""
         return [float(b) for b in self.breakpoints_s]
 
     def _evaluate_one(self, t: float, orders: list[int]) -> FloatArray:
@@ -213,7 +214,7 @@ class PiecewisePolynomial:
         array machinery (bisect on the breakpoints, one small product per derivative)."""
         if not math.isfinite(t):
             raise InputError("t_s must be finite")
-        breaks = self._break_list
+        breaks = self.break_list
         if self.periodic:
             t = breaks[0] + float(np.mod(t - breaks[0], self.duration_s))
         else:
@@ -260,7 +261,7 @@ class PiecewisePolynomial:
     def locate_one(self, t_s: float) -> tuple[int, float]:
         """The segment and the time into it at one time, as :meth:`state_at` takes it: a loop
         wraps, an open curve's time is clamped to its span."""
-        return locate(self._break_list, self.periodic, t_s)
+        return locate(self.break_list, self.periodic, t_s)
 
     def _locate(self, t: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         """Segment index and local time for each time; wraps periodic curves."""

@@ -159,24 +159,40 @@ class LayerSum:
     all in one product, and mixes each by its envelope (the product rule: (w q)' = w' q + w q',
     (w q)'' = w'' q + 2 w' q' + w q'') in another."""
 
-    def __init__(self, layers: tuple[LiveLayer, ...], joints: int) -> None:
+    def __init__(self, layers: tuple[LiveLayer, ...], joints: int, reuse: LayerSum | None = None) -> None:
+        """``reuse``: an earlier sum whose table holds every one of ``layers``' curves at its
+        columns (the same layers, some ended or faded in again after a gap): its table is taken
+        as it is, and only the layers' times and envelopes are read again."""
         self.layers = layers
-        self.size = max((layer.curve.order for layer in layers), default=0) + 1
-        table = np.zeros((sum(layer.curve.segments for layer in layers), self.size, 3, joints))
+        self.joints = joints
+        # (the curves and columns are the earlier sum's own objects, alive while it is)
+        laid: dict[tuple[int, int], int] = {}
+        if reuse is not None and reuse.joints == joints:
+            laid = {(id(o.curve), id(o.columns)): p[0] for o, p in zip(reuse.layers, reuse.plan, strict=True)}
+        firsts = [laid.get((id(layer.curve), id(layer.columns)), -1) for layer in layers]
+        if reuse is None or -1 in firsts:
+            self.size = max((layer.curve.order for layer in layers), default=0) + 1
+            table = np.zeros((sum(layer.curve.segments for layer in layers), self.size, 3, joints))
+            firsts, at = [], 0
+            for layer in layers:
+                curve = layer.curve
+                own = curve.state_table.reshape(curve.segments, curve.order + 1, 3, curve.joints)
+                table[at : at + curve.segments, : curve.order + 1][:, :, :, layer.columns] = own
+                firsts.append(at)
+                at += curve.segments
+            self.table = table.reshape(table.shape[0], self.size, 3 * joints)
+        else:
+            self.size, self.table = reuse.size, reuse.table
         # per layer, in plain floats: its first row in the table, its curve's breakpoints, whether
         # it loops, its span, its order, the loop time its curve starts at, and its envelope
         self.plan: list[tuple[int, list[float], bool, float, float, int, float, _Weighing]] = []
-        at = 0
-        for layer in layers:
+        for layer, first in zip(layers, firsts, strict=True):
             curve = layer.curve
-            own = curve.state_table.reshape(curve.segments, curve.order + 1, 3, curve.joints)
-            table[at : at + curve.segments, : curve.order + 1][:, :, :, layer.columns] = own
-            breaks = [float(b) for b in curve.breakpoints_s]
+            breaks = curve.break_list
             offset = curve.start_s - layer.t0_s
-            self.plan.append((at, breaks, curve.periodic, breaks[0], breaks[-1], curve.order, offset, _Weighing(layer)))
-            at += curve.segments
-        self.table = table.reshape(table.shape[0], self.size, 3 * joints)
-        self.joints = joints
+            self.plan.append(
+                (first, breaks, curve.periodic, breaks[0], breaks[-1], curve.order, offset, _Weighing(layer))
+            )
 
     def add_to(self, state: FloatArray, t_s: float) -> None:
         """Add every layer's p, v and a at loop time ``t_s`` to ``state`` (3, joints), in place."""

@@ -382,7 +382,7 @@ class Session:
                 why = "faded out" if layer.fading_out else "played to its end"
                 self.layer_endings.append((layer.owner, True, why, layer.ends_s))
         if self.layer_sum is None or self.layer_sum.layers is not self.layers:
-            self.layer_sum = LayerSum(self.layers, state.shape[1])
+            self.layer_sum = LayerSum(self.layers, state.shape[1], reuse=self.layer_sum)  # its table kept
         total = np.array(state)
         self.layer_sum.add_to(total, t_s)
         return total

@@ -21,6 +21,7 @@ from motionkit.layers import (
     Peaks,
     contribution_peaks,
     eased_weight,
+    faded_in_again,
     headroom,
     joined,
     prove,
@@ -120,6 +121,16 @@ def test_the_layers_sum_is_each_layer_alone_added_up() -> None:
         alone = sum(one_layer_alone(layer, t, joints) for layer in layers)
         assert np.allclose(state, alone, rtol=1e-12, atol=1e-12), t
         assert np.any(state[1:] != 0.0)  # something moves, at every one of these times
+    # layers that end, and one faded in again after a gap: the loop keeps the table it had
+    again = (layers[0], faded_in_again(layers[1], 7.5), layers[4])
+    kept = LayerSum(again, joints, reuse=summed)
+    assert kept.table is summed.table
+    for t in (7.6, 9.2):
+        state = np.zeros((3, joints))
+        kept.add_to(state, t)
+        assert np.allclose(state, sum(one_layer_alone(layer, t, joints) for layer in again), rtol=1e-12, atol=1e-12)
+    other = live(cubic, [0, 1, 2], 0.0, eased_weight(np.zeros(3), 1.0, 0.0, 0.1))  # a curve not laid out
+    assert LayerSum((layers[0], other), joints, reuse=summed).table is not summed.table
     steady = LayerSum(layers[:2], joints)  # both loops at their weights: the weights fold in
     for t in (7.77, 8.1):
         state = np.ones((3, joints))
