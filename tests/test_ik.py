@@ -184,6 +184,12 @@ def test_bad_targets_are_refused_saying_what_is_wrong(target: Target, message: s
         inverse(load_urdf(ARM), target)
 
 
+def test_a_link_the_urdf_does_not_have_is_refused_with_the_links_it_has() -> None:
+    """look_at's link is "head" unless told; the shipped pan-tilt's is "camera"."""
+    with pytest.raises(InputError, match=r"no link 'head' \(its links: base_link, pan_link, tilt_link, camera\)"):
+        inverse(load_urdf(PAN_TILT), Target("head", axis=[1, 0, 0], look_at_m=[1, 0, 0]))
+
+
 def test_a_link_none_of_the_joints_moves_is_refused_naming_them() -> None:
     with pytest.raises(InputError, match=r"none of the joints solved for \(elbow\) moves base_link, turret"):
         inverse(

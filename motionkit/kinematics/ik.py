@@ -120,7 +120,8 @@ def _unit(array: FloatArray | None, what: str) -> FloatArray | None:
 def _asked(target: Target, links: Sequence[str], where: str) -> _Asked:
     if target.link not in links:
         close = [name for name in links if target.link.lower() in name.lower()][:3]
-        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        shown = ", ".join(links[:12]) + (f" and {len(links) - 12} more" if len(links) > 12 else "")
+        hint = f" (did you mean {', '.join(close)}?)" if close else f" (its links: {shown})"
         raise InputError(f"{where}: the URDF has no link {target.link!r}{hint}")
     xyz = _batch(target.xyz_m, (3,), f"{where}: xyz_m")
     rotation = _batch(target.rotation, (3, 3), f"{where}: rotation")
