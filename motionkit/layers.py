@@ -125,7 +125,7 @@ class _Weighing:
     def __init__(self, layer: LiveLayer) -> None:
         env = layer.envelope
         self.start, self.end, self.weight = env.start_s, env.end_s, layer.weight
-        self.breaks = [float(b) for b in env.breakpoints_s]
+        self.breaks = env.break_list
         self.rows: list[tuple[list[float], list[float], list[float]]] = []
         for segment in range(env.segments):
             c = env.coeffs[:, segment, 0].tolist()

@@ -20,7 +20,7 @@ import numpy as np
 
 from motionkit.bench.report import format_time, percent, table, verdict
 from motionkit.errors import InputError
-from motionkit.files import shipped
+from motionkit.files import read_text, shipped
 from motionkit.kinematics import POSITION_TOLERANCE_M, Description, Target, inverse, link_frames, load_urdf
 
 SUCCESS_TARGET = 0.995
@@ -94,25 +94,31 @@ def chains() -> list[Chain]:
     return [arm, gp]
 
 
+def _bounds(description: Description, chain: Chain) -> tuple[np.ndarray, np.ndarray]:
+    """The chain's joints' lower and upper bounds, from the URDF."""
+    joints = [description.joint(name) for name in chain.joints]
+    return np.array([j.lower for j in joints], dtype=float), np.array([j.upper for j in joints], dtype=float)
+
+
+def _reached(description: Description, chain: Chain, q: np.ndarray) -> np.ndarray:
+    """Where the joints ``q`` (points, joints) put the chain's link, by forward kinematics."""
+    frames = link_frames(description, {name: q[:, k] for k, name in enumerate(chain.joints)})[chain.link]
+    return frames[:, :3, 3].copy()
+
+
 def problems(description: Description, chain: Chain, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """``count`` reachable points (where random joints within the bounds put the link) and as
     many random starts within the bounds."""
-    joints = [description.joint(name) for name in chain.joints]
-    low = np.array([j.lower for j in joints], dtype=float)
-    high = np.array([j.upper for j in joints], dtype=float)
+    low, high = _bounds(description, chain)
     rng = np.random.default_rng(seed)
-    q = rng.uniform(low, high, size=(count, len(joints)))
-    frames = link_frames(description, {name: q[:, k] for k, name in enumerate(chain.joints)})[chain.link]
-    return frames[:, :3, 3].copy(), rng.uniform(low, high, size=(count, len(joints)))
+    points = _reached(description, chain, rng.uniform(low, high, size=(count, low.size)))
+    return points, rng.uniform(low, high, size=(count, low.size))
 
 
 def _judged(description: Description, chain: Chain, q: np.ndarray, points: np.ndarray) -> tuple[float, float]:
     """Success share and the worst error among successes, by forward kinematics and the bounds."""
-    joints = [description.joint(name) for name in chain.joints]
-    low = np.array([j.lower for j in joints], dtype=float)
-    high = np.array([j.upper for j in joints], dtype=float)
-    frames = link_frames(description, {name: q[:, k] for k, name in enumerate(chain.joints)})[chain.link]
-    error = np.linalg.norm(frames[:, :3, 3] - points, axis=1)
+    low, high = _bounds(description, chain)
+    error = np.linalg.norm(_reached(description, chain, q) - points, axis=1)
     inside = np.all((q >= low - 1e-9) & (q <= high + 1e-9), axis=1)
     ok = (error <= ERROR_TARGET_M) & inside
     return float(ok.mean()), float(error[ok].max()) if ok.any() else math.inf
@@ -161,7 +167,7 @@ def _placo(chain: Chain) -> Solve | None:
             import placo
     except ImportError:
         return None
-    text = re.sub(r'<joint\s+name="([^"]+)"', r'<joint name="\1__joint"', chain.urdf.read_text(encoding="utf-8"))
+    text = re.sub(r'<joint\s+name="([^"]+)"', r'<joint name="\1__joint"', read_text(chain.urdf, "URDF"))
     text = re.sub(r"<(visual|collision)\b.*?</\1>", "", text, flags=re.S)
     robot = placo.RobotWrapper("", placo.Flags.ignore_collisions, text)
     solver = placo.KinematicsSolver(robot)

@@ -258,7 +258,7 @@ class _Chain:
         prismatic ones (None where none is), a mimic joint counting for its master by its multiplier."""
         key = tuple(links)
         if key not in self._maps:
-            moving = [joint for joint, m in self.way(links).rows if m >= 0]
+            moving = self.way(links).moving
             where = {joint.name: k for k, joint in enumerate(moving)}
             result = {}
             for link in links:
@@ -390,6 +390,12 @@ def _done(distance: FloatArray, angle: FloatArray) -> NDArray[np.bool_]:
     return result
 
 
+def _within(values: FloatArray, lower: FloatArray | float, upper: FloatArray | float) -> FloatArray:
+    """``values`` clipped to [lower, upper] (np.clip's own checks cost more on a few elements)."""
+    result: FloatArray = np.minimum(np.maximum(values, lower), upper)
+    return result
+
+
 def _step(system: FloatArray, gradient: FloatArray, damping: FloatArray, free: NDArray[np.bool_] | None) -> FloatArray:
     """The damped least-squares step of each member over its free joints (members, joints;
     None: all free), from the normal equations J^T J (``system``) and J^T r (``gradient``)."""
@@ -436,17 +442,17 @@ def _solve(
         out = (trial < lower) | (trial > upper)
         if out.any():  # joints the step would carry past a bound: taken to it and held, the rest solved again
             free = ~out
-            to_bound = np.where(out, np.minimum(np.maximum(trial, lower), upper) - q_at, 0.0)
+            to_bound = np.where(out, _within(trial, lower, upper) - q_at, 0.0)
             for _ in range(q.shape[1]):
                 step = _step(system, gradient, damp_at, free)
                 trial = q_at + step
                 more = free & ((trial < lower) | (trial > upper))
                 if not more.any():
                     break
-                to_bound = np.where(more, np.minimum(np.maximum(trial, lower), upper) - q_at, to_bound)
+                to_bound = np.where(more, _within(trial, lower, upper) - q_at, to_bound)
                 free &= ~more
             step = np.where(free, step, to_bound)
-        trial = np.minimum(np.maximum(q_at + step, lower), upper)
+        trial = _within(q_at + step, lower, upper)
         t_res, t_jac, t_dist, t_angle = _evaluate(chain, asks, trial, held, rows[at])
         t_cost = np.einsum("br,br->b", t_res, t_res)
         better = t_cost < cost_at
@@ -457,7 +463,7 @@ def _solve(
         keep = np.flatnonzero(better) if isinstance(at, slice) else at[better]
         q[keep], residual[keep], jacobian[keep] = trial[better], t_res[better], t_jac[better]
         distance[keep], angle[keep], cost[keep] = t_dist[better], t_angle[better], t_cost[better]
-        damp_at = np.minimum(np.maximum(damp_at * np.where(better, 1.0 / 3.0, 10.0), _DAMPING[0]), _DAMPING[2])
+        damp_at = _within(damp_at * np.where(better, 1.0 / 3.0, 10.0), _DAMPING[0], _DAMPING[2])
         damping[at] = damp_at
         # no step helps, or none moves: a local minimum (or the target is out of reach)
         stuck = (damp_at >= _DAMPING[2]) | (np.abs(step).max(axis=1) < _STALLED) | (idle_at >= 2)
