@@ -15,6 +15,11 @@ from tests.registers import X
 STAMP_S = 0.002
 
 
+def log_rows(text: str) -> list[list[str]]:
+    """A cycle log's rows (``--log``'s CSV), each as its cells: its comments and header left out."""
+    return [r.split(",") for r in text.splitlines() if r and not r.startswith("#")][1:]
+
+
 def goal_writes(trace: Path, robot: mk.profiles.robot.Robot | None = None) -> list[dict[str, object]]:
     """The Goal Position sync writes of playback: those after torque came on (the one before it
     sets each goal to where the servo is, so torque on holds it there). The addresses are the
@@ -49,7 +54,7 @@ def judge(trace: Path, log: Path, robot: mk.profiles.robot.Robot) -> int:
     joints = robot.joints
     ticks = np.array([[w["values"][str(j.id)] for j in joints] for w in writes], dtype=np.float64)  # type: ignore[index]
     q = np.array([j.from_ticks(ticks[:, k]) for k, j in enumerate(joints)]).T
-    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    rows = log_rows(log.read_text(encoding="utf-8"))
     whole = [r for r in rows if len(r) == 4 + 2 * len(joints)][: len(writes)]
     assert len(whole) == len(writes), (len(whole), len(writes))  # one logged cycle per goal on the wire
     scheduled, written, planned = (np.array([float(r[k]) for r in whole]) for k in (1, 2, -1))

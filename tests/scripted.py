@@ -17,6 +17,7 @@ from motionkit.moves import JointState
 from motionkit.planning import Ending, Planner
 from motionkit.player import StopRequest, Telemetry, begin, end, pipeline
 from motionkit.scheduler import FakeClock
+from tests.judge import log_rows
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ def run_script(
         loop.run()
         end(bus, loop, False)
         run.layer_endings.extend(session.layer_endings)
-    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    rows = log_rows(log.getvalue())
     data = np.array(rows, dtype=np.float64)
     run.t_s, run.goals_rad = data[:, 1], np.radians(data[:, 3 : 3 + joints])
     return run

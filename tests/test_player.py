@@ -22,7 +22,7 @@ from motionkit.bus.sim import SimBus
 from motionkit.errors import PlayError
 from motionkit.player import Session, StopRequest, play
 from motionkit.scheduler import FakeClock
-from tests.judge import goal_writes, judge
+from tests.judge import goal_writes, judge, log_rows
 from tests.paths import ROOT
 from tests.registers import X
 
@@ -72,7 +72,7 @@ def run_on_model(
             progress=progress,
             **kwargs,
         )  # type: ignore[arg-type]
-    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    rows = log_rows(log.getvalue())
     data = np.array(rows, dtype=np.float64)
     t, goals = data[:, 1], np.radians(data[:, 3 : 3 + 18])
     return motion.curve(), report, t, goals, motion
@@ -104,7 +104,7 @@ def test_a_motion_that_ends_at_rest_ends_on_its_last_pose_not_a_stop_short_of_it
     with SimBus(robot, clock=clock.now) as bus:
         report = play(curve, bus, robot.limits(), rate_hz=30.0, clock=clock, log=log)  # ticks that miss the end
     assert report.outcome == "completed", report.message
-    rows = [r.split(",") for r in log.getvalue().splitlines() if r and not r.startswith("#")][1:]
+    rows = log_rows(log.getvalue())
     np.testing.assert_allclose(np.radians(np.array(rows[-1][3:5], dtype=np.float64)), target, atol=LOG_ROUNDING)
 
 
@@ -208,7 +208,7 @@ def test_play_from_the_motions_own_first_pose_completes_on_the_emulated_chain(tm
     assert done.returncode == 0, done.stderr
     assert "completed: the motion ran to its end" in done.stderr
     assert "Traceback" not in done.stderr and "Warning" not in done.stderr
-    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    rows = log_rows(log.read_text(encoding="utf-8"))
     assert float(rows[-1][1]) >= 4.0  # one whole loop of the scan, twice as fast
 
 
@@ -261,7 +261,7 @@ def assert_ended_at_rest(trace: Path, log: Path) -> None:
     by one; once they were asked to be equal, and a CI run found them a tick apart)."""
     motion = mk.load_motion(TRIPOD)
     robot = motion.robot
-    rows = [r.split(",") for r in log.read_text(encoding="utf-8").splitlines() if r and not r.startswith("#")][1:]
+    rows = log_rows(log.read_text(encoding="utf-8"))
     data = np.array(rows, dtype=np.float64)
     goals, t = np.radians(data[:, 3 : 3 + 18]), data[:, 1]
     settle = motion.limits.max_acceleration_rad_s2 * (t[-1] - t[-2]) ** 2 / 2
