@@ -1,16 +1,19 @@
 """Timed moves with an ease curve: ``minjerk``, ``linear``, ``ease-in-out``, ``cartoon``.
 
 An ease is a shape ``s(u)`` on ``u`` in [0, 1], from 0 to 1, at rest at both ends (velocity,
-acceleration and jerk 0 where the shape allows). A timed move from a start state to a target at
-rest, over ``T`` seconds, is
+acceleration and jerk 0 where the shape allows). A timed move from rest at ``p0`` to rest at
+``p1`` over ``T`` seconds is ``q(t) = p0 + (p1 - p0) s(t / T)``.
 
-    q(t) = p0 + (p1 - p0) s(t / T) + T v0 h1(t / T) + T^2 a0 h2(t / T)
-
-where ``h1`` and ``h2`` are the quintic Hermite functions that carry the start's own velocity
-``v0`` and acceleration ``a0`` (h1'(0) = 1, h2''(0) = 1) and vanish, with their first two
-derivatives, at the end: so a move that begins while the robot moves is continuous in position,
-velocity and acceleration, and still arrives at rest. The move is checked exactly against the
-limits and stretched (uniformly, by the exact ratios of its peaks) until it passes.
+A move begun while the robot moves (velocity ``v0``, acceleration ``a0``) cannot follow the
+shape from its first instant. Its own motion dies away instead in a stop to rest, ``b(t)``, the
+move generator's, planned within half the acceleration limits (from ``p0`` to ``pb``), and the ease carries
+the rest of the way: ``q(t) = b(t) + (p1 - pb) s(t / T)``. Position, velocity and acceleration
+are continuous at the start (``s`` starts at rest), the move arrives at rest at ``p1`` at ``T``,
+and the shape is the ease's once the stop is over (a fraction of a second). The move is checked
+exactly against the limits and stretched until it passes: stretching shrinks the ease's share
+of every peak and leaves the stop's, which keeps the limits by itself, so the search converges.
+(A correction that scales with ``T``, such as quintic Hermite terms ``T v0 h1(t / T)``, grows
+with the stretch and need not.)
 
 - ``minjerk``: the minimum-jerk profile ``10u^3 - 15u^4 + 6u^5`` (Flash and Hogan, 1985).
 - ``linear``: constant speed, with minimum-jerk blends on the first and last 15 %.
@@ -24,15 +27,14 @@ limits and stretched (uniformly, by the exact ratios of its peaks) until it pass
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from motionkit.curve import FloatArray, PiecewisePolynomial
+from motionkit.curve import FloatArray, PiecewisePolynomial, join
 from motionkit.errors import LimitError
 from motionkit.families.keyframes import Keyframes
 from motionkit.families.quintic import quintic_segments
 from motionkit.limits import JointLimits, check_limits
+from motionkit.moves import JointState, MoveGenerator
 
 EASES = ("minjerk", "linear", "ease-in-out", "cartoon")
 
@@ -44,7 +46,6 @@ class StrictTimingError(LimitError):
 _LINEAR_BLEND = 0.15  # of the move, at each end
 _CARTOON = 0.08  # anticipation and overshoot, of the move
 _STRETCHES = 16
-_FACTORIALS = np.array([math.factorial(k) for k in range(8)], dtype=np.float64)
 
 
 def _rest_to_rest(times: list[float], values: list[float], velocities: list[float]) -> PiecewisePolynomial:
@@ -71,41 +72,73 @@ def shape(ease: str, amplitude: float = _CARTOON) -> PiecewisePolynomial:
     raise LimitError(f"unknown ease {ease!r}; choose one of {', '.join(EASES)}")
 
 
-# the quintic Hermite functions that carry a start velocity (h1) and acceleration (h2) away
-_H1 = np.array([0.0, 1.0, 0.0, -6.0, 8.0, -3.0])
-_H2 = np.array([0.0, 0.0, 0.5, -1.5, 1.5, -0.5])
+# The start's own motion (a timed move begun while the robot moves) dies away in a stop to rest
+# planned within a share of the acceleration and jerk limits (a start beyond it is brought inside
+# first), the ease added to it having the rest: half, or more where that stop would leave a
+# joint's range (a harder stop goes less far).
+_MOMENTUM_SHARES = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0)
+_SAME_S = 1e-12  # breakpoints of the ease and the stop closer than this are one
 
 
-def _taylor(coeffs: FloatArray, at: FloatArray, size: int) -> FloatArray:
-    """Coefficients (size, points) of the polynomial ``coeffs`` (lowest first) re-expanded at
-    each point ``at``."""
-    out = np.zeros((size, at.size))
-    poly: FloatArray = coeffs.copy()
-    for k in range(min(size, poly.size)):
-        out[k] = np.polynomial.polynomial.polyval(at, poly) / _FACTORIALS[k]
-        poly = np.asarray(np.polynomial.polynomial.polyder(poly), dtype=np.float64)
-    return out
+def _momentum(start: FloatArray, limits: JointLimits, shares: list[float]) -> PiecewisePolynomial | None:
+    """The stop to rest from ``start`` ((3, joints): p, v, a) within the first of ``shares`` of
+    the limits that has one (a state beyond that share is first brought back inside it), the
+    shares tried taken off the list; None from rest. LimitError where none has a stop that
+    keeps every joint inside its range."""
+    state = JointState.from_array(start)
+    if state.is_at_rest:
+        return None
+    jerk = limits.max_jerk_rad_s3
+    while True:
+        share = shares.pop(0)
+        shared = JointLimits(
+            limits.min_rad,
+            limits.max_rad,
+            limits.max_velocity_rad_s,  # a stop only slows down: the velocity limit is never the stop's
+            limits.max_acceleration_rad_s2 * share,
+            None if jerk is None else jerk * share,
+            names=limits.names,
+        )
+        try:
+            return MoveGenerator(shared).stop(state)
+        except LimitError:
+            if not shares:
+                raise
+
+
+def _held(curve: PiecewisePolynomial, end_s: float) -> PiecewisePolynomial:
+    """``curve`` (ending at rest) held at its last position until ``end_s``."""
+    if curve.end_s >= end_s - _SAME_S:
+        return curve
+    last = curve(curve.end_s)[0]
+    return join([curve, PiecewisePolynomial(np.array([0.0, end_s - curve.end_s]), last[None, None, :])])
 
 
 def eased_curve(
-    p0: FloatArray, v0: FloatArray, a0: FloatArray, p1: FloatArray, duration_s: float, s: PiecewisePolynomial
+    p0: FloatArray, p1: FloatArray, duration_s: float, s: PiecewisePolynomial, momentum: PiecewisePolynomial | None
 ) -> PiecewisePolynomial:
-    """The timed move of the module docstring, each argument (joints,) but the shape ``s``."""
+    """The timed move of the module docstring: from ``p0`` (joints,), or from the stop
+    ``momentum`` (from ``p0``, at loop time 0), to rest at ``p1`` at ``duration_s`` with the
+    shape ``s``; it ends at ``duration_s`` or where the stop does, the later."""
     T = float(duration_s)
-    breaks = s.breakpoints_s  # in u
-    size = max(s.order + 1, 6)
-    shape_coeffs = np.zeros((size, s.segments))
-    shape_coeffs[: s.order + 1] = s.coeffs[:, :, 0]
-    h1, h2 = _taylor(_H1, breaks[:-1], size), _taylor(_H2, breaks[:-1], size)  # (size, segments)
-    delta = p1 - p0
-    in_u = (
-        delta[None, None, :] * shape_coeffs[:, :, None]
-        + (T * v0)[None, None, :] * h1[:, :, None]
-        + (T * T * a0)[None, None, :] * h2[:, :, None]
-    )
-    in_u[0] += p0[None, :]
-    scale = T ** -np.arange(size, dtype=np.float64)  # from u to t = T u
-    return PiecewisePolynomial(breaks * T, in_u * scale[:, None, None])
+    stopped = p0 if momentum is None else momentum(momentum.end_s)[0]
+    delta = p1 - stopped
+    shape = s.time_scaled(T)  # s(t / T)
+    coeffs = delta[None, None, :] * shape.coeffs
+    coeffs[0] += stopped[None, :]
+    ease = PiecewisePolynomial(shape.breakpoints_s, coeffs)
+    if momentum is None:
+        return ease
+    end_s = max(T, momentum.end_s)
+    ease, momentum = _held(ease, end_s), _held(momentum, end_s)
+    breaks = np.union1d(ease.breakpoints_s, momentum.breakpoints_s)
+    breaks = breaks[np.concatenate([np.diff(breaks) > _SAME_S, [True]])]
+    breaks[-1] = end_s
+    total = ease.coefficients_on(breaks)
+    brake = momentum.coefficients_on(breaks)
+    total[: brake.shape[0]] += brake
+    total[0] -= stopped[None, :]  # each carries the stop's end position: once is enough
+    return PiecewisePolynomial(breaks, total)
 
 
 def eased(
@@ -124,14 +157,24 @@ def eased(
     overshoot, a fraction of the move. ``strict``: nothing may change; where the limits need a
     longer move or a smaller amount, LimitError saying what they need.
 
+    From a moving start, the start's own motion dies away in a stop to rest (half the limits'
+    worth, or all of them near a joint's range) that the ease is added to, aimed so that the two
+    arrive together at ``target``: position, velocity and acceleration are continuous at the
+    start, the ease's shape holds once the stop is over, and stretching the move shrinks the
+    ease's share only, so the search converges on the stop's own, which keeps the limits.
+
     Raises LimitError where no stretch keeps a joint inside its position range (a start moving
     fast towards a limit): the caller falls back to the move generator's own move.
     """
-    p0, v0, a0 = (np.asarray(row, dtype=np.float64) for row in start)
+    p0 = np.asarray(start[0], dtype=np.float64)
     p1 = np.asarray(target, dtype=np.float64)
-    amplitude, T, notes = float(amount), float(duration_s), []
+    amplitude, notes = float(amount), []
+    shares = list(_MOMENTUM_SHARES)
+    momentum = _momentum(start, limits, shares)
+    T = float(duration_s) if momentum is None else max(float(duration_s), momentum.end_s)
+    report = None
     for _ in range(_STRETCHES):
-        curve = eased_curve(p0, v0, a0, p1, T, shape(ease, amplitude))
+        curve = eased_curve(p0, p1, T, shape(ease, amplitude), momentum)
         report = check_limits(curve, limits)
         if report.ok:
             if duration_s * (1 + 1e-9) < T:
@@ -144,9 +187,17 @@ def eased(
                 amplitude /= 2  # less anticipation and overshoot, not more time
                 notes = [f"anticipation and overshoot cut to {amplitude:.1%} to stay inside the range"]
                 continue
-            if not (np.any(v0) or np.any(a0)):
-                break  # from rest the path is the shape's: time does not move it
-        T *= max(report.stretch(limits), 1.02) * (1 + 1e-9)
+            if momentum is not None and shares:  # the start's own stop, harder: less far
+                momentum = _momentum(start, limits, shares)
+                assert momentum is not None
+                T = max(T, momentum.end_s)
+                continue
+            break  # the path is the shape's and the stop's: time does not move it
+        # the ease's share of a peak shrinks as 1/T^k, the stop's not at all: square the ratio
+        # where there is a stop, so the search does not crawl onto it
+        ratio = max(report.stretch(limits), 1.02)
+        T *= (ratio if momentum is None else ratio * ratio) * (1 + 1e-9)
+    assert report is not None
     raise LimitError(f"no {ease} move of {duration_s:g} s or longer keeps the limits: {report.violations[0]}")
 
 

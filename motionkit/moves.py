@@ -51,6 +51,10 @@ _SAME = 1e-12
 # the same for a move: a long run's rounding leaves such differences (1e-15 rad/s, 5e-12 rad/s^2),
 # and Ruckig can fail to synchronise a move that small. An encoder tick is about 1.5e-3 rad.
 _NEAR = np.array([1e-9, 1e-7, 1e-5])
+# A velocity (rad/s) or acceleration (rad/s^2) this small is a long run's rounding, given to Ruckig
+# as 0: a joint with nothing to move and 1e-15 rad/s left can be given a time-synchronised profile
+# that swings a degree out and back to take as long as the others.
+_RESIDUE = (1e-10, 1e-8)
 # Phase boundaries of different joints closer than this (s) become one breakpoint.
 _MERGE_S = 1e-13
 _POSITION_SLACK = 1e-9  # rad: the exact range, to rounding
@@ -155,6 +159,21 @@ def _phases(profiles: list[Any]) -> tuple[list[int], list[list[float]]]:
             count += n
         counts.append(count)
     return counts, fields
+
+
+def _rounding_off(values: FloatArray, residue: float) -> FloatArray:
+    """``values`` with those within ``residue`` of 0 made 0."""
+    return np.where(np.abs(values) <= residue, 0.0, values)
+
+
+def _jerk_for(acceleration: FloatArray, room_rad_s: FloatArray, where: Any) -> FloatArray:
+    """The jerk (a margin over it) that takes ``acceleration`` to 0 within a velocity change of
+    ``room_rad_s``, where ``where``; 0 elsewhere."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        needed: FloatArray = np.where(
+            where, 1.25 * acceleration * acceleration / (2 * np.maximum(room_rad_s, 1e-12)), 0.0
+        )
+    return needed
 
 
 def to_curve(trajectory: Trajectory, end: JointState) -> PiecewisePolynomial:
@@ -267,7 +286,7 @@ class MoveGenerator:
             A target position outside a joint's limits, or a start moving towards a limit too
             fast to stop before it.
         """
-        self._check_target(target)
+        target = self._check_target(target)
         if start.same_as(target):
             return None
         if duration_s is not None and duration_s > _LONG_MOVE_S:
@@ -280,6 +299,8 @@ class MoveGenerator:
             if start.near(target):
                 return None  # rounding apart: nothing to move
             raise
+        if direct is None:
+            return None  # the same state once rounding is off
         joint = self._outside(direct)
         if joint is None:
             return direct
@@ -290,6 +311,8 @@ class MoveGenerator:
             rest = JointState.at_rest(brake(brake.end_s)[0])
             left = None if duration_s is None else max(duration_s - brake.duration_s, 0.0) or None
             onward = self._plan(rest, target, left)
+            if onward is None:
+                return brake
             joint = self._outside(onward)
             if joint is None:
                 return join([brake, onward])
@@ -324,6 +347,8 @@ class MoveGenerator:
                 self.ruckig_input.max_jerk = [4.0 * j for j in self.ruckig_input.max_jerk]
                 self._jerk_raised = True
             self._calculate("stop")
+            if self.ruckig_trajectory.duration <= _MERGE_S:
+                return None  # at rest once rounding is off
             end = self.ruckig_trajectory.at_time(self.ruckig_trajectory.duration)[0]
             curve = to_curve(self.ruckig_trajectory, JointState.at_rest(end))
             outside = self._outside(curve)
@@ -363,23 +388,26 @@ class MoveGenerator:
         glide = PiecewisePolynomial(np.array([0.0, glide_s]), coeffs)
         return join([c for c in (brake, glide, arrival) if c is not None])
 
-    def _load(self, start: JointState) -> None:
+    def _load(self, start: JointState, target: JointState | None = None) -> None:
         if start.joints != self.limits.joints:
             raise InputError(f"the state has {start.joints} joints, the limits {self.limits.joints}")
         self.ruckig_input.current_position = start.positions_rad.tolist()
-        self.ruckig_input.current_velocity = start.velocities_rad_s.tolist()
-        self.ruckig_input.current_acceleration = start.accelerations_rad_s2.tolist()
+        self.ruckig_input.current_velocity = _rounding_off(start.velocities_rad_s, _RESIDUE[0]).tolist()
+        self.ruckig_input.current_acceleration = _rounding_off(start.accelerations_rad_s2, _RESIDUE[1]).tolist()
         if not self.jerk_limited:
-            self._fit_jerk(start)
+            self._fit_jerk(start, target)
 
-    def _fit_jerk(self, start: JointState) -> None:
+    def _fit_jerk(self, start: JointState, target: JointState | None = None) -> None:
         """Without jerk limits the jerk is ours to choose: a state accelerating towards its
         velocity limit (a proven curve may, with more jerk than the default) gets enough jerk to
-        take its acceleration away before the velocity limit is reached."""
+        take its acceleration away before the velocity limit is reached; and a target arrived in
+        with an acceleration that came away from the velocity limit, enough to have put it there."""
+        room_v = self.limits.max_velocity_rad_s * (1 - 10 * _MARGIN)
         v, a = start.velocities_rad_s, start.accelerations_rad_s2
-        room = self.limits.max_velocity_rad_s * (1 - 10 * _MARGIN) - np.abs(v)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            needed = np.where((v * a > 0) & (a != 0), 1.25 * a * a / (2 * np.maximum(room, 1e-12)), 0.0)
+        needed = _jerk_for(a, room_v - np.abs(v), (v * a > 0) & (a != 0))
+        if target is not None:
+            vf, af = target.velocities_rad_s, target.accelerations_rad_s2
+            needed = np.maximum(needed, _jerk_for(af, room_v - np.where(af < 0, vf, -vf), af != 0))
         if np.any(needed > self.max_jerk_rad_s3):
             self.ruckig_input.max_jerk = (np.maximum(needed, self.max_jerk_rad_s3) * (1 - _MARGIN)).tolist()
             self._jerk_raised = True
@@ -387,16 +415,34 @@ class MoveGenerator:
             self.ruckig_input.max_jerk = (self.max_jerk_rad_s3 * (1 - _MARGIN)).tolist()
             self._jerk_raised = False
 
-    def _plan(self, start: JointState, target: JointState, duration_s: float | None) -> PiecewisePolynomial:
-        self._load(start)
+    def _aim(self, target: JointState) -> tuple[list[float], list[float]]:
+        """The target's velocity and acceleration as Ruckig takes them (it refuses a target
+        on or past the limits it is given, or one that the velocity limit would have had to be
+        crossed to arrive in): inside those limits by their own margin, the acceleration eased
+        where it would need more jerk than there is. A proven curve may be on its limits, and a
+        state on a limit is a state like any other (DESIGN.md, invariant 11); what changes is
+        far below a servo's resolution, or an acceleration the move arrives at a little lower."""
+        inside = 1 - 2 * _MARGIN
+        v_max = self.limits.max_velocity_rad_s * inside
+        a_max = self.limits.max_acceleration_rad_s2 * inside
+        jerk = np.asarray(self.ruckig_input.max_jerk, dtype=np.float64) * (1 - _MARGIN)
+        v = np.clip(_rounding_off(target.velocities_rad_s, _RESIDUE[0]), -v_max, v_max)
+        a = np.clip(_rounding_off(target.accelerations_rad_s2, _RESIDUE[1]), -a_max, a_max)
+        room = np.maximum(v_max - np.where(a < 0, v, -v), 0.0)
+        a = np.copysign(np.minimum(np.abs(a), np.sqrt(2.0 * jerk * room)), a)
+        return v.tolist(), a.tolist()
+
+    def _plan(self, start: JointState, target: JointState, duration_s: float | None) -> PiecewisePolynomial | None:
+        self._load(start, target)
         inp = self.ruckig_input
         inp.control_interface = ControlInterface.Position
         inp.synchronization = Synchronization.Time
         inp.target_position = target.positions_rad.tolist()
-        inp.target_velocity = target.velocities_rad_s.tolist()
-        inp.target_acceleration = target.accelerations_rad_s2.tolist()
+        inp.target_velocity, inp.target_acceleration = self._aim(target)
         inp.minimum_duration = duration_s
         self._calculate("move")
+        if self.ruckig_trajectory.duration <= _MERGE_S:
+            return None  # nothing to move once rounding is off
         return to_curve(self.ruckig_trajectory, target)
 
     def _calculate(self, what: str) -> None:
@@ -413,25 +459,32 @@ class MoveGenerator:
         if result not in (Result.Working, Result.Finished):
             raise LimitError(f"no {what} within the limits from this state (the move generator said {result.name})")
 
-    def _check_target(self, target: JointState) -> None:
+    def _check_target(self, target: JointState) -> JointState:
+        """The target, refused (LimitError) outside a joint's position or velocity limits; one
+        outside by no more than rounding (a move's end evaluated, a proven curve's peak) is taken
+        as on the limit."""
         limits = self.limits
         if target.joints != limits.joints:
             raise InputError(f"the target has {target.joints} joints, the limits {limits.joints}")
         p = target.positions_rad
-        bad = np.flatnonzero((p < limits.min_rad) | (p > limits.max_rad))
+        bad = np.flatnonzero((p < limits.min_rad - _POSITION_SLACK) | (p > limits.max_rad + _POSITION_SLACK))
         if bad.size:
             j = int(bad[0])
             raise LimitError(
                 f"the target of joint {self._name(j)}, {math.degrees(p[j]):.2f} deg, is outside its limits "
                 f"{math.degrees(limits.min_rad[j]):.1f}..{math.degrees(limits.max_rad[j]):.1f} deg"
             )
-        fast = np.flatnonzero(np.abs(target.velocities_rad_s) > limits.max_velocity_rad_s * (1 - _MARGIN))
+        fast = np.flatnonzero(np.abs(target.velocities_rad_s) > limits.max_velocity_rad_s * (1 + _MARGIN))
         if fast.size:
             j = int(fast[0])
             raise LimitError(
                 f"the target velocity of joint {self._name(j)}, {math.degrees(target.velocities_rad_s[j]):.1f} deg/s, "
                 "is beyond its limit"
             )
+        inside = np.clip(p, limits.min_rad, limits.max_rad)
+        if np.array_equal(inside, p):
+            return target
+        return JointState(inside, target.velocities_rad_s, target.accelerations_rad_s2)
 
     def _outside(self, curve: PiecewisePolynomial) -> int | None:
         """The first joint whose exact position range on ``curve`` leaves its limits, or None.

@@ -12,9 +12,10 @@ import numpy as np
 
 import motionkit as mk
 from motionkit.bus.sim import SimBus
-from motionkit.messages import LayerChange, LayerStart
+from motionkit.errors import LimitError
+from motionkit.messages import LayerChange, LayerStart, Outcome
 from motionkit.moves import JointState
-from motionkit.planning import Ending, Planner
+from motionkit.planning import Ending, NotYet, Planner
 from motionkit.player import StopRequest, Telemetry, begin, end, pipeline
 from motionkit.scheduler import FakeClock
 from tests.judge import log_rows
@@ -37,6 +38,8 @@ class Run:
     limits: mk.JointLimits
     progress: list[tuple[float, float]] = field(default_factory=list)
     endings: list[Ending] = field(default_factory=list)
+    outcome: str = ""  # how the session ended, and its message
+    message: str = ""
     layer_endings: list[tuple[int, bool, str, float]] = field(default_factory=list)
 
 
@@ -44,8 +47,10 @@ def run_script(
     robot_file: Path, script: dict[float, object], until_s: float, rate_hz: float = 100.0, stop_at: float | None = None
 ) -> Run:
     """The robot's loop at ``rate_hz`` from rest at 0 until ``until_s`` (or a stop at
-    ``stop_at``); ``script`` maps loop times to commands, each planned at the first cycle past its
-    time for a switch half a cycle on, and taken at once."""
+    ``stop_at``); ``script`` maps loop times to commands (or lists of them, planned as one
+    batch), each planned at the first cycle past its time for a switch half a cycle on, and
+    taken at once; a layer's command the planner refuses ends refused, as the live robot's does,
+    and a plan that finds no stop that fits yet is made again a cycle later."""
     robot = mk.load_robot(robot_file)
     limits = robot.limits()
     clock = FakeClock()
@@ -73,14 +78,30 @@ def run_script(
                     clock.advance(command.seconds)
                     continue
                 switch = session.last_t + 0.5 / rate_hz
+                if session.stopping:
+                    continue
                 if isinstance(command, LayerStart | LayerChange):
-                    plan = planner.plan_layer(session.timeline, session.layers, session.layers_version, command, switch)
+                    try:
+                        plan = planner.plan_layer(
+                            session.timeline, session.layers, session.layers_version, command, switch
+                        )
+                    except KeyError:
+                        continue  # the layer is over
+                    except LimitError as err:
+                        said = command.layer_id if isinstance(command, LayerStart) else command.change_id
+                        run.endings.append(Ending(said, Outcome.REFUSED, str(err)))
+                        continue
                     assert plan.layers is not None
                     session.layers, session.layers_version = plan.layers, session.layers_version + 1
-                    session.beside = plan.generator
+                    session.layer_sum, session.beside = plan.layer_sum, plan.generator
                 else:
                     planner.beside(session.layers)
-                    plan = planner.plan(session.timeline, [command], switch)  # type: ignore[list-item]
+                    batch = list(command) if isinstance(command, list) else [command]
+                    try:
+                        plan = planner.plan(session.timeline, batch, switch)
+                    except NotYet:
+                        due.insert(0, (t, command))  # again next cycle
+                        break
                     session.timeline.replace(plan.pieces)
                 planner.commands, planner.paused = plan.commands, plan.paused
                 run.endings.extend(plan.endings)
@@ -94,9 +115,10 @@ def run_script(
         loop.run()
         end(bus, loop, False)
         run.layer_endings.extend(session.layer_endings)
+        run.outcome, run.message = session.outcome, session.message
     rows = log_rows(log.getvalue())
     data = np.array(rows, dtype=np.float64)
-    run.t_s, run.goals_rad = data[:, 1], np.radians(data[:, 3 : 3 + joints])
+    run.t_s, run.goals_rad = data[:, -1], np.radians(data[:, 3 : 3 + joints])  # by their planned times
     return run
 
 
@@ -104,14 +126,19 @@ def keeps_limits(
     run: Run, rate_hz: float = 100.0, t_s: np.ndarray | None = None, goals: np.ndarray | None = None
 ) -> bool:
     """Whether consecutive goals (of ``run``, or those given) keep every velocity and
-    acceleration limit (to the log's rounding)."""
+    acceleration limit by their planned times (to the log's rounding); across a gap in the goals
+    (longer than two periods and 10 ms, as the player tells one) the servos stood at the last
+    goal, so the three goals around it are not an acceleration."""
     limits = run.limits
     t = run.t_s if t_s is None else t_s
     goals = run.goals_rad if goals is None else goals
-    v = np.diff(goals, axis=0) / np.diff(t)[:, None]
+    dt = np.diff(t)
+    v = np.diff(goals, axis=0) / dt[:, None]
     a = np.diff(v, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None]
+    gap = dt > max(2.0 / rate_hz, 0.010) * 1.001
+    steady = ~(gap[1:] | gap[:-1])
     rounding = 2 * np.radians(5e-4) * rate_hz  # the log's rounding of angles
     return bool(
         np.all(np.abs(v) <= limits.max_velocity_rad_s * (1 + 1e-6) + rounding)
-        and np.all(np.abs(a) <= limits.max_acceleration_rad_s2 * (1 + 1e-6) + 2 * rounding * rate_hz)
+        and np.all(np.abs(a[steady]) <= limits.max_acceleration_rad_s2 * (1 + 1e-6) + 2 * rounding * rate_hz)
     )

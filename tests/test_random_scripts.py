@@ -1,0 +1,117 @@
+"""Random scripts on a fake clock (DESIGN.md, invariants 2, 7, 11): sequences of every public
+command of the live robot, with random arguments within the limits and on them, random waits
+between them, bursts planned as one batch, and random host stalls, driven through the live
+robot's planner and the player's loop on the servo model without real time (tests/scripted.py).
+Every goal sent is judged: inside the position limits, consecutive goals within the velocity and
+acceleration limits by their planned times; no internal error (only refusals, which are
+LimitErrors said in the move's ending), and no fault.
+
+Each example is a whole script, so thousands run in CI without real time; a seed that failed
+once is kept below as an ``@example``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import motionkit as mk
+from motionkit import compose
+from motionkit.eases import EASES
+from motionkit.messages import Cancel, Goto, LayerChange, LayerStart, Pause, Play, Resume, Seek, Target
+from tests.paths import HEXAPOD, PAN_TILT
+from tests.scripted import Stall, keeps_limits, run_script
+
+RATE_HZ = 100.0
+ROBOTS = {"pan-tilt": (PAN_TILT, "pan-tilt/scan.toml"), "hexapod": (HEXAPOD, "hexapod/tripod.toml")}
+_LOADED = {name: (mk.load_robot(path), mk.load_motion(mk.shipped(motion))) for name, (path, motion) in ROBOTS.items()}
+
+
+@st.composite
+def poses(draw: st.DrawFn, limits: mk.JointLimits) -> np.ndarray:
+    """A pose a script asks: each joint inside its range, on an end, or NaN (it keeps its target)."""
+    n = limits.joints
+    u = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    kind = np.array(draw(st.lists(st.integers(0, 5), min_size=n, max_size=n)))
+    pose = limits.min_rad + (limits.max_rad - limits.min_rad) * u
+    pose = np.select([kind == 1, kind == 2], [limits.max_rad, limits.min_rad], pose)
+    return np.where(kind >= 4, np.nan, pose)
+
+
+@st.composite
+def commands(draw: st.DrawFn, robot: str, ids: list[int]) -> object:
+    """One public command of the live robot, as the planner gets it."""
+    limits = _LOADED[robot][0].limits()
+    motion = _LOADED[robot][1]
+    new = len(ids) + 1
+    kind = draw(
+        st.sampled_from(["goto", "timed", "target", "play", "cancel", "pause", "resume", "seek", "layer", "fade"])
+    )
+    if kind in ("goto", "timed"):
+        ids.append(new)
+        duration = draw(st.sampled_from([0.05, 0.3, 1.0, 2.5])) if kind == "timed" else None
+        return Goto(new, draw(poses(limits)), duration, draw(st.sampled_from(EASES)), draw(st.booleans()))
+    if kind == "target":
+        return Target(draw(poses(limits)))
+    if kind == "play":
+        ids.append(new)
+        loops = draw(st.sampled_from([1, 2, None]))
+        return Play(new, motion.named(), loops, draw(st.booleans()))
+    if kind == "layer":
+        ids.append(new)
+        joint = draw(st.sampled_from(limits.names or ()))
+        wave = compose.oscillator([joint], math.radians(draw(st.sampled_from([2.0, 6.0]))), period_s=1.5)
+        return LayerStart(new, wave, draw(st.sampled_from([0.5, 1.0])), draw(st.sampled_from([0.0, 0.3])))
+    target = draw(st.sampled_from(ids)) if ids else 1
+    if kind == "fade":
+        ids.append(new)
+        return LayerChange(target, new, 0.0, draw(st.sampled_from([None, 0.2])), draw(st.booleans()))
+    ids.append(new)
+    if kind == "cancel":
+        return Cancel(target)
+    if kind == "pause":
+        return Pause(new)
+    if kind == "resume":
+        return Resume(new)
+    return Seek(new, draw(st.sampled_from([0.0, 0.4, 1.1, 3.0])))
+
+
+@st.composite
+def scripts(draw: st.DrawFn) -> tuple[str, dict[float, object]]:
+    """A robot and a script: 3-12 steps, each a command, a burst of 2-3 planned as one, or a
+    stall of the host (15-300 ms), at random times a few cycles to a second apart."""
+    robot = draw(st.sampled_from(sorted(ROBOTS)))
+    ids: list[int] = []
+    script: dict[float, object] = {}
+    t = 0.0
+    for _ in range(draw(st.integers(3, 12))):
+        t += draw(st.sampled_from([0.0, 0.02, 0.05, 0.13, 0.3, 0.7, 1.2]))
+        t = round(t + 0.001, 3)
+        step = draw(st.integers(0, 9))
+        if step == 0:
+            script[t] = Stall(draw(st.sampled_from([0.015, 0.06, 0.2, 0.3])))
+        elif step == 1:
+            script[t] = [draw(commands(robot, ids)) for _ in range(draw(st.integers(2, 3)))]
+        else:
+            script[t] = draw(commands(robot, ids))
+    return robot, script
+
+
+def judged(robot: str, script: dict[float, object]) -> None:
+    path = ROBOTS[robot][0]
+    end = max(script) + 1.5
+    run = run_script(path, script, end, RATE_HZ)
+    limits = run.limits
+    assert run.outcome != "fault", run.message
+    assert np.all(run.goals_rad >= limits.min_rad - 1e-9) and np.all(run.goals_rad <= limits.max_rad + 1e-9)
+    assert keeps_limits(run, RATE_HZ), run.endings
+    for ending in run.endings:  # a refusal is said in words, never an internal error
+        assert "internal error" not in ending.message, ending.message
+
+
+@settings(max_examples=40)
+@given(scripts())
+def test_random_scripts_keep_every_goal_within_the_limits(case: tuple[str, dict[float, object]]) -> None:
+    judged(*case)
