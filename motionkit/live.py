@@ -95,6 +95,7 @@ class LiveState:
     accelerations_rad_s2: FloatArray
     measured_positions_rad: FloatArray
     rate_hz: float = math.nan
+    scheduling: str = ""  # how the OS schedules the loop (real-time or the default, and why)
 
 
 class LiveRecording:
@@ -324,6 +325,7 @@ class LiveRobot:
         read_every: int | None,
         emulator_args: list[str] | None,
         log_header: list[str] | None = None,
+        realtime: bool = True,
     ) -> None:
         self.robot, self.rate_hz = robot, rate_hz
         self.limits: JointLimits = robot.limits()
@@ -352,7 +354,7 @@ class LiveRobot:
         # a script that never closes the robot still stops it smoothly when the interpreter exits
         self._finalizer = weakref.finalize(self, _shutdown, self._process, self._conn, self._memory)
         log_path = None if log is None else str(log)
-        start = Start(robot, port, rate_hz, read_every, log_path, log_header, list(emulator_args or []))
+        start = Start(robot, port, rate_hz, read_every, log_path, log_header, list(emulator_args or []), realtime)
         with contextlib.suppress(BrokenPipeError, OSError):
             self._conn.send(start)
         ready: Reply | None = None
@@ -368,6 +370,7 @@ class LiveRobot:
         self.port = ready.port
         self.notes: tuple[str, ...] = tuple(ready.notes)  # what opening the bus had to say (a slow adapter)
         self.read_every: int = ready.read_every  # the servos are read every so many cycles
+        self.scheduling: str = ready.scheduling  # how the OS schedules the loop
         self._ready_s = time.monotonic()
 
     # --------------------------------------------------------------------- the script's side
@@ -688,6 +691,7 @@ class LiveRobot:
             shared.accelerations_rad_s2,
             shared.measured_positions_rad,
             shared.rate_hz,
+            self.scheduling,
         )
 
     def progress(self) -> tuple[float, float, int, int]:
@@ -932,6 +936,7 @@ def connect(
     read_every: int | None = None,
     emulator_args: list[str] | None = None,
     log_header: list[str] | None = None,
+    realtime: bool = True,
 ) -> LiveRobot:
     """A live robot: its real-time loop started, holding where the robot stands.
 
@@ -939,7 +944,10 @@ def connect(
     ``port``: None for the built-in emulated chain; ``"sim"`` for the servo model in real time;
     else a serial port (``/dev/ttyUSB0``). ``log``: the player's telemetry CSV.
     ``emulator_args``: for the emulated chain, extra ``motionkit emulate`` arguments (faults,
-    ``--trace FILE``). ``log_header``: lines for the top of the log. Raises what opening the
+    ``--trace FILE``). ``log_header``: lines for the top of the log. ``realtime``: the loop
+    process (and the emulated chain) ask the OS for real-time scheduling, SCHED_FIFO at a modest
+    priority with memory locked, where it permits it (Linux, root or CAP_SYS_NICE), as
+    ros2_control's controller manager does; ``state().scheduling`` says what they got. Raises what opening the
     bus raises (:class:`CommError` for a port that does not answer, :class:`BusError` for a wrong
     servo, PlayError for a joint outside its limits).
     """
@@ -949,7 +957,7 @@ def connect(
     if not (good and math.isfinite(rate_hz) and 0 < rate_hz <= 10_000):
         raise InputError(f"rate_hz must be a positive number of hertz, got {rate_hz!r}")
     loaded = robot if isinstance(robot, Robot) else load_robot(robot)
-    return LiveRobot(loaded, port, rate_hz, torque_off_at_exit, log, read_every, emulator_args, log_header)
+    return LiveRobot(loaded, port, rate_hz, torque_off_at_exit, log, read_every, emulator_args, log_header, realtime)
 
 
 __all__ = ["Layer", "LiveRobot", "LiveState", "Move", "MoveReport", "connect"]

@@ -14,6 +14,7 @@ pipe). Every message is a :mod:`motionkit.messages` dataclass.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import queue
 import signal
@@ -60,7 +61,7 @@ from motionkit.moves import JointState
 from motionkit.planning import TARGET_OWNER, NotYet, Plan, Planner, lead_s
 from motionkit.player import StopRequest, Telemetry, begin, end, loop_report, pipeline, read_start, warm
 from motionkit.profiles.robot import Robot
-from motionkit.scheduler import MonotonicClock
+from motionkit.scheduler import MonotonicClock, Scheduling, ask_realtime, leave_realtime
 
 # The planning thread holds the interpreter's lock while it plans, and the loop gives the lock up
 # at every bus call: each time it waits up to this long to get it back (Python's default is 5 ms,
@@ -89,7 +90,7 @@ def _opened(robot: Robot, start: Start) -> Iterator[tuple[ServoBus, str, int, li
     with contextlib.ExitStack() as stack:
         ports = per_bus_ports(robot, port)
         if ports is None:
-            ports = emulated_ports(robot, stack, start.emulator_args)
+            ports = emulated_ports(robot, stack, [*start.emulator_args, *([] if start.realtime else ["--no-realtime"])])
         bus = stack.enter_context(opened(robot, ports))
         every = start.read_every or max(
             read_every_for(len(robot.bus_indices(b.name)), b.baud, start.rate_hz, b.protocol) for b in robot.buses
@@ -133,10 +134,13 @@ def serve(conn: Connection, shared: Any, start: Start) -> None:
             log = None  # opened once the bus is: a start refused leaves an old log as it was;
             if start.log is not None:  # written in place, line by line, so it can be followed as the robot plays
                 log = stack.enter_context(files.output_target(Path(start.log)).open("w", encoding="utf-8"))
+            # this thread runs the loop; the planning thread, started later, leaves real time again
+            scheduling = ask_realtime() if start.realtime else Scheduling("SCHED_OTHER", why="turned off")
             server = _Server(conn, shared, bus, robot, start.rate_hz, every, log, start.log_header)
+            server.scheduling = str(scheduling)
             for number in (signal.SIGTERM, signal.SIGHUP):  # a stop asked of the whole group, a closed terminal
                 signal.signal(number, lambda number, _frame: server.requests.put(signal.Signals(number).name))
-            conn.send(Ready(where, notes, every))
+            conn.send(Ready(where, notes, every, str(scheduling)))
             server.run()
     except MotionkitError as err:
         with contextlib.suppress(BrokenPipeError, OSError):
@@ -199,6 +203,7 @@ class _Server:
         self.offer: _Offer | None = None  # a plan for the loop to take or turn down
         self.outbox: queue.SimpleQueue[Reply] = queue.SimpleQueue()
         self.finished = threading.Event()
+        self.scheduling = ""  # how the OS schedules the loop, as said
         self.worker = _Worker(self)
         begin(bus, self.loop)
 
@@ -213,7 +218,7 @@ class _Server:
                 reason = self.session.message if faulted else "the robot was closed"
                 self._report(owner, Outcome.FAULT if faulted else Outcome.CANCELLED, reason, t)
             self._fault_out()
-            self.outbox.put(Closed(loop_report(self.loop, message)))
+            self.outbox.put(Closed(dataclasses.replace(loop_report(self.loop, message), scheduling=self.scheduling)))
         finally:
             self.finished.set()
             self.worker.join(10.0)
@@ -383,6 +388,7 @@ class _Worker(threading.Thread):
         self.gone = False  # the script's end of the pipe is closed
 
     def run(self) -> None:
+        leave_realtime()  # planning is not the cycle's work: it must not take a core from the loop
         server = self.server
         planning = True
         while not (server.finished.is_set() and server.outbox.empty()):

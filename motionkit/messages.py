@@ -63,6 +63,7 @@ class Start:
     log: str | None
     log_header: list[str] | None
     emulator_args: list[str]
+    realtime: bool = True  # ask the OS for real-time scheduling (motionkit.scheduler.ask_realtime)
 
 
 @dataclass(frozen=True)
@@ -174,6 +175,7 @@ class Ready:
     port: str
     notes: list[str]
     read_every: int
+    scheduling: str = ""  # how the OS schedules the loop (motionkit.scheduler.Scheduling)
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ FLUSH_S = 0.1  # the telemetry log is flushed at least this often
 # long) leaves servos that stop by themselves.
 WATCHDOG_S = 0.5
 _GUARD_SLACK = 1e-6  # relative: finite differences of a proven curve stay inside to rounding
+_SAME_TIME_S = 1e-6  # two goals this close in time are for the same time
 # Goals that stop for longer than two periods, and at least this long, are a gap (the host
 # stalled, or the bus retried): the servos stand at the last goal, at rest (a position-controlled
 # servo whose goal stops changing closes on it within milliseconds), and the goals go on from
@@ -84,6 +85,7 @@ class PlayReport:
     max_tracking_rad: FloatArray
     rms_tracking_rad: FloatArray
     gaps: int = 0  # times the goals stopped (the host stalled, the bus retried) and went on from rest
+    scheduling: str = ""  # how the OS scheduled the loop (a live robot's loop process says)
 
     @property
     def ok(self) -> bool:
@@ -104,6 +106,17 @@ class _Guard:
         if bad.size:
             j = int(bad[0])
             return f"joint {names[j]}: goal {math.degrees(goal[j]):.2f} deg is outside its limits"
+        if self.history and t_s - self.history[-1][0] < _SAME_TIME_S:
+            # a cycle begun at the time of the one before (catching up on a late one): the same
+            # time on the same curve is the same goal, and a difference over no time is no velocity
+            t1, g1 = self.history[-1]
+            moved = np.flatnonzero(np.abs(goal - g1) > self.limits.max_velocity_rad_s * _SAME_TIME_S + 1e-9)
+            if moved.size:
+                j = int(moved[0])
+                return (
+                    f"joint {names[j]}: a goal {math.degrees(goal[j] - g1[j]):.3f} deg from the last at the same time"
+                )
+            return None
         if self.history:
             t1, g1 = self.history[-1]
             v = (goal - g1) / (t_s - t1)

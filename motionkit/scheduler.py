@@ -20,6 +20,76 @@ import numpy as np
 from motionkit.errors import InputError
 
 _SPIN_S = 0.001  # the last stretch before a deadline is spun, not slept
+# A modest real-time priority (1-99 on Linux): above every ordinary process, below the kernel's
+# threaded interrupts (50), as a controller would run beside them. ros2_control's controller
+# manager asks SCHED_FIFO too (its own default priority is 50); measured here, 20 takes a 200 Hz
+# loop beside two CPU burners from its overload fault to 7 missed deadlines in 18 s.
+REALTIME_PRIORITY = 20
+_MCL_CURRENT, _MCL_FUTURE = 1, 2  # mlockall(2)'s flags (Linux)
+
+
+@dataclass(frozen=True)
+class Scheduling:
+    """How the OS schedules a loop: ``policy`` ("SCHED_FIFO", or "SCHED_OTHER", the default),
+    its real-time ``priority`` (0 for the default), whether its memory is locked (no page of it
+    is swapped out under it), and, where less was had than asked, why."""
+
+    policy: str
+    priority: int = 0
+    memory_locked: bool = False
+    why: str = ""
+
+    def __str__(self) -> str:
+        if self.policy == "SCHED_FIFO":
+            locked = "memory locked" if self.memory_locked else f"memory not locked ({self.why})"
+            return f"real-time scheduling (SCHED_FIFO, priority {self.priority}), {locked}"
+        return f"the default scheduling (SCHED_OTHER): {self.why}" if self.why else "the default scheduling"
+
+
+def ask_realtime(priority: int = REALTIME_PRIORITY) -> Scheduling:
+    """Ask the OS to run the calling thread under SCHED_FIFO at ``priority``, and lock the
+    process's memory; what was had (threads it starts later inherit the policy: see
+    :func:`leave_realtime`). Permitted on Linux to root, or with the capabilities CAP_SYS_NICE
+    (and CAP_IPC_LOCK, or a large enough RLIMIT_MEMLOCK, for the memory); elsewhere the default."""
+    import os
+
+    setter = getattr(os, "sched_setscheduler", None)
+    if setter is None:
+        return Scheduling("SCHED_OTHER", why="this OS offers no SCHED_FIFO to Python")
+    try:
+        setter(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as err:
+        return Scheduling(
+            "SCHED_OTHER",
+            why=f"SCHED_FIFO was refused ({err.strerror}): run as root or give the program the capability "
+            "CAP_SYS_NICE for real-time scheduling",
+        )
+    return Scheduling("SCHED_FIFO", priority, *_lock_memory())
+
+
+def _lock_memory() -> tuple[bool, str]:
+    """Lock every page of the process, now and to come (mlockall); whether it was, and why not."""
+    import ctypes
+    import ctypes.util
+    import os
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+        if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0:
+            return True, ""
+        return False, f"mlockall: {os.strerror(ctypes.get_errno())}"
+    except (OSError, AttributeError) as err:
+        return False, f"mlockall: {err}"
+
+
+def leave_realtime() -> None:
+    """The calling thread back to the default scheduling (a thread started by a real-time one,
+    whose work is not the cycle's: planning, talking to the script)."""
+    import os
+
+    setter = getattr(os, "sched_setscheduler", None)
+    if setter is not None and os.sched_getscheduler(0) != os.SCHED_OTHER:
+        setter(0, os.SCHED_OTHER, os.sched_param(0))
 
 
 @contextmanager

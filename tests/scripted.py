@@ -5,6 +5,7 @@ do (tests/test_layers.py, tests/test_pause.py)."""
 from __future__ import annotations
 
 import io
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,12 +45,18 @@ class Run:
 
 
 def run_script(
-    robot_file: Path, script: dict[float, object], until_s: float, rate_hz: float = 100.0, stop_at: float | None = None
+    robot_file: Path,
+    script: dict[float, object],
+    until_s: float,
+    rate_hz: float = 100.0,
+    stop_at: float | None = None,
+    tracking: bool = True,
 ) -> Run:
     """The robot's loop at ``rate_hz`` from rest at 0 until ``until_s`` (or a stop at
     ``stop_at``); ``script`` maps loop times to commands (or lists of them, planned as one
     batch), each planned at the first cycle past its time for a switch half a cycle on, and
-    taken at once; a layer's command the planner refuses ends refused, as the live robot's does,
+    taken at once (``tracking``: the servo model's lag watched, as the player does; a test of
+    the goals alone leaves it out); a layer's command the planner refuses ends refused, as the live robot's does,
     and a plan that finds no stop that fits yet is made again a cycle later."""
     robot = mk.load_robot(robot_file)
     limits = robot.limits()
@@ -64,6 +71,8 @@ def run_script(
         )
         session = loop.session
         session.endless = True
+        if not tracking:
+            session.tracking.tolerance_rad = math.inf
         planner = Planner(limits)
         due = sorted(script.items(), key=lambda kv: kv[0])
 

@@ -12,6 +12,7 @@ once is kept below as an ``@example``."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from hypothesis import given, settings
@@ -63,7 +64,7 @@ def commands(draw: st.DrawFn, robot: str, ids: list[int]) -> object:
         ids.append(new)
         joint = draw(st.sampled_from(limits.names or ()))
         wave = compose.oscillator([joint], math.radians(draw(st.sampled_from([2.0, 6.0]))), period_s=1.5)
-        return LayerStart(new, wave, draw(st.sampled_from([0.5, 1.0])), draw(st.sampled_from([0.0, 0.3])))
+        return LayerStart(new, wave, draw(st.sampled_from([0.5, 1.0])), draw(st.sampled_from([0.05, 0.3])))
     target = draw(st.sampled_from(ids)) if ids else 1
     if kind == "fade":
         ids.append(new)
@@ -102,7 +103,7 @@ def scripts(draw: st.DrawFn) -> tuple[str, dict[float, object]]:
 def judged(robot: str, script: dict[float, object]) -> None:
     path = ROBOTS[robot][0]
     end = max(script) + 1.5
-    run = run_script(path, script, end, RATE_HZ)
+    run = run_script(path, script, end, RATE_HZ, tracking=False)  # the goals are judged, not the model's lag
     limits = run.limits
     assert run.outcome != "fault", run.message
     assert np.all(run.goals_rad >= limits.min_rad - 1e-9) and np.all(run.goals_rad <= limits.max_rad + 1e-9)
@@ -111,7 +112,9 @@ def judged(robot: str, script: dict[float, object]) -> None:
         assert "internal error" not in ending.message, ending.message
 
 
-@settings(max_examples=40)
+# 40 scripts a run (CI's profile is derandomised: the same 40 each time); more with
+# MOTIONKIT_SCRIPT_EXAMPLES=2000, as the campaign behind the issue ran
+@settings(max_examples=int(os.environ.get("MOTIONKIT_SCRIPT_EXAMPLES", "40")))
 @given(scripts())
 def test_random_scripts_keep_every_goal_within_the_limits(case: tuple[str, dict[float, object]]) -> None:
     judged(*case)

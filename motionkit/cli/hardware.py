@@ -93,6 +93,8 @@ def _report_play(report: PlayReport) -> None:
     lead = "\n" if sys.stderr.isatty() else ""  # ends the progress line rewritten in place
     typer.echo(f"{lead}{report.outcome}: {report.message}", err=True)
     typer.echo(f"{report.goals_sent} goals in {report.duration_s:.2f} s; {report.stats.summary()}", err=True)
+    if report.scheduling:
+        typer.echo(f"the loop ran under {report.scheduling}", err=True)
     if report.gaps:
         typer.echo(
             f"{report.gaps} gap(s) in the goals (the host stalled or the bus retried): each time the servos were "
@@ -131,6 +133,10 @@ def play(
     read_every: Annotated[
         int | None, typer.Option(min=1, help="Read the servos every k-th cycle (default: as often as the bus allows).")
     ] = None,
+    realtime: Annotated[
+        bool,
+        typer.Option(help="Ask the OS for real-time scheduling (SCHED_FIFO, memory locked) where it permits it."),
+    ] = True,
 ) -> None:
     """Play a motion on servos: from where the robot is, smoothly, within limits; Ctrl-C stops it
     smoothly (exit 130). Without --port it plays on the built-in emulated chain, in real time,
@@ -166,9 +172,11 @@ def play(
             read_every=read_every,
             emulator_args=extra,
             log_header=_player_header(loaded, rate),
+            realtime=realtime,
         )
     with robot:
         typer.echo(f"playing on {robot.port}", err=True)
+        typer.echo(f"the loop runs under {robot.scheduling}", err=True)
         for note in robot.notes:
             typer.echo(note, err=True)
         if robot.read_every > 1:
@@ -587,6 +595,9 @@ def emulate(
     bus: Annotated[
         str | None, typer.Option(help="The bus whose chain to serve, of a robot with several ([[bus]] name).")
     ] = None,
+    realtime: Annotated[
+        bool, typer.Option(help="Ask real-time scheduling (SCHED_FIFO, memory locked), as hardware would have.")
+    ] = True,
 ) -> None:
     """Serve a chain of emulated servos on a pseudo-terminal; prints its device path first.
     Type `hand ID DEG` (one per line) to pose a limp servo's joint by hand."""
@@ -634,4 +645,14 @@ def emulate(
         f"emulating {len(loaded.joints)} servos of {loaded.name!r} at {loaded.baud} baud; Ctrl-C stops", err=True
     )
     stdin = sys.stdin.fileno() if sys.stdin is not None and not sys.stdin.closed else None
-    serve(loaded, faults, trace, wire_time, start, announce=sys.stdout, firmware=firmware, commands=stdin)
+    serve(
+        loaded,
+        faults,
+        trace,
+        wire_time,
+        start,
+        announce=sys.stdout,
+        firmware=firmware,
+        commands=stdin,
+        realtime=realtime,
+    )

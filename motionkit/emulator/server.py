@@ -47,6 +47,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
+from motionkit.scheduler import ask_realtime, leave_realtime
 from motionkit.bus.dynamixel import wire
 from motionkit.bus.dynamixel.protocol import heard, wire_time_s
 from motionkit.emulator.chain import Faults, ServoChain, decode
@@ -155,9 +156,16 @@ def serve(
     announce: IO[str] | None = None,
     firmware: int | None = None,
     commands: int | None = None,
+    realtime: bool = True,
 ) -> None:
     """Open a pty, announce its device path, and answer on it until stopped; read command
-    lines from the file descriptor ``commands`` (see the module docstring)."""
+    lines from the file descriptor ``commands`` (see the module docstring). ``realtime``: ask
+    the OS for real-time scheduling where it permits it (the emulator stands in for servos,
+    which a loaded host does not slow down)."""
+    if realtime:
+        ask_realtime()
+    else:
+        leave_realtime()  # a process started by a real-time one inherits its scheduling
     chain = ServoChain(robot, start_rad, faults, firmware)
     master, slave = pty.openpty()
     tty.setraw(slave)  # no echo, no line editing: bytes pass as they are
