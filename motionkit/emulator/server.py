@@ -47,11 +47,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-from motionkit.scheduler import ask_realtime, leave_realtime
 from motionkit.bus.dynamixel import wire
 from motionkit.bus.dynamixel.protocol import heard, wire_time_s
 from motionkit.emulator.chain import Faults, ServoChain, decode
 from motionkit.profiles.robot import Robot
+from motionkit.scheduler import ask_realtime, leave_realtime
 
 _WAKE_EARLY_S = 150e-6  # a sleep for a reply ends this early; the rest is spun
 # For this long after bytes cross either way, the line is polled rather than slept on: a host in
