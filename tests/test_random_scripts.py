@@ -118,3 +118,27 @@ def judged(robot: str, script: dict[float, object]) -> None:
 @given(scripts())
 def test_random_scripts_keep_every_goal_within_the_limits(case: tuple[str, dict[float, object]]) -> None:
     judged(*case)
+
+
+def test_a_tracker_streams_through_a_hundred_stalls_without_a_fault() -> None:
+    """A tracker's set_target at 60 Hz after a point moving at half the velocity limit, through
+    100 stalls of the host of 20-300 ms, one a second at a random moment: no fault (a rejoin once
+    aimed at a cut state on a limit, which Ruckig refused), and every goal within the limits.
+    (Stalls closer together are the overload the player rightly faults on.)"""
+    limits = _LOADED["pan-tilt"][0].limits()
+    rng = np.random.default_rng(33)
+    amplitude = 1.3 * limits.max_rad  # past the range part of the time: held at its edge, as a puppet's leader is
+    omega = 0.5 * limits.max_velocity_rad_s / amplitude  # peak speed: half the limit
+    script: dict[float, object] = {}
+    for k in range(1, 6061):  # 101 s at 60 Hz
+        t = round(k / 60.0, 4)
+        point = amplitude * np.sin(omega * t + np.array([0.0, 1.0]))
+        script[t] = Target(np.clip(point, limits.min_rad, limits.max_rad))
+    for second in range(100):
+        at = round(second + 0.5 + float(rng.uniform(0.0, 0.6)), 4) + 0.0001
+        script[at] = Stall(float(rng.uniform(0.02, 0.3)))
+    run = run_script(PAN_TILT, script, 102.0, RATE_HZ, tracking=False)
+    assert run.outcome != "fault", run.message
+    assert keeps_limits(run, RATE_HZ)
+    gaps = np.diff(run.t_s) > 0.0201
+    assert gaps.sum() >= 50  # the stalls were real: the loop saw gaps in its goals
