@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from hypothesis import strategies as st
@@ -54,3 +55,15 @@ def cases(
     poses = rng.uniform(-1.5, 1.5, (n, joints))
     period = float(times[-1] - times[0] + durations[-1]) if loop else None
     return Case(times, poses, loop, period)
+
+
+@st.composite
+def poses(draw: st.DrawFn, limits: Any) -> np.ndarray:
+    """A pose a live robot's script asks of a robot with ``limits`` (JointLimits): each joint
+    inside its range, on either end, or NaN (it keeps its target)."""
+    n = limits.joints
+    u = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    kind = np.array(draw(st.lists(st.integers(0, 5), min_size=n, max_size=n)))
+    pose = limits.min_rad + (limits.max_rad - limits.min_rad) * u
+    pose = np.select([kind == 1, kind == 2], [limits.max_rad, limits.min_rad], pose)
+    return np.where(kind >= 4, np.nan, pose)

@@ -22,6 +22,7 @@ from motionkit.planning import Planner
 from motionkit.timeline import Piece, Timeline
 from tests.paths import HEXAPOD, PAN_TILT, PROFILES
 from tests.scripted import keeps_limits, run_script
+from tests.strategies import poses
 
 ROBOTS = {"pan-tilt": PAN_TILT, "arm": PROFILES / "arm" / "robot.toml", "hexapod": HEXAPOD}
 _LIMITS = {name: mk.load_robot(path).limits() for name, path in ROBOTS.items()}
@@ -59,17 +60,6 @@ def states(draw: st.DrawFn) -> tuple[str, JointState]:
     return name, _on_or_inside(_LIMITS[name], draw)
 
 
-@st.composite
-def targets(draw: st.DrawFn, limits: mk.JointLimits) -> np.ndarray:
-    """A pose a script may ask: each joint inside its range or on an end, or NaN (it holds)."""
-    n = limits.joints
-    u = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
-    kind = np.array(draw(st.lists(st.integers(0, 4), min_size=n, max_size=n)))
-    pose = limits.min_rad + (limits.max_rad - limits.min_rad) * u
-    pose = np.select([kind == 1, kind == 2], [limits.max_rad, limits.min_rad], pose)
-    return np.where(kind == 3, np.nan, pose)
-
-
 def _within(curve: mk.PiecewisePolynomial, limits: mk.JointLimits) -> bool:
     report = mk.check_limits(curve, limits)
     slack = 1 + _SLACK
@@ -87,7 +77,7 @@ def test_a_timed_ease_from_any_state_keeps_the_limits_or_is_refused(
 ) -> None:
     name, start = case
     limits = _LIMITS[name]
-    target = np.nan_to_num(data.draw(targets(limits)), nan=0.0)
+    target = np.nan_to_num(data.draw(poses(limits)), nan=0.0)
     duration = data.draw(st.sampled_from([0.05, 0.3, 1.0, 2.0, 8.0]))
     ease = data.draw(st.sampled_from(EASES))
     try:
@@ -125,7 +115,7 @@ def test_every_goto_and_target_from_any_state_plans_within_the_limits_or_is_refu
     timeline = _moving_through(MoveGenerator(limits), start, limits)
     if timeline is None:
         return  # no proven motion is in this state (moving at a limit it cannot stop before)
-    target = data.draw(targets(limits))
+    target = data.draw(poses(limits))
     kind = data.draw(st.sampled_from(["fast", "timed", "queued", "target"]))
     if kind == "target":
         command: Goto | Target = Target(target)

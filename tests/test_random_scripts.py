@@ -24,21 +24,11 @@ from motionkit.eases import EASES
 from motionkit.messages import Cancel, Goto, LayerChange, LayerStart, Pause, Play, Resume, Seek, Target
 from tests.paths import HEXAPOD, PAN_TILT
 from tests.scripted import Stall, keeps_limits, run_script
+from tests.strategies import poses
 
 RATE_HZ = 100.0
 ROBOTS = {"pan-tilt": (PAN_TILT, "pan-tilt/scan.toml"), "hexapod": (HEXAPOD, "hexapod/tripod.toml")}
 _LOADED = {name: (mk.load_robot(path), mk.load_motion(mk.shipped(motion))) for name, (path, motion) in ROBOTS.items()}
-
-
-@st.composite
-def poses(draw: st.DrawFn, limits: mk.JointLimits) -> np.ndarray:
-    """A pose a script asks: each joint inside its range, on an end, or NaN (it keeps its target)."""
-    n = limits.joints
-    u = np.array(draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
-    kind = np.array(draw(st.lists(st.integers(0, 5), min_size=n, max_size=n)))
-    pose = limits.min_rad + (limits.max_rad - limits.min_rad) * u
-    pose = np.select([kind == 1, kind == 2], [limits.max_rad, limits.min_rad], pose)
-    return np.where(kind >= 4, np.nan, pose)
 
 
 @st.composite
