@@ -136,8 +136,7 @@ def serve(conn: Connection, shared: Any, start: Start) -> None:
                 log = stack.enter_context(files.output_target(Path(start.log)).open("w", encoding="utf-8"))
             # this thread runs the loop; the planning thread, started later, leaves real time again
             scheduling = ask_realtime() if start.realtime else Scheduling("SCHED_OTHER", why="turned off")
-            server = _Server(conn, shared, bus, robot, start.rate_hz, every, log, start.log_header)
-            server.scheduling = str(scheduling)
+            server = _Server(conn, shared, bus, robot, start.rate_hz, every, log, start.log_header, scheduling)
             for number in (signal.SIGTERM, signal.SIGHUP):  # a stop asked of the whole group, a closed terminal
                 signal.signal(number, lambda number, _frame: server.requests.put(signal.Signals(number).name))
             conn.send(Ready(where, notes, every, str(scheduling)))
@@ -175,8 +174,10 @@ class _Server:
         every: int,
         log: IO[str] | None,
         header: list[str] | None = None,
+        scheduling: Scheduling | None = None,
     ) -> None:
         self.conn, self.shared, self.bus, self.rate_hz = conn, shared, bus, rate_hz
+        self.scheduling = "" if scheduling is None else str(scheduling)  # how the OS schedules the loop
         self.limits = robot.limits()
         self.layout = SharedLayout(self.limits.joints)
         self.present = read_start(bus, self.limits)
@@ -203,7 +204,6 @@ class _Server:
         self.offer: _Offer | None = None  # a plan for the loop to take or turn down
         self.outbox: queue.SimpleQueue[Reply] = queue.SimpleQueue()
         self.finished = threading.Event()
-        self.scheduling = ""  # how the OS schedules the loop, as said
         self.worker = _Worker(self)
         begin(bus, self.loop)
 

@@ -166,3 +166,34 @@ def test_a_motion_state_on_a_limit_is_a_target_like_any_other(quantity: str) -> 
     curve = generator.move(JointState.at_rest(np.radians([-60.0, -30.0])), target)
     assert curve is not None and _within(curve, limits)
     np.testing.assert_allclose(curve.evaluate([curve.end_s])[:2, 0, :], [np.zeros(2), v], rtol=1e-6, atol=1e-9)
+
+
+def test_almost_every_timed_ease_from_a_moving_state_keeps_its_shape() -> None:
+    """The property above accepts a refusal; this says how rare one is. From 400 seeded
+    reachable moving states of the pan-tilt that can stop, an eased move plans for at least
+    97 % (395 of 400 with this seed), the rest left to the move generator's timed move."""
+    limits = _LIMITS["pan-tilt"]
+    generator = MoveGenerator(limits)
+    rng = np.random.default_rng(7)
+    jerk = limits.max_acceleration_rad_s2 / DEFAULT_JERK_TIME_S
+    planned = tried = 0
+    while tried < 400:
+        p = rng.uniform(limits.min_rad, limits.max_rad)
+        v = rng.uniform(-1, 1, 2) * limits.max_velocity_rad_s
+        a = rng.uniform(-1, 1, 2) * limits.max_acceleration_rad_s2
+        if np.any(np.abs(v + a * np.abs(a) / (2 * jerk)) > limits.max_velocity_rad_s):
+            continue
+        try:
+            generator.stop(JointState(p, v, a))
+        except mk.LimitError:
+            continue  # moving at a limit too fast to stop: no proven motion is there
+        tried += 1
+        target = rng.uniform(limits.min_rad, limits.max_rad)
+        duration = float(rng.choice([0.1, 0.5, 1.0, 2.0, 5.0]))
+        try:
+            curve, _ = eased(np.array([p, v, a]), target, limits, duration, str(rng.choice(EASES)))
+        except mk.LimitError:
+            continue
+        assert _within(curve, limits)
+        planned += 1
+    assert planned >= 0.97 * tried, (planned, tried)
