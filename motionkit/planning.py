@@ -237,21 +237,25 @@ class Planner:
         self, timeline: Timeline, batch: list[Command], switch_s: float, between: Callable[[], None] = lambda: None
     ) -> Plan:
         """The batch, in order, on a copy of ``timeline`` from ``switch_s`` on. A command that a
-        later one replaces before it began is not planned at all (a burst of targets costs one
-        plan). ``between`` is called before each command is planned (a planning thread waits
+        later one replaces before it began is not planned (a burst of targets costs one plan),
+        but what it asked stands: the joints the later one does not name keep its targets, and
+        where the later one is refused, it is planned after all (a refused command changes
+        nothing). ``between`` is called before each command is planned (a planning thread waits
         there for the loop to be asleep). Raises :class:`NotYet` where a cancel finds no stop
         that fits yet."""
         copy = timeline.copy(self.generator)  # its pieces and version read together, as one
         plan = Plan(copy.version, switch_s, [], commands=dict(self.commands), paused=self.paused)
+        superseded: list[Planned] = []  # the burst's commands a later one replaces, oldest first
         for index, command in enumerate(batch):
             between()
             if _superseded(batch, index):
-                if isinstance(command, Goto | Play):
-                    plan.endings.append(
-                        Ending(command.move_id, Outcome.REPLACED, "a newer move took over before it began")
-                    )
+                assert isinstance(command, Goto | Play | Target)
+                superseded.append(command)
                 continue
-            if isinstance(command, Cancel):
+            if isinstance(command, Goto | Play | Target) and superseded:
+                self._burst(copy, superseded, command, switch_s, plan)
+                superseded = []
+            elif isinstance(command, Cancel):
                 self._cancel(copy, command.move_id, switch_s, plan)
             elif isinstance(command, Pause):
                 self._pause(copy, command.move_id, switch_s, plan)
@@ -267,20 +271,35 @@ class Planner:
         return plan
 
     # ------------------------------------------------------------------------ commands
+    def _burst(
+        self, timeline: Timeline, superseded: list[Planned], command: Planned, switch_s: float, plan: Plan
+    ) -> None:
+        """``command``, which replaces the ``superseded`` before they began: the joints it does
+        not name keep what the latest of them asked (back to a play, whose joints are not
+        targets). Refused, the latest of them that plans is planned instead; the others end
+        replaced."""
+        tried = [*superseded, command]
+        for k in range(len(tried) - 1, -1, -1):
+            chosen = _with_targets_of(tried[k], tried[:k])
+            if self._apply(timeline, chosen, switch_s, plan) or k == 0:
+                break
+        for other in tried[:k]:
+            if not isinstance(other, Target):
+                plan.endings.append(Ending(other.move_id, Outcome.REPLACED, "a newer move took over before it began"))
+
     def _apply(
         self, timeline: Timeline, command: Planned, switch_s: float, plan: Plan, queue: bool | None = None
-    ) -> None:
+    ) -> bool:
+        """Plan ``command`` onto ``timeline``; False where it is refused (the timeline and the
+        paused motion are left as they were)."""
         owner = TARGET_OWNER if isinstance(command, Target) else command.move_id
         queued = (command.queue if not isinstance(command, Target) else False) if queue is None else queue
         paused = plan.paused
-        if paused is not None and queue is None:
-            if queued and owner != TARGET_OWNER:  # it runs after the paused motion, once resumed
-                plan.paused = dataclasses.replace(paused, behind=(*paused.behind, command))
-                plan.notes[owner] = ""
-                return
-            plan.paused = None  # a new move takes over from the paused motion and what waited for it
-            for waiting in (paused.owner, *(c.move_id for c in paused.behind if not isinstance(c, Target))):
-                plan.endings.append(Ending(waiting, Outcome.REPLACED, "a newer move took over (it was paused)"))
+        if paused is not None and queue is None and queued and owner != TARGET_OWNER:
+            # it runs after the paused motion, once resumed
+            plan.paused = dataclasses.replace(paused, behind=(*paused.behind, command))
+            plan.notes[owner] = ""
+            return True
         try:
             start, t0 = timeline.start_of_next(switch_s, queued)
             hold_rad = timeline.target(switch_s, queued)
@@ -289,17 +308,22 @@ class Planner:
             if owner != TARGET_OWNER:
                 plan.endings.append(Ending(owner, Outcome.REFUSED, str(err)))
                 plan.commands.pop(owner, None)
-            return
+            return False
+        if paused is not None and queue is None:
+            plan.paused = None  # a new move takes over from the paused motion and what waited for it
+            for waiting in (paused.owner, *(c.move_id for c in paused.behind if not isinstance(c, Target))):
+                plan.endings.append(Ending(waiting, Outcome.REPLACED, "a newer move took over (it was paused)"))
         for replaced in timeline.command(switch_s, pieces, queued):
             if replaced != TARGET_OWNER:
                 plan.endings.append(Ending(replaced, Outcome.REPLACED, "a newer move took over"))
         if owner == TARGET_OWNER:
-            return
+            return True
         if not pieces:  # already there
             plan.endings.append(Ending(owner, Outcome.COMPLETED, "already there"))
-            return
+            return True
         plan.notes[owner] = note
         plan.commands[owner] = command
+        return True
 
     def _pieces(
         self, timeline: Timeline, command: Planned, start: JointState, t0: float, hold_rad: FloatArray, owner: int
@@ -541,6 +565,20 @@ def _superseded(batch: list[Command], index: int) -> bool:
         if isinstance(later, Target) or (isinstance(later, Goto | Play) and not later.queue):
             return True
     return False
+
+
+def _with_targets_of(command: Planned, earlier: list[Planned]) -> Planned:
+    """``command`` (a goto or target) with the joints it does not name (NaN) given the targets
+    of the latest of ``earlier`` that names them, back to the last play among them; a play as
+    it is."""
+    if isinstance(command, Play):
+        return command
+    target = np.array(command.target_rad, dtype=np.float64)
+    for before in reversed(earlier):
+        if isinstance(before, Play):
+            break
+        target = np.where(np.isnan(target), before.target_rad, target)
+    return dataclasses.replace(command, target_rad=target)
 
 
 def lead_s(rate_hz: float, plan_s: float) -> float:
