@@ -197,3 +197,31 @@ def test_almost_every_timed_ease_from_a_moving_state_keeps_its_shape() -> None:
         assert _within(curve, limits)
         planned += 1
     assert planned >= 0.97 * tried, (planned, tried)
+
+
+def test_a_burst_keeps_what_a_replaced_partial_goto_asked() -> None:
+    """Two partial gotos planned as one batch (a burst): the second replaces the first before it
+    began, and the joint the second does not name keeps the first's target (it kept the old one
+    before: the first's targets were lost)."""
+    burst = [
+        Goto(1, np.radians([40.0, np.nan]), None, "minjerk", False),
+        Goto(2, np.radians([np.nan, 20.0]), None, "minjerk", False),
+    ]
+    run = run_script(Path(PAN_TILT), {0.05: burst}, 1.5)
+    np.testing.assert_allclose(np.degrees(run.goals_rad[-1]), [40.0, 20.0], atol=1e-3)
+    assert [(e.move_id, e.outcome) for e in run.endings] == [(1, Outcome.REPLACED)]
+    assert keeps_limits(run)
+
+
+def test_a_refused_move_in_a_burst_replaces_nothing() -> None:
+    """A strict timed goto the limits refuse, planned in one batch with the goto before it: the
+    refusal changes nothing, so the first goto goes ahead (before, it was dropped as replaced)."""
+    burst = [
+        Goto(1, np.radians([40.0, np.nan]), None, "minjerk", False),
+        Goto(2, np.radians([np.nan, 40.0]), 0.05, "minjerk", False, strict=True),  # 40 deg in 50 ms: no
+    ]
+    run = run_script(Path(PAN_TILT), {0.05: burst}, 1.5)
+    outcomes = {e.move_id: e.outcome for e in run.endings}
+    assert outcomes == {2: Outcome.REFUSED}, run.endings
+    np.testing.assert_allclose(np.degrees(run.goals_rad[-1]), [40.0, 0.0], atol=1e-3)
+    assert keeps_limits(run)
