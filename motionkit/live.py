@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from motionkit.curve import FloatArray, JointCurve
+from motionkit.curve import FloatArray, JointCurve, join
 from motionkit.errors import InputError, LimitError, MotionkitError, PlayError
 from motionkit.limits import RETIME_MARGIN, JointLimits, LimitReport, check_limits
 from motionkit.messages import (
@@ -65,6 +65,7 @@ from motionkit.messages import (
     Resume,
     Seek,
     SharedLayout,
+    SharedState,
     Start,
     Stop,
     Target,
@@ -109,6 +110,7 @@ class LiveRecording:
         self._times: list[float] = []
         self._poses: list[FloatArray] = []
         self._rates: list[tuple[FloatArray, FloatArray]] = []  # commanded velocities and accelerations
+        self._gaps: list[int] = []  # the loop's gaps in its goals so far, at each sample
         self._done = threading.Event()
         self._thread = threading.Thread(target=self._sample, name="motionkit-record", daemon=True)
 
@@ -123,7 +125,10 @@ class LiveRecording:
     def _sample(self) -> None:
         robot = self._robot
         while not self._done.wait(self._period_s):
-            shared = robot._layout.read(robot._shared)
+            try:
+                shared = robot._shared_state()
+            except PlayError:
+                return  # the loop is gone: the samples end here, and the script hears why from its next call
             t = shared.measured_t_s if self._measured else shared.t_s
             pose = shared.measured_positions_rad if self._measured else shared.positions_rad
             if (self._times and t < self._times[-1] + 0.5 * self._period_s) or not np.all(np.isfinite(pose)):
@@ -131,6 +136,7 @@ class LiveRecording:
             self._times.append(float(t))
             self._poses.append(np.array(pose, dtype=np.float64))
             self._rates.append((np.array(shared.velocities_rad_s), np.array(shared.accelerations_rad_s2)))
+            self._gaps.append(shared.gaps)
 
     @property
     def times_s(self) -> FloatArray:
@@ -148,7 +154,10 @@ class LiveRecording:
         a commanded recording is saved as quintic keyframes with the velocity and acceleration
         the loop commanded there (their curve follows the session's closely, so it keeps the
         limits it kept), a measured one as a natural spline. See :func:`fit_recording` for what
-        is done where the curve would still break a limit (``stretched_by``: 1, not slowed)."""
+        is done where the curve would still break a limit (``stretched_by``: 1, not slowed), and
+        after a gap in the loop's goals (``slowed_at_gaps``: the time given at each, where the
+        robot stood still and the curve needs time to stop within the limits; the rest of the
+        take keeps the session's timing)."""
         import os
 
         from motionkit.files import output_target, resolve
@@ -163,10 +172,14 @@ class LiveRecording:
         rates = None
         if not self._measured and method in (None, "quintic"):
             rates = (np.array([v for v, _ in self._rates]), np.array([a for _, a in self._rates]))
-        fit = fit_recording(
-            t, poses, self._robot.limits, tolerance, method or ("natural" if rates is None else "quintic"), rates
-        )
+        gaps = np.flatnonzero(np.diff(np.array(self._gaps)) > 0) + 1  # the samples a gap came before
+        chosen = method or ("natural" if rates is None else "quintic")
+        fit = fit_recording(t, poses, self._robot.limits, tolerance, chosen, rates, gaps.tolist())
         stretch = fit.stretched_by
+        slowed = "".join(
+            f" {extra:.3f} s more after the gap in the goals at {at:.2f} s (the robot stood still there)."
+            for at, extra in fit.slowed
+        )
         options: list[dict[str, str]] = [{} for _ in fit.kept]
         if fit.rates is not None:  # (slowed by the stretch, as the times are)
             for row, k in zip(options, fit.kept, strict=True):
@@ -183,29 +196,36 @@ class LiveRecording:
                 f"positions, {fit.kept.size} kept as keyframes (within {tolerance_deg:g} deg of every sample)"
                 + (", with the velocities and accelerations commanded there" if fit.rates is not None else "")
                 + ("." if stretch == 1.0 else f", slowed {stretch:.3f} x to keep the limits the spline would break.")
+                + slowed
                 + ("" if fit.note is None else f" {fit.note}"),
             ],
             keyframes=[
-                (float(t[k] * stretch), np.degrees(poses[k]).tolist(), row)
+                (float(fit.times_s[k] * stretch), np.degrees(fit.poses_rad[k]).tolist(), row)
                 for k, row in zip(fit.kept, options, strict=True)
             ],
         ).render()
         document = check_document(write_motion(target, text))
         document["stretched_by"] = stretch
+        document["slowed_at_gaps"] = [{"at_s": at, "extra_s": extra} for at, extra in fit.slowed]
         return document
 
 
 @dataclass(frozen=True, eq=False)
 class RecordingFit:
-    """How a recording is saved: the method, the samples kept as keyframes, the commanded
-    velocities and accelerations (samples, joints) where the keyframes carry them, the uniform
-    slow-down applied (1: none) and a note on a method changed."""
+    """How a recording is saved: the method, the samples kept as keyframes (of ``times_s`` and
+    ``poses_rad``: the recording's own samples, with those of the stop put in at each gap), the
+    commanded velocities and accelerations (samples, joints) where the keyframes carry them, the
+    uniform slow-down applied (1: none), a note on a method changed, and the time each gap was
+    given as ``(at_s, extra_s)`` (the session's time of the gap)."""
 
     method: str
     kept: Any
     rates: tuple[FloatArray, FloatArray] | None
     stretched_by: float
     note: str | None = None
+    times_s: Any = None
+    poses_rad: Any = None
+    slowed: tuple[tuple[float, float], ...] = ()
 
 
 def fit_recording(
@@ -215,17 +235,29 @@ def fit_recording(
     tolerance_rad: float,
     method: str = "natural",
     rates: tuple[FloatArray, FloatArray] | None = None,
+    gaps: Sequence[int] = (),
 ) -> RecordingFit:
     """The keyframes of a recording: the samples ``method`` needs to pass within
     ``tolerance_rad`` of every sample (with ``rates``, quintic keyframes carrying the commanded
     velocity and acceleration of each), and the samples around any limit the curve breaks where
     the session kept it, until it breaks none (16 rounds at most). A natural spline that swings
     past a joint's range between samples resting at its edge is the monotone family instead; a
-    curve that still breaks a limit after that is slowed uniformly until it passes."""
+    curve that still breaks a limit after that is slowed uniformly until it passes.
+
+    ``gaps`` (with ``rates``): the samples before which the loop had a gap in its goals. The
+    commanded state stopped dead there (the robot taken at rest where it stood), which no curve
+    within the limits does, and a take fitted through it was slowed as a whole (2.8-5 x for one
+    60 ms stall). Instead, the stretch is fitted again: from the state before the gap, the stop
+    a robot within its limits would make and the move back to where the session went on, each
+    within nine tenths of the acceleration limits, sampled as the loop was; the samples after it later by what
+    that takes beyond the gap itself (said in ``slowed``), the rest of the take on its own time."""
     from motionkit.families import interpolate
     from motionkit.families.reduction import reduce_keyframes
 
     t, poses = times_s, poses_rad
+    slowed: tuple[tuple[float, float], ...] = ()
+    if rates is not None and len(gaps):
+        t, poses, rates, slowed = _refit_gaps(times_s, poses_rad, rates, gaps, limits)
     per_sample = None if rates is None else {"velocities_rad_s": rates[0], "accelerations_rad_s2": rates[1]}
 
     def fitted(method: str, per_sample: dict[str, FloatArray] | None) -> tuple[Any, LimitReport]:
@@ -248,7 +280,78 @@ def fit_recording(
         method, rates, per_sample = "monotone", None, None
         kept, report = fitted(method, per_sample)
     stretch = max(1.0, report.stretch(limits) * (1.0 + RETIME_MARGIN)) if not report.ok else 1.0
-    return RecordingFit(method, kept, rates, stretch, note)
+    return RecordingFit(method, kept, rates, stretch, note, t, poses, slowed)
+
+
+_GAP_SHARE = 0.9  # of the acceleration (and jerk) limits, for the stop and the move back put in at a gap
+
+
+def _refit_gaps(
+    times_s: FloatArray,
+    poses_rad: FloatArray,
+    rates: tuple[FloatArray, FloatArray],
+    gaps: Sequence[int],
+    limits: JointLimits,
+) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray], tuple[tuple[float, float], ...]]:
+    """The samples with, at each gap (before sample ``i``), the stop from sample ``i - 1``'s
+    state and the move back to sample ``i``'s, sampled at the recording's own spacing, and the
+    samples from ``i`` on later by what that takes beyond the gap; the time given at each. A gap
+    where no stop keeps a joint's range is left as it was."""
+    from motionkit.moves import JointState, MoveGenerator
+    from motionkit.timeline import Piece
+
+    jerk = limits.max_jerk_rad_s3
+    generator = MoveGenerator(
+        JointLimits(
+            limits.min_rad,
+            limits.max_rad,
+            limits.max_velocity_rad_s,  # a stop only slows down, and the move back starts from rest
+            limits.max_acceleration_rad_s2 * _GAP_SHARE,
+            None if jerk is None else jerk * _GAP_SHARE,
+            names=limits.names,
+        )
+    )
+    spacing = float(np.median(np.diff(times_s))) if times_s.size > 1 else 0.02
+    t, p, v, a = (list(x) for x in (times_s, poses_rad, rates[0], rates[1]))
+    shift, slowed, done = 0.0, [], 0
+    out_t: list[float] = []
+    out: list[list[FloatArray]] = [[], [], []]
+
+    def take(k_from: int, k_to: int) -> None:
+        for k in range(k_from, k_to):
+            out_t.append(t[k] + shift)
+            for row, values in zip(out, (p, v, a), strict=True):
+                row.append(values[k])
+
+    for i in sorted(int(g) for g in gaps if 0 < int(g) < len(t)):
+        take(done, i)
+        done = i
+        before = JointState(p[i - 1], v[i - 1], a[i - 1])
+        after = JointState(p[i], v[i], a[i])
+        try:
+            stop = generator.stop(before)
+            rest = before if stop is None else JointState.at_rest(stop(stop.end_s)[0])
+            back = generator.move(rest, after)
+        except LimitError:
+            continue
+        pieces = [c for c in (stop, back) if c is not None]
+        if not pieces:
+            continue
+        curve = join(pieces)
+        steps = np.arange(spacing, curve.duration_s - 0.5 * spacing, spacing)
+        for u in steps:
+            state = Piece(curve, 0.0, curve.duration_s).at_local(float(u))
+            out_t.append(t[i - 1] + shift + float(u))
+            for row, values in zip(out, state, strict=True):
+                row.append(values)
+        extra = max(0.0, (t[i - 1] + curve.duration_s) - t[i])
+        shift += extra
+        if extra > 0:
+            slowed.append((float(times_s[i]), float(extra)))
+    take(done, len(t))
+    joints = poses_rad.shape[1]
+    stacked = [np.array(row, dtype=np.float64).reshape(-1, joints) for row in out]
+    return np.array(out_t), stacked[0], (stacked[1], stacked[2]), tuple(slowed)
 
 
 class Move:
@@ -683,7 +786,7 @@ class LiveRobot:
     def state(self) -> LiveState:
         """The commanded state of the last goal sent, and the last measured positions."""
         self._check()
-        shared = self._layout.read(self._shared)
+        shared = self._shared_state()
         return LiveState(
             shared.t_s,
             shared.positions_rad,
@@ -697,7 +800,7 @@ class LiveRobot:
     def progress(self) -> tuple[float, float, int, int]:
         """Time into the motion being played (s), the worst tracking error so far (rad), the
         loop's cycles and the deadlines it missed: for a progress line."""
-        shared = self._layout.read(self._shared)
+        shared = self._shared_state()
         return shared.motion_s, shared.worst_tracking_rad, shared.cycles, shared.missed
 
     @property
@@ -814,6 +917,29 @@ class LiveRobot:
             self._check()
             raise PlayError("the live robot's loop has ended") from None
 
+    def _shared_state(self) -> SharedState:
+        """The state the loop last published. A loop that dies, or is stopped, in the middle of
+        writing it leaves it half written: rather than wait on it for ever, that is said as
+        the loop's death, or, after STALE_S, as a loop that does not run (DESIGN.md, invariant 8)."""
+        since = time.monotonic()
+        while True:
+            state = self._layout.read(self._shared, patience_s=0.05)
+            if state is not None:
+                return state
+            code = self._process.poll()
+            if code is not None:
+                how = f"killed by {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+                raise PlayError(
+                    f"the live robot's loop process died ({how}) while publishing its state; its servos' "
+                    "watchdog stops them where they are"
+                )
+            if time.monotonic() - since > STALE_S:
+                raise PlayError(
+                    f"the live robot's loop has been stopped for {STALE_S:g} s in the middle of publishing its state "
+                    "(its process is stopped, or the machine starves it of the CPU); its servos' watchdog stops "
+                    "them where they are"
+                )
+
     def _check(self) -> None:
         """Take in what the loop said; raise its fault, or why it cannot be talked to: closed,
         dead (its process ended), or not running (it has published nothing for STALE_S)."""
@@ -833,7 +959,7 @@ class LiveRobot:
             raise PlayError(
                 f"the live robot's loop process died ({how}); its servos' watchdog stops them where they are"
             )
-        published = self._layout.read(self._shared).published_s if self._layout.published(self._shared) else 0.0
+        published = self._shared_state().published_s if self._layout.published(self._shared) else 0.0
         quiet = time.monotonic() - max(published, self._ready_s)
         if quiet > STALE_S:
             raise PlayError(

@@ -368,6 +368,7 @@ class _Server:
             0 if stats is None else stats.missed,
             self.loop.recent_rate_hz,
             time.monotonic(),
+            session.gaps,
         )
         self.layout.write(self.shared, state)
 

@@ -229,6 +229,7 @@ class SharedState:
     missed: int
     rate_hz: float
     published_s: float
+    gaps: int = 0  # gaps in the goals so far (the robot taken at rest where it stood)
 
 
 class SharedLayout:
@@ -237,7 +238,16 @@ class SharedLayout:
 
     _SCALARS_BEFORE = ("t_s",)
     _ARRAYS = ("positions_rad", "velocities_rad_s", "accelerations_rad_s2", "measured_positions_rad")
-    _SCALARS_AFTER = ("measured_t_s", "motion_s", "worst_tracking_rad", "cycles", "missed", "rate_hz", "published_s")
+    _SCALARS_AFTER = (
+        "measured_t_s",
+        "motion_s",
+        "worst_tracking_rad",
+        "cycles",
+        "missed",
+        "rate_hz",
+        "published_s",
+        "gaps",
+    )
 
     def __init__(self, joints: int) -> None:
         self.joints = joints
@@ -256,13 +266,18 @@ class SharedLayout:
         shared[1 : 1 + values.size] = values
         shared[0] += 1
 
-    def read(self, shared: FloatArray) -> SharedState:
-        """The last state published (the script's side): a consistent copy, never half written."""
+    def read(self, shared: FloatArray, patience_s: float = math.inf) -> SharedState | None:
+        """The last state published (the script's side): a consistent copy, never half written;
+        None where the loop has been in the middle of writing it for ``patience_s`` (a write
+        takes microseconds: a loop stopped there, or dead, is the caller's to tell apart)."""
+        until = time.monotonic() + patience_s
         while True:
             seq = float(shared[0])
             values = shared[1 : self.size].copy()
             if seq == float(shared[0]) and int(seq) % 2 == 0:
                 break
+            if time.monotonic() > until:
+                return None
             time.sleep(0)
         n = self.joints
         arrays = [values[1 + k * n : 1 + (k + 1) * n] for k in range(len(self._ARRAYS))]
@@ -282,6 +297,7 @@ class SharedLayout:
             int(scalars["missed"]),
             scalars["rate_hz"],
             scalars["published_s"],
+            int(scalars["gaps"]),
         )
 
     def published(self, shared: FloatArray) -> bool:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 import threading
@@ -609,6 +610,39 @@ def test_a_recorded_session_saves_reduced_keyframes_that_load_check_and_replay(t
 
 
 @pytest.mark.realtime
+def test_a_take_with_a_stall_keeps_its_time_away_from_it(tmp_path: Path) -> None:
+    """One 60 ms stop of the loop's process mid-move: the commanded state stops dead there, and
+    the saved take used to play 3.0 x the session's length (slowed as a whole). Now the gap
+    alone is given time (said in the file and the check), and away from it the take keeps the
+    session's own: within 1 % of its length."""
+    import os
+    import signal
+    import tomllib
+
+    out = tmp_path / "take.toml"
+    with connect(PAN_TILT, port="sim") as head:
+        with head.record(rate_hz=50.0) as recording:
+            for k in range(6):
+                head.goto(pose_deg={"pan": 60.0 * (-1) ** k, "tilt": 20.0 * (-1) ** k})
+                time.sleep(0.5)
+                if k == 2:
+                    os.kill(loop_process(head), signal.SIGSTOP)
+                    time.sleep(0.06)
+                    os.kill(loop_process(head), signal.SIGCONT)
+            time.sleep(0.5)
+        document = recording.save(out)
+        session = float(recording.times_s[-1])
+    assert document["ok"], document["violations"]
+    slowed = document["slowed_at_gaps"]
+    assert slowed and all(0.0 < g["extra_s"] < 1.0 for g in slowed), slowed
+    keys = tomllib.loads(out.read_text(encoding="utf-8"))["keyframe"]
+    take = keys[-1]["t_s"] / document["stretched_by"] - sum(g["extra_s"] for g in slowed)
+    assert abs(take - session) <= 0.01 * session, (take, session, document["stretched_by"], slowed)
+    assert document["stretched_by"] < 1.02
+    assert "more after the gap in the goals at" in out.read_text(encoding="utf-8")
+
+
+@pytest.mark.realtime
 def test_a_breathing_layer_beside_a_goto_is_in_the_goals_and_fades_out(tmp_path: Path) -> None:
     """A breath on the tilt while the head looks round: the goals on the wire carry both, keep
     every limit (the judge), and the layer's changes and end are reported; one that would break
@@ -660,3 +694,37 @@ def test_pause_resume_and_seek_on_a_live_robot_keep_the_limits_and_the_motions_t
         scan.cancel()
         assert scan.wait(5.0).outcome == "cancelled"
     assert judge(trace, log, robot) > 100
+
+
+@pytest.mark.realtime
+def test_a_loop_stopped_in_the_middle_of_publishing_is_said_not_waited_on() -> None:
+    """The loop's process stopped while it wrote its state (the sequence count left odd): the
+    script's state() spun on it for ever (seen when a loop process died beside two CPU burners:
+    alive when asked, gone a moment later). Now it says so once the loop has not run for 2 s."""
+    import os
+    import signal
+
+    head = connect(PAN_TILT, port="sim")
+    pid = loop_process(head)
+    try:
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(0.05)
+        head._shared[0] += 1  # as a writer stopped half way leaves it
+        said: list[BaseException] = []
+
+        def ask() -> None:
+            try:
+                head.state()
+            except BaseException as err:
+                said.append(err)
+
+        thread = threading.Thread(target=ask, daemon=True)
+        thread.start()
+        thread.join(10.0)
+        assert not thread.is_alive(), "state() waits for ever on a half-written state"
+        assert isinstance(said[0], mk.PlayError) and "in the middle of publishing" in str(said[0]), said
+    finally:
+        os.kill(pid, signal.SIGKILL)
+        head._process.wait(10.0)
+        with contextlib.suppress(mk.MotionkitError):
+            head.close()

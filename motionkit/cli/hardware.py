@@ -533,6 +533,12 @@ def puppet(
         typer.echo(
             f"recorded {record}" + ("" if stretched == 1.0 else f" (slowed {stretched:.3f} x to keep the limits)")
         )
+        for gap in saved.get("slowed_at_gaps", []):
+            typer.echo(
+                f"the session's gap in the goals at {gap['at_s']:.2f} s (the host stalled) takes "
+                f"{gap['extra_s']:.3f} s more in the take: the robot stood still there, and a curve within the "
+                "limits needs time to stop"
+            )
         if not saved.get("ok", False):
             from motionkit.profiles.report import render_violation
 
