@@ -817,6 +817,8 @@ class LiveRobot:
             deadline = time.monotonic() + _CLOSE_TIMEOUT_S
             while self._closed is None and time.monotonic() < deadline and self._process.poll() is None:
                 self._pump(0.1)
+        if self._closed is None:  # a loop that ended by itself (a fault) said so before it went
+            self._pump(0.0)
         self._finalizer()
 
     def __enter__(self) -> LiveRobot:

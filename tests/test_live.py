@@ -728,3 +728,23 @@ def test_a_loop_stopped_in_the_middle_of_publishing_is_said_not_waited_on() -> N
         head._process.wait(10.0)
         with contextlib.suppress(mk.MotionkitError):
             head.close()
+
+
+@pytest.mark.realtime
+def test_a_loop_that_ended_in_a_fault_still_gives_its_report_to_close() -> None:
+    """A stall past the servos' bus watchdog ends the loop in a fault, and its process ends by
+    itself after sending its report. A close() that found the process gone read nothing more,
+    so the report sent was lost (None, and `motionkit play` said the loop ended without one)."""
+    import os
+    import signal
+
+    head = connect(PAN_TILT)  # the emulated chain: its servos have the bus watchdog
+    pid = loop_process(head)
+    time.sleep(0.5)  # the loop under way
+    os.kill(pid, signal.SIGSTOP)
+    time.sleep(0.8)
+    os.kill(pid, signal.SIGCONT)
+    head._process.wait(30.0)  # it ends by itself
+    head.close()
+    assert head.report is not None and head.report.outcome == "fault", head.report
+    assert "watchdog" in head.report.message, head.report.message
