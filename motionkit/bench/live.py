@@ -185,6 +185,8 @@ class ScenarioRow:
     gaps: int
     work_p99_s: float
     work_max_s: float
+    behind_p50_deg: float = math.nan  # a stream's: how far the commanded pose trails the target
+    behind_max_deg: float = math.nan
 
 
 def _worst_acceleration(log: Path, robot: Robot, gap_s: float) -> float:
@@ -258,7 +260,82 @@ def scenario_rows(rate_hz: float = 100.0) -> list[ScenarioRow]:
                     scenario, outcome, late, worst, head.report.gaps, stats.work.percentile(99), stats.work.max_s
                 )
             )
+    rows += [tracker_row(rate_hz, stalls=0), tracker_row(rate_hz)]
     return rows
+
+
+TRACKER_STALLS = 20
+
+
+def tracker_row(
+    rate_hz: float = 100.0, seconds: float = 12.0, seed: int = 33, stalls: int = TRACKER_STALLS
+) -> ScenarioRow:
+    """A tracker through stalls, on a fresh emulated pan-tilt: ``set_target`` at 60 Hz after a
+    point moving at half the velocity limit (held at the range's edge part of the time, as a
+    puppet's leader past the follower's range is), while the loop's process is stopped
+    ``stalls`` times for 20-300 ms, 0.1-0.6 s apart, for ``seconds`` at least (none: the
+    reference); how far the commanded pose trails the target (the worst: right after a
+    stall), and whether it ended without a fault."""
+    import os
+    import signal
+    import tempfile
+    import threading
+
+    from motionkit.errors import MotionkitError
+    from motionkit.live import connect
+    from motionkit.profiles import load_robot
+
+    robot = load_robot(PAN_TILT)
+    limits = robot.limits()
+    rng = np.random.default_rng(seed)
+    amplitude = 1.3 * limits.max_rad
+    omega = 0.5 * limits.max_velocity_rad_s / amplitude
+    lengths = rng.uniform(0.02, 0.3, stalls)
+    # one after another, 0.1-0.6 s apart (back to back, two would be one past the bus watchdog)
+    starts = 1.0 + np.cumsum(rng.uniform(0.1, 0.6, stalls)) + np.concatenate([[0.0], np.cumsum(lengths[:-1])])
+    seconds = max(seconds, float(starts[-1] + lengths[-1]) + 1.0) if stalls else seconds
+    behind: list[float] = []
+    outcome = "completed"
+    with tempfile.TemporaryDirectory() as folder:
+        log = Path(folder) / "live.csv"
+        with connect(robot, rate_hz=rate_hz, log=log) as head:
+            pid, began = head._process.pid, time.monotonic()
+
+            def stall() -> None:
+                for at, length in zip(starts, lengths, strict=True):
+                    time.sleep(max(0.0, began + at - time.monotonic()))
+                    os.kill(pid, signal.SIGSTOP)
+                    time.sleep(length)
+                    os.kill(pid, signal.SIGCONT)
+
+            stopper = threading.Thread(target=stall, daemon=True)
+            stopper.start()
+            try:
+                while (now := time.monotonic() - began) < seconds:
+                    target = np.clip(
+                        amplitude * np.sin(omega * now + np.array([0.0, 1.0])), limits.min_rad, limits.max_rad
+                    )
+                    head.set_target(target)
+                    behind.append(float(np.degrees(np.abs(target - head.state().positions_rad).max())))
+                    time.sleep(1.0 / 60.0)
+            except MotionkitError as err:
+                outcome = f"{type(err).__name__}: {str(err)[:60]}"
+            stopper.join()
+        stats = head.report.stats
+        worst = _worst_acceleration(log, robot, max(2.0 / rate_hz, 0.010))
+    if outcome == "completed" and head.report.outcome == "fault":
+        outcome = f"fault: {head.report.message[:60]}"
+    return ScenarioRow(
+        f"tracker, {stalls} stalls" if stalls else "tracker, no stall",
+        outcome,
+        math.nan,
+        worst,
+        head.report.gaps,
+        stats.work.percentile(99),
+        stats.work.max_s,
+        float(np.median(behind)) if behind else math.nan,
+        max(behind, default=math.nan),
+    )
 
 
 def _choke(pid: int, until: float, done: Any) -> None:
@@ -280,7 +357,7 @@ def _choke(pid: int, until: float, done: Any) -> None:
 
 def render_scenarios(rows: list[ScenarioRow]) -> str:
     """A plain-text table of the fault scenarios: how each ended, how late, the worst acceleration."""
-    head = ("scenario", "outcome", "late", "worst a", "gaps", "work p99", "work max")
+    head = ("scenario", "outcome", "late", "worst a", "gaps", "work p99", "work max", "behind p50/max")
     cells = [
         (
             r.scenario,
@@ -290,6 +367,7 @@ def render_scenarios(rows: list[ScenarioRow]) -> str:
             r.gaps,
             f"{r.work_p99_s * 1e3:.3f}ms",
             f"{r.work_max_s * 1e3:.3f}ms",
+            "-" if math.isnan(r.behind_max_deg) else f"{r.behind_p50_deg:.1f}/{r.behind_max_deg:.1f}deg",
         )
         for r in rows
     ]

@@ -281,7 +281,9 @@ def bench_live(
         typer.echo(
             "a 2 s linear move, 0.8 s in: late is when it ended against its own time (the stall's should be about "
             "its 0.3 s); worst a is the largest acceleration its goals imply between gaps, of the limit (at most "
-            "100 %); the choke ends in a fault that says the host cannot keep the rate"
+            "100 %); the choke ends in a fault that says the host cannot keep the rate; the tracker follows a point "
+            "moving at half the velocity limit through stalls of 20-300 ms, and behind is how far its commanded pose "
+            "trailed the point (the worst, right after a stall)"
         )
     if soak > 0:
         typer.echo(f"a soak of {soak:g} s: the tripod forever and a target every 20 ms...", err=True)
