@@ -120,6 +120,7 @@ class _Replies:
         self.order = 0
         self.late_s: deque[float] = deque(maxlen=100_000)
         self.host_flushes = False  # whether the host has flushed its output (see _FLUSHER_LINGER_S)
+        self.early_s = _WAKE_EARLY_S  # how early a sleep for a reply ends, the rest spun (0: none)
 
     def add(self, at: float, data: bytes) -> None:
         self.order += 1
@@ -129,7 +130,7 @@ class _Replies:
         """Write the replies due by ``now`` plus the wake-up margin, each at its time: the last
         stretch is spun, since a sleeping process wakes tens of microseconds late."""
         sent = 0
-        while self.due and self.due[0][0] <= now + _WAKE_EARLY_S:
+        while self.due and self.due[0][0] <= now + self.early_s:
             at, _, data = heapq.heappop(self.due)
             while clock() < at:
                 pass
@@ -163,7 +164,7 @@ def serve(
     the OS for real-time scheduling where it permits it (the emulator stands in for servos,
     which a loaded host does not slow down)."""
     if realtime:
-        ask_realtime()
+        realtime = ask_realtime().policy == "SCHED_FIFO"
     else:
         leave_realtime()  # a process started by a real-time one inherits its scheduling
     chain = ServoChain(robot, start_rad, faults, firmware)
@@ -183,7 +184,7 @@ def serve(
         announce.write(f"{os.ttyname(slave)}\n")
         announce.flush()
     try:
-        _Server(chain, master, slave, log, wire_time, announce, commands).run()
+        _Server(chain, master, slave, log, wire_time, announce, commands, polls=not realtime).run()
     except _Stop:
         pass
     finally:
@@ -207,8 +208,14 @@ class _Server:
         wire_time: bool,
         announce: IO[str] | None,
         commands: int | None,
+        polls: bool = True,
     ) -> None:
         self.chain, self.master, self.slave, self.log = chain, master, slave, log
+        # while the host is busy on the line, poll it, and spin the last stretch before a reply
+        # (the default); under real-time scheduling, sleep instead (it wakes on time): a real-time
+        # process that spins keeps the kernel's own workers, which move the pseudo-terminal's
+        # bytes, off its core (as the SDK's reads did: see motionkit.bus.dynamixel.port)
+        self.polls = polls
         self.wire_time, self.announce, self.commands = wire_time, announce, commands
         self.protocol = chain.robot.protocol
         self.parser = wire.Parser2() if self.protocol == 2 else wire.Parser1()
@@ -220,6 +227,8 @@ class _Server:
         self.last_traffic = 0.0  # when bytes last went either way
         self.arriving: deque[tuple[float, wire.Packet | wire.Corrupt, int]] = deque()  # (when across, packet, baud)
         self.replies = _Replies()
+        if not polls:
+            self.replies.early_s = 0.0
         self.typed = b""
         self.rate = host_baud(slave)  # the host's baud rate, as last read (at each read of its bytes)
 
@@ -266,7 +275,7 @@ class _Server:
         listen = self.line_free - now < buffer_s or not self.wire_time
         wake = now + _SYNC_S
         if self.replies.due:
-            wake = min(wake, self.replies.due[0][0] - _WAKE_EARLY_S)
+            wake = min(wake, self.replies.due[0][0] - self.replies.early_s)
         if self.arriving:
             wake = min(wake, self.arriving[0][0])
         if not listen:
@@ -274,8 +283,9 @@ class _Server:
         inputs = ([self.master] if listen else []) + ([self.commands] if self.commands is not None else [])
         timeout = max(0.0, wake - self.clock())
         linger = _FLUSHER_LINGER_S if self.replies.host_flushes else _LINGER_S
-        if listen and self.clock() - self.last_traffic < linger:
-            timeout = 0.0  # the host is busy on the line: poll it (see _LINGER_S)
+        lingering = linger - (self.clock() - self.last_traffic)
+        if listen and lingering > 0:  # the host is busy on the line: poll it (see _LINGER_S), or wait on it
+            timeout = 0.0 if self.polls else min(timeout, lingering)
         ready: list[int] = select.select(inputs, [], [], timeout)[0]
         return ready
 

@@ -181,6 +181,9 @@ def configured_latency_ms() -> float:
     return float(given)
 
 
+_READ_NAP_S = 0.0005  # the longest a read of the SDK's sleeps on a quiet line before it looks again
+
+
 @cache
 def _sdk_port_class() -> type:
     from dynamixel_sdk import PortHandler
@@ -197,6 +200,17 @@ def _sdk_port_class() -> type:
             # the SDK's formula, with this port's latency timer
             self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_timer_ms + 2.0
             self.packet_start_time = self.getCurrentTime()
+
+        def readPort(self, length: int) -> Any:
+            # the SDK reads in a loop without a pause until its answer is in: with none waiting,
+            # sleep on the line until bytes land (or _READ_NAP_S), so the wait takes no core. A
+            # loop under real-time scheduling that spins keeps the kernel's own workers, which
+            # move the bytes it waits for, off its core (Poppy's two Protocol 1.0 buses read
+            # servo by servo at 50 Hz beside two CPU burners: 27-67 missed deadlines in 3 s and a
+            # bus that once failed to open, before; none missed in 4 runs, after).
+            if not self.ser.in_waiting:
+                select.select([self.ser.fileno()], [], [], _READ_NAP_S)
+            return super().readPort(length)
 
         def bytes_waiting(self) -> int:
             return int(self.ser.in_waiting)
