@@ -88,19 +88,9 @@ def _momentum(start: FloatArray, limits: JointLimits, shares: list[float]) -> Pi
     state = JointState.from_array(start)
     if state.is_at_rest:
         return None
-    jerk = limits.max_jerk_rad_s3
     while True:
-        share = shares.pop(0)
-        shared = JointLimits(
-            limits.min_rad,
-            limits.max_rad,
-            limits.max_velocity_rad_s,  # a stop only slows down: the velocity limit is never the stop's
-            limits.max_acceleration_rad_s2 * share,
-            None if jerk is None else jerk * share,
-            names=limits.names,
-        )
         try:
-            return MoveGenerator(shared).stop(state)
+            return MoveGenerator(limits.acceleration_share(shares.pop(0))).stop(state)
         except LimitError:
             if not shares:
                 raise

@@ -125,6 +125,15 @@ class JointLimits:
             tuple(names),
         )
 
+    def acceleration_share(self, share: float) -> JointLimits:
+        """These limits with ``share`` of the acceleration and jerk limits, the velocity and
+        position limits whole: for a stop (it only slows down) that leaves the rest of the
+        acceleration to a motion added to it."""
+        jerk = None if self.max_jerk_rad_s3 is None else self.max_jerk_rad_s3 * share
+        return JointLimits(
+            self.min_rad, self.max_rad, self.max_velocity_rad_s, self.max_acceleration_rad_s2 * share, jerk, self.names
+        )
+
     def merged(self, other: JointLimits) -> JointLimits:
         """These joints' limits, with the rows of the joints that ``other`` names taken from
         ``other`` (each of its names must be one of these; a jerk limit it lacks stays ours)."""

@@ -300,17 +300,7 @@ def _refit_gaps(
     from motionkit.moves import JointState, MoveGenerator
     from motionkit.timeline import Piece
 
-    jerk = limits.max_jerk_rad_s3
-    generator = MoveGenerator(
-        JointLimits(
-            limits.min_rad,
-            limits.max_rad,
-            limits.max_velocity_rad_s,  # a stop only slows down, and the move back starts from rest
-            limits.max_acceleration_rad_s2 * _GAP_SHARE,
-            None if jerk is None else jerk * _GAP_SHARE,
-            names=limits.names,
-        )
-    )
+    generator = MoveGenerator(limits.acceleration_share(_GAP_SHARE))  # the move back starts from rest
     spacing = float(np.median(np.diff(times_s))) if times_s.size > 1 else 0.02
     t, p, v, a = (list(x) for x in (times_s, poses_rad, rates[0], rates[1]))
     shift, slowed, done = 0.0, [], 0
