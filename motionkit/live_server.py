@@ -61,7 +61,7 @@ from motionkit.moves import JointState
 from motionkit.planning import TARGET_OWNER, NotYet, Plan, Planner, lead_s
 from motionkit.player import StopRequest, Telemetry, begin, end, loop_report, pipeline, read_start, warm
 from motionkit.profiles.robot import Robot
-from motionkit.scheduler import MonotonicClock, Scheduling, ask_realtime, leave_realtime
+from motionkit.scheduler import Clock, MonotonicClock, Scheduling, ask_realtime, leave_realtime
 
 # The planning thread holds the interpreter's lock while it plans, and the loop gives the lock up
 # at every bus call: each time it waits up to this long to get it back (Python's default is 5 ms,
@@ -175,6 +175,7 @@ class _Server:
         log: IO[str] | None,
         header: list[str] | None = None,
         scheduling: Scheduling | None = None,
+        clock: Clock | None = None,
     ) -> None:
         self.conn, self.shared, self.bus, self.rate_hz = conn, shared, bus, rate_hz
         self.scheduling = "" if scheduling is None else str(scheduling)  # how the OS schedules the loop
@@ -185,7 +186,8 @@ class _Server:
         header = header or [f"motionkit live robot {robot.name!r} ({robot.path})", f"rate {rate_hz:g} Hz"]
         telemetry = Telemetry(log, self.limits.names or (), header)
         start = JointState.at_rest(self.present)
-        self.loop = pipeline(bus, self.limits, start, rate_hz, MonotonicClock(), telemetry, self.stop_request, every)
+        clock = MonotonicClock() if clock is None else clock  # a fake one steps the loop in tests
+        self.loop = pipeline(bus, self.limits, start, rate_hz, clock, telemetry, self.stop_request, every)
         self.loop.on_tick = self.tick
         self.session = self.loop.session
         self.session.endless = True  # it holds when the timeline ends, until closed
@@ -210,18 +212,22 @@ class _Server:
     def run(self) -> None:
         self.worker.start()
         try:
-            self.loop.run()
-            message = end(self.bus, self.loop, self.torque_off)
-            t = self.session.last_t
-            faulted = self.session.outcome == "fault"
-            for owner in sorted(self.live):
-                reason = self.session.message if faulted else "the robot was closed"
-                self._report(owner, Outcome.FAULT if faulted else Outcome.CANCELLED, reason, t)
-            self._fault_out()
-            self.outbox.put(Closed(dataclasses.replace(loop_report(self.loop, message), scheduling=self.scheduling)))
+            self.play_out()
         finally:
             self.finished.set()
             self.worker.join(10.0)
+
+    def play_out(self) -> None:
+        """The loop until closed, then the end of every move still live and the loop's report."""
+        self.loop.run()
+        message = end(self.bus, self.loop, self.torque_off)
+        t = self.session.last_t
+        faulted = self.session.outcome == "fault"
+        for owner in sorted(self.live):
+            reason = self.session.message if faulted else "the robot was closed"
+            self._report(owner, Outcome.FAULT if faulted else Outcome.CANCELLED, reason, t)
+        self._fault_out()
+        self.outbox.put(Closed(dataclasses.replace(loop_report(self.loop, message), scheduling=self.scheduling)))
 
     def now(self) -> float | None:
         """Loop time now (None before the loop has started)."""
@@ -258,9 +264,7 @@ class _Server:
             self._take(offer)
         self._publish()  # first: a script told of a move's end then reads the state it ended in
         self._fault_out()
-        endings, self.session.layer_endings = self.session.layer_endings, []
-        for owner, completed, why, at in endings:
-            self._report(owner, Outcome.COMPLETED if completed else Outcome.CANCELLED, why, at)
+        self._layers_ended()
         self._completions(self.session.last_t)  # by the last goal sent: the state just published
 
     def _take(self, offer: _Offer) -> None:
@@ -297,15 +301,20 @@ class _Server:
     def _stop_now(self, move_id: int, t: float) -> None:
         """The smooth stop of everything, owned by the stop's own move; where no stop fits yet,
         asked again next cycle."""
-        before = self.live - {move_id}
         if not self.session.begin_stop(owner=move_id):
             self.pending_stop = move_id
             return
         self.pending_stop = None
+        self._layers_ended()  # the stop ended the layers: each is said as the session said it
+        for other in sorted(self.live - {move_id}):
+            self._report(other, Outcome.CANCELLED, "stopped", t)
         self.live.add(move_id)
         self.began[move_id], self.notes[move_id] = self.session.last_t, ""
-        for other in before:
-            self._report(other, Outcome.CANCELLED, "stopped", t)
+
+    def _layers_ended(self) -> None:
+        endings, self.session.layer_endings = self.session.layer_endings, []
+        for owner, completed, why, at in endings:
+            self._report(owner, Outcome.COMPLETED if completed else Outcome.CANCELLED, why, at)
 
     def _completions(self, t: float) -> None:
         """Moves whose last piece had ended by the last goal sent (loop time ``t``): done (the
@@ -422,26 +431,30 @@ class _Worker(threading.Thread):
     def _command(self, message: Command) -> None:
         server = self.server
         if isinstance(message, Close):
+            self._none_begin("the robot was closed before it began")
             server.requests.put(message)
         elif isinstance(message, Stop):
-            # everything still to be planned is stopped before it began; a plan in flight too
-            batch = self.pending + (self.flight.batch if self.flight is not None else [])
-            for command in batch:
-                if isinstance(command, Goto | Play | Pause | Resume | Seek):
-                    self._never_began(command.move_id, "stopped before it began")
-                elif isinstance(command, LayerStart):
-                    self._never_began(command.layer_id, "stopped before it began")
-                elif isinstance(command, LayerChange):
-                    self._never_began(command.change_id, "stopped before it began")
-            self.pending = []
+            self._none_begin("stopped before it began")
             self.planner.paused = None  # the stop ends a paused motion too (its report says so)
-            if self.flight is not None:
-                self.flight.void = True
             server.requests.put(message)
         elif isinstance(message, Cancel) and self._drop(message.move_id):
             self._never_began(message.move_id, "cancelled before it began")
         else:
             self.pending.append(message)
+
+    def _none_begin(self, why: str) -> None:
+        """Everything still to be planned ends before it began, a plan in flight too."""
+        batch = self.pending + (self.flight.batch if self.flight is not None else [])
+        for command in batch:
+            if isinstance(command, Goto | Play | Pause | Resume | Seek):
+                self._never_began(command.move_id, why)
+            elif isinstance(command, LayerStart):
+                self._never_began(command.layer_id, why)
+            elif isinstance(command, LayerChange):
+                self._never_began(command.change_id, why)
+        self.pending = []
+        if self.flight is not None:
+            self.flight.void = True
 
     def _drop(self, move_id: int) -> bool:
         """Take a move that is not planned yet out of the pending commands; whether it was there."""

@@ -268,6 +268,8 @@ class Planner:
         plan.pieces = copy.pieces
         live = set(copy.owners_after(switch_s))
         plan.commands = {k: v for k, v in plan.commands.items() if k in live}
+        ended = {ending.move_id for ending in plan.endings}  # started and ended in one batch: ended
+        plan.notes = {k: v for k, v in plan.notes.items() if k not in ended}
         return plan
 
     # ------------------------------------------------------------------------ commands

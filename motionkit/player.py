@@ -311,6 +311,7 @@ class Session:
                 return
             except LimitError as err:
                 self.fault(f"after a gap in the goals: {err}; the servos hold their last goal")
+                self.end_layers("the robot faulted after a gap in the goals")  # the hold is of their sum
                 self.stopping = True
             finally:
                 self.timeline.generator = generator

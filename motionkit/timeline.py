@@ -36,7 +36,8 @@ class Piece:
     A move ends in its target state and rests there after its end; a motion (``motion=True``)
     that is a loop goes on round, and may end moving (where the stop to rest takes over).
     ``timed``: a move with a duration of its own (an eased goto), whose timing a gap shifts
-    later but never shortens. Pieces never change: an edit makes new ones.
+    later but never shortens. ``cut``: made to end early, where what replaced it begins.
+    Pieces never change: an edit makes new ones.
     """
 
     curve: PiecewisePolynomial
@@ -45,6 +46,7 @@ class Piece:
     motion: bool = False
     owner: int = 0
     timed: bool = False
+    cut: bool = False
 
     def state(self, t_s: float) -> FloatArray:
         """(3, joints): p, v, a at loop time ``t_s``."""
@@ -214,7 +216,7 @@ class Timeline:
                 kept.append(piece)
                 continue
             if piece.t0_s < t_s:
-                kept.append(dataclasses.replace(piece, end_s=t_s))
+                kept.append(dataclasses.replace(piece, end_s=t_s, cut=True))
             break
         return kept
 
@@ -239,24 +241,32 @@ class Timeline:
         ``last_t_s``) back onto the timeline, which resumes later by the gap (never skipping
         ahead). A move as fast as allowed ends where it was going; a motion or a timed move is
         rejoined along its own curve a move's length later than where it was left, so it keeps
-        its timing, and the pieces after it wait as long. Returns the owner of the piece
-        rejoined and how much later a timed one now ends (0 for a move as fast as allowed)."""
+        its timing, and the pieces after it wait as long. A piece cut short by what replaced it
+        is not taken up again: the gap came before the switch, and the robot comes back onto
+        the piece that replaced it, from its start (its command has taken over; the one cut
+        was told it was replaced). Returns the owner of the piece rejoined and how much later
+        a timed one now ends (0 for a move as fast as allowed)."""
         pieces = list(self.pieces)
         current = self.piece(last_t_s)
-        index = pieces.index(current)
+        ran = pieces[: pieces.index(current)]  # what ran before the piece in charge at the last goal
+        index = len(ran)
+        left_at = last_t_s - current.t0_s
+        if current.cut and index + 1 < len(pieces):
+            index, left_at = index + 1, 0.0
+            current = pieces[index]
         if not current.keeps_timing:
             target = current.end_state()
             joined = self.moves_to(held, target, t_s, None, current.owner)
             end = joined[-1].end_s if joined else t_s
             later = [p.shifted(end - current.end_s) for p in pieces[index + 1 :]]
-            self.replace([*pieces[:index], *(joined or [hold(held.positions_rad, t_s, current.owner)]), *later])
+            self.replace([*ran, *(joined or [hold(held.positions_rad, t_s, current.owner)]), *later])
             return current.owner, 0.0
-        move, aim = self._catch(held, current, last_t_s - current.t0_s)
+        move, aim = self._catch(held, current, left_at)
         took = 0.0 if move is None else move.duration_s
         delay = t_s + took - aim - current.t0_s
         joined = [] if move is None else [Piece(move, t_s, t_s + took, owner=current.owner)]
         later = [p.shifted(delay) for p in pieces[index:]]
-        self.replace([*pieces[:index], *joined, *later])
+        self.replace([*ran, *joined, *later])
         return current.owner, delay
 
     def _catch(self, held: JointState, motion: Piece, left_at: float) -> tuple[PiecewisePolynomial | None, float]:

@@ -132,15 +132,17 @@ def run_script(
 
 
 def keeps_limits(
-    run: Run, rate_hz: float = 100.0, t_s: np.ndarray | None = None, goals: np.ndarray | None = None
+    run: Run | mk.JointLimits, rate_hz: float = 100.0, t_s: np.ndarray | None = None, goals: np.ndarray | None = None
 ) -> bool:
-    """Whether consecutive goals (of ``run``, or those given) keep every velocity and
-    acceleration limit by their planned times (to the log's rounding); across a gap in the goals
-    (longer than two periods and 10 ms, as the player tells one) the servos stood at the last
-    goal, so the three goals around it are not an acceleration."""
-    limits = run.limits
-    t = run.t_s if t_s is None else t_s
-    goals = run.goals_rad if goals is None else goals
+    """Whether consecutive goals (of ``run``, or those given, for a run's limits or the limits
+    given) keep every velocity and acceleration limit by their planned times (to the log's
+    rounding); across a gap in the goals (longer than two periods and 10 ms, as the player tells
+    one) the servos stood at the last goal, so the three goals around it are not an acceleration."""
+    limits = run if isinstance(run, mk.JointLimits) else run.limits
+    if t_s is None or goals is None:
+        assert isinstance(run, Run)
+        t_s, goals = run.t_s, run.goals_rad
+    t = t_s
     dt = np.diff(t)
     v = np.diff(goals, axis=0) / dt[:, None]
     a = np.diff(v, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None]

@@ -1,12 +1,17 @@
-"""Hypothesis strategies for random keyframes."""
+"""Hypothesis strategies: random keyframes, poses and live robots' commands."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from hypothesis import strategies as st
+
+from motionkit import compose
+from motionkit.eases import EASES
+from motionkit.messages import Cancel, Goto, LayerChange, LayerStart, Pause, Play, Resume, Seek, Target
 
 
 @dataclass(frozen=True)
@@ -67,3 +72,42 @@ def poses(draw: st.DrawFn, limits: Any) -> np.ndarray:
     pose = limits.min_rad + (limits.max_rad - limits.min_rad) * u
     pose = np.select([kind == 1, kind == 2], [limits.max_rad, limits.min_rad], pose)
     return np.where(kind >= 4, np.nan, pose)
+
+
+@st.composite
+def live_commands(draw: st.DrawFn, robot: Any, motion: Any, ids: list[int]) -> object:
+    """One public command of the live robot (of a Robot playing ``motion``, a Motion, when asked
+    to play), as its planner gets it; ``ids``: the move ids so far (a new one is appended)."""
+    limits = robot.limits()
+    new = len(ids) + 1
+    kind = draw(
+        st.sampled_from(["goto", "timed", "target", "play", "cancel", "pause", "resume", "seek", "layer", "fade"])
+    )
+    if kind in ("goto", "timed"):
+        ids.append(new)
+        duration = draw(st.sampled_from([0.05, 0.3, 1.0, 2.5])) if kind == "timed" else None
+        strict = duration is not None and draw(st.integers(0, 4)) == 0
+        return Goto(new, draw(poses(limits)), duration, draw(st.sampled_from(EASES)), draw(st.booleans()), strict)
+    if kind == "target":
+        return Target(draw(poses(limits)))
+    if kind == "play":
+        ids.append(new)
+        loops = draw(st.sampled_from([1, 2, None]))
+        return Play(new, motion.named(), loops, draw(st.booleans()))
+    if kind == "layer":
+        ids.append(new)
+        joint = draw(st.sampled_from(limits.names or ()))
+        wave = compose.oscillator([joint], math.radians(draw(st.sampled_from([2.0, 6.0]))), period_s=1.5)
+        return LayerStart(new, wave, draw(st.sampled_from([0.5, 1.0])), draw(st.sampled_from([0.05, 0.3])))
+    target = draw(st.sampled_from(ids)) if ids else 1
+    if kind == "fade":
+        ids.append(new)
+        return LayerChange(target, new, 0.0, draw(st.sampled_from([None, 0.2])), draw(st.booleans()))
+    ids.append(new)
+    if kind == "cancel":
+        return Cancel(target)
+    if kind == "pause":
+        return Pause(new)
+    if kind == "resume":
+        return Resume(new)
+    return Seek(new, draw(st.sampled_from([0.0, 0.4, 1.1, 3.0])))

@@ -11,7 +11,6 @@ once is kept below as an ``@example``."""
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
@@ -19,54 +18,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import motionkit as mk
-from motionkit import compose
-from motionkit.eases import EASES
-from motionkit.messages import Cancel, Goto, LayerChange, LayerStart, Pause, Play, Resume, Seek, Target
+from motionkit.messages import Target
 from tests.paths import HEXAPOD, PAN_TILT
 from tests.scripted import Stall, keeps_limits, run_script
-from tests.strategies import poses
+from tests.strategies import live_commands
 
 RATE_HZ = 100.0
 ROBOTS = {"pan-tilt": (PAN_TILT, "pan-tilt/scan.toml"), "hexapod": (HEXAPOD, "hexapod/tripod.toml")}
 _LOADED = {name: (mk.load_robot(path), mk.load_motion(mk.shipped(motion))) for name, (path, motion) in ROBOTS.items()}
-
-
-@st.composite
-def commands(draw: st.DrawFn, robot: str, ids: list[int]) -> object:
-    """One public command of the live robot, as the planner gets it."""
-    limits = _LOADED[robot][0].limits()
-    motion = _LOADED[robot][1]
-    new = len(ids) + 1
-    kind = draw(
-        st.sampled_from(["goto", "timed", "target", "play", "cancel", "pause", "resume", "seek", "layer", "fade"])
-    )
-    if kind in ("goto", "timed"):
-        ids.append(new)
-        duration = draw(st.sampled_from([0.05, 0.3, 1.0, 2.5])) if kind == "timed" else None
-        return Goto(new, draw(poses(limits)), duration, draw(st.sampled_from(EASES)), draw(st.booleans()))
-    if kind == "target":
-        return Target(draw(poses(limits)))
-    if kind == "play":
-        ids.append(new)
-        loops = draw(st.sampled_from([1, 2, None]))
-        return Play(new, motion.named(), loops, draw(st.booleans()))
-    if kind == "layer":
-        ids.append(new)
-        joint = draw(st.sampled_from(limits.names or ()))
-        wave = compose.oscillator([joint], math.radians(draw(st.sampled_from([2.0, 6.0]))), period_s=1.5)
-        return LayerStart(new, wave, draw(st.sampled_from([0.5, 1.0])), draw(st.sampled_from([0.05, 0.3])))
-    target = draw(st.sampled_from(ids)) if ids else 1
-    if kind == "fade":
-        ids.append(new)
-        return LayerChange(target, new, 0.0, draw(st.sampled_from([None, 0.2])), draw(st.booleans()))
-    ids.append(new)
-    if kind == "cancel":
-        return Cancel(target)
-    if kind == "pause":
-        return Pause(new)
-    if kind == "resume":
-        return Resume(new)
-    return Seek(new, draw(st.sampled_from([0.0, 0.4, 1.1, 3.0])))
 
 
 @st.composite
@@ -84,9 +43,9 @@ def scripts(draw: st.DrawFn) -> tuple[str, dict[float, object]]:
         if step == 0:
             script[t] = Stall(draw(st.sampled_from([0.015, 0.06, 0.2, 0.3])))
         elif step == 1:
-            script[t] = [draw(commands(robot, ids)) for _ in range(draw(st.integers(2, 3)))]
+            script[t] = [draw(live_commands(*_LOADED[robot], ids)) for _ in range(draw(st.integers(2, 3)))]
         else:
-            script[t] = draw(commands(robot, ids))
+            script[t] = draw(live_commands(*_LOADED[robot], ids))
     return robot, script
 
 
