@@ -23,9 +23,19 @@ import numpy as np
 
 from motionkit.curve import FloatArray, PiecewisePolynomial
 from motionkit.errors import LimitError
+from motionkit.families.keyframes import Keyframes
+from motionkit.families.quintic import quintic_segments
+from motionkit.limits import check_limits
 from motionkit.moves import JointState, MoveGenerator
 
 _REJOIN_PLANS = 8
+# a motion taken up again after a gap (Timeline._slowed_start): its slowed start sampled this
+# often (within 0.0015 deg of the exact slowed path on the tripod gait, and 4 ms of work in the
+# cycle after the gap on its 18 joints, proof included), at least this long, and doubled this
+# many times at most to keep the limits
+_SLOWED_KNOT_S = 0.04
+_SLOWED_SHORTEST_S = 0.1
+_SLOWED_TRIES = 4
 HOLD_S = 1e-3  # the span of a hold piece (a hold goes on after its end all the same)
 
 
@@ -251,23 +261,78 @@ class Timeline:
         ran = pieces[: pieces.index(current)]  # what ran before the piece in charge at the last goal
         index = len(ran)
         left_at = last_t_s - current.t0_s
-        if current.cut and index + 1 < len(pieces):
+        while current.cut and index + 1 < len(pieces):  # (what replaced it may be cut short too)
             index, left_at = index + 1, 0.0
             current = pieces[index]
+        # the move back is the piece's own while it runs; once the last one has ended (its
+        # owner told it arrived), nobody's
+        owner = current.owner if current.end_s > last_t_s else 0
         if not current.keeps_timing:
             target = current.end_state()
-            joined = self.moves_to(held, target, t_s, None, current.owner)
+            joined = self.moves_to(held, target, t_s, None, owner)
             end = joined[-1].end_s if joined else t_s
             later = [p.shifted(end - current.end_s) for p in pieces[index + 1 :]]
-            self.replace([*ran, *(joined or [hold(held.positions_rad, t_s, current.owner)]), *later])
-            return current.owner, 0.0
-        move, aim = self._catch(held, current, left_at)
-        took = 0.0 if move is None else move.duration_s
+            self.replace([*ran, *(joined or [hold(held.positions_rad, t_s, owner)]), *later])
+            return owner, 0.0
+        slowed = self._slowed_start(held, current, left_at)
+        if slowed is not None:  # along the motion's own path from where it was left
+            curve, aim = slowed
+            took = curve.duration_s
+            joined = [Piece(curve, t_s, t_s + took, owner=owner)]
+        else:  # off it (layers moved the robot, or the gap came before it began): onto it
+            move, aim = self._catch(held, current, left_at)
+            took = 0.0 if move is None else move.duration_s
+            joined = [] if move is None else [Piece(move, t_s, t_s + took, owner=owner)]
         delay = t_s + took - aim - current.t0_s
-        joined = [] if move is None else [Piece(move, t_s, t_s + took, owner=current.owner)]
         later = [p.shifted(delay) for p in pieces[index:]]
         self.replace([*ran, *joined, *later])
-        return current.owner, delay
+        return owner, delay
+
+    def _slowed_start(
+        self, held: JointState, motion: Piece, left_at: float
+    ) -> tuple[PiecewisePolynomial, float] | None:
+        """The motion taken up again from rest where it was left (``held`` is its point
+        ``left_at`` into it), along its own path: its pace rises from 0 to its own over D
+        (``sigma' = 10u^3 - 15u^4 + 6u^5``, ``u = t/D``: at rest, without a jump in acceleration
+        or jerk, at either end), so no joint, nor any point of the robot, goes faster than the
+        motion itself would there, and the path is the motion's; arriving ``D/2`` further into
+        it. Fitted with quintic Hermite segments (position, velocity and acceleration exact at
+        knots ``_SLOWED_KNOT_S`` apart) and proven within the limits; the shortest D of a few
+        that passes, or None where the held point is not the motion's or none passes (the move
+        onto the motion is the fallback)."""
+        point = motion.at_local(left_at)
+        if not np.allclose(point[0], held.positions_rad, rtol=0.0, atol=1e-9):
+            return None
+        length = motion.end_s - motion.t0_s
+        limits = self.generator.limits
+        # a first D: the pace's own acceleration q' sigma'' (at most 1.875 |q'| / D) within a
+        # quarter of each joint's, for the speeds the motion has over the next second
+        curve = motion.curve
+
+        def at(local_s: FloatArray, derivatives: tuple[int, ...] = (0, 1, 2)) -> FloatArray:
+            if not curve.periodic:  # a curve that is not a loop rests on its ends
+                local_s = np.clip(local_s, 0.0, curve.duration_s)
+            return curve.evaluate(curve.start_s + local_s, derivatives)
+
+        ahead = at(left_at + np.linspace(0.0, 1.0, 33), (1,))[0]
+        need = 4.0 * 1.875 * np.abs(ahead).max(axis=0) / limits.max_acceleration_rad_s2
+        span = max(_SLOWED_SHORTEST_S, float(need.max()))
+        for _ in range(_SLOWED_TRIES):
+            if left_at + 0.5 * span > length:
+                return None  # it would end (or turn to its end) before its pace is its own
+            knots = max(8, math.ceil(span / _SLOWED_KNOT_S))
+            u = np.linspace(0.0, 1.0, knots + 1)
+            pace = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)  # sigma'
+            turn = 30.0 * u**2 * (1.0 - u) ** 2 / span  # sigma''
+            sigma = left_at + span * u**4 * (2.5 - 3.0 * u + u**2)
+            q = at(sigma)  # (3, knots + 1, joints)
+            velocity = q[1] * pace[:, None]
+            acceleration = q[2] * (pace**2)[:, None] + q[1] * turn[:, None]
+            slowed = quintic_segments(Keyframes(span * u, q[0], False), velocity, acceleration)
+            if check_limits(slowed, limits).ok:
+                return slowed, left_at + 0.5 * span
+            span *= 2.0
+        return None
 
     def _catch(self, held: JointState, motion: Piece, left_at: float) -> tuple[PiecewisePolynomial | None, float]:
         """A move from ``held`` onto the motion, and the motion's own time where it arrives:

@@ -142,7 +142,12 @@ def keeps_limits(
     if t_s is None or goals is None:
         assert isinstance(run, Run)
         t_s, goals = run.t_s, run.goals_rad
-    t = t_s
+    # two cycles at one loop time (a late cycle, then the next at once, on a clock that moved
+    # not at all between them) send one goal twice: judged once
+    again = np.flatnonzero(np.diff(t_s) <= 1e-9) + 1
+    if again.size and not np.allclose(goals[again], goals[again - 1], rtol=0.0, atol=1e-12):
+        return False
+    t, goals = np.delete(t_s, again), np.delete(goals, again, axis=0)
     dt = np.diff(t)
     v = np.diff(goals, axis=0) / dt[:, None]
     a = np.diff(v, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None]

@@ -285,3 +285,41 @@ def test_a_fault_after_a_gap_ends_the_layers_too() -> None:
     said = dict(robot.reports())
     assert said[1].outcome == Outcome.CANCELLED, said
     robot.close()
+
+
+def test_the_move_back_after_a_gap_is_nobodys_once_the_last_move_arrived() -> None:
+    """A gap while only a layer moved the robot (the last move had arrived and been told so):
+    the move back onto the timeline's hold was the arrived move's again, and a later command
+    replaced it a second time."""
+    robot = SteppedRobot(PAN_TILT, RATE_HZ)
+    robot.send(Goto(1, np.radians([20.0, 0.0]), None, "minjerk", False))
+    robot.cycles(100)
+    robot.send(LayerStart(2, compose.oscillator(["tilt"], math.radians(5.0), period_s=1.5), 1.0, 0.3))
+    robot.cycles(80)
+    robot.stall_s = 0.2
+    robot.cycles(2)
+    robot.send(Goto(3, np.radians([-20.0, np.nan]), None, "minjerk", False))
+    robot.cycles(100)
+    robot.close()
+    said = robot.reports()
+    assert sorted(move_id for move_id, _ in said) == [1, 2, 3], said
+    assert dict(said)[1].outcome == Outcome.COMPLETED
+
+
+def test_a_gap_before_two_switches_takes_up_neither_replaced_move() -> None:
+    """Two plans taken a cycle apart, each replacing the one before at a switch time ahead, then
+    a gap before either switch: the robot came back onto the first of them (replaced, and told
+    so), which a later command replaced a second time."""
+    robot = SteppedRobot(PAN_TILT, RATE_HZ)
+    robot.send(Goto(1, np.radians([60.0, 20.0]), None, "minjerk", False))
+    robot.cycles(20)
+    robot.send(Goto(2, np.radians([-60.0, 0.0]), None, "minjerk", False))
+    robot.cycles(1)
+    robot.send(Target(np.radians([10.0, -10.0])))
+    robot.stall_s = 0.021  # the next cycle finds a gap, before the switch of either plan
+    robot.cycles(3)
+    robot.send(Goto(3, np.radians([20.0, 0.0]), None, "minjerk", False))
+    robot.cycles(150)
+    robot.close()
+    said = robot.reports()
+    assert sorted(move_id for move_id, _ in said) == [1, 2, 3], said

@@ -15,8 +15,10 @@ import motionkit as mk
 from motionkit.cartesian import LINE_TOLERANCE_M, description_of, straight_line
 from motionkit.kinematics import link_frames
 from motionkit.live import connect
+from motionkit.messages import Goto, Play
 from tests.judge import goal_writes, judge
 from tests.paths import PAN_TILT, ROOT
+from tests.stepped import SteppedRobot
 
 ARM = ROOT / "profiles" / "arm" / "robot.toml"
 ARM_JOINTS = ("base_yaw", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
@@ -123,3 +125,40 @@ def test_the_head_looks_at_a_point_and_tracks_one_that_moves() -> None:
         head.track([1.0, 0.5, 0.2], link="camera")
         time.sleep(1.0)
         assert pointing(head.state().positions_rad, np.array([1.0, 0.5, 0.2])) < 0.05
+
+
+@pytest.mark.parametrize("stall_s", [0.0, 0.06, 0.2])
+def test_a_straight_line_keeps_its_line_and_its_speed_through_a_gap(stall_s: float) -> None:
+    """The live arm's loop (on a fake clock, tests/stepped.py) plays a line and the host stalls
+    half-way along it: after the gap the servos stood where the last goal was, on the line, and
+    the move back onto the motion left the line (0.28 mm for a 60 ms stall, 0.003 mm without)
+    and went faster than asked. Now the motion is taken up along its own path from rest: every
+    goal is as close to the line as the curve itself is, and no faster than asked."""
+    robot = mk.load_robot(ARM)
+    description = description_of(robot)
+    stepped = SteppedRobot(ARM, 100.0)
+    home = np.radians(HOME_DEG)
+    stepped.send(Goto(1, home, None, "minjerk", False))
+    stepped.cycles(300)
+    present = dict(zip(robot.names, home, strict=True))
+    start = link_frames(description, present)["hand"][0, :3, 3]
+    goal = start + np.array([0.0, 0.12, -0.06])
+    speed = 0.08
+    line = straight_line(description, robot, present, "hand", goal, speed, robot.limits(), ARM_JOINTS)
+    first = len(stepped.goals)
+    stepped.send(Play(2, line.motion, 1, False))
+    stepped.cycles(150)
+    stepped.stall_s = stall_s
+    stepped.cycles(400)
+    stepped.close()
+    said = dict(stepped.reports())
+    assert said[2].outcome == "completed", said[2]
+    t = np.array([g[0] for g in stepped.goals[first:]])
+    q = np.array([g[1] for g in stepped.goals[first:]])
+    x = link_frames(description, {n: q[:, k] for k, n in enumerate(robot.names)})["hand"][:, :3, 3]
+    assert distance_to_segment(x, start, goal).max() <= line.deviation_m + 2e-6
+    dt = np.diff(t)
+    steady = dt < 0.015  # the goals a period apart (not across the gap, where the servos stood)
+    assert (not steady.all()) == (stall_s > 0.0)
+    fastest = float((np.linalg.norm(np.diff(x, axis=0), axis=1) / dt)[steady].max())
+    assert fastest <= speed * 1.001, fastest
