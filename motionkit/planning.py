@@ -414,8 +414,15 @@ class Planner:
         after = [o for o in timeline.owners_after(switch_s) if o not in (0, TARGET_OWNER)]
         if move_id not in after:
             return  # over already (its report is on its way)
-        behind = after[after.index(move_id) + 1 :]
-        if timeline.owner_at(switch_s) == move_id:
+        at = after.index(move_id)
+        behind = after[at + 1 :]
+        # under way: in charge, or with a move onto it in charge (a seek's or a resume's, whose
+        # pieces come first; the motion's own ran before the switch)
+        begun = any(p.owner == move_id and p.t0_s < switch_s for p in timeline.pieces)
+        if timeline.owner_at(switch_s) == move_id or begun:
+            for ahead in after[:at]:  # the moves onto it end with it
+                plan.endings.append(Ending(ahead, Outcome.CANCELLED, "stopped: the motion it led onto was cancelled"))
+                plan.commands.pop(ahead, None)
             state = JointState.from_array(timeline.state(switch_s))
             try:
                 ramp = self.generator.stop(state)

@@ -171,7 +171,8 @@ def test_the_fault_scenarios_of_bench_live_end_as_they_should() -> None:
     """Each scenario's outcome, its timing and the accelerations its goals imply: a replace
     while fast and a burst complete, a 0.3 s stall makes the move end about that much later,
     never earlier, a choke ends in the fault that says the host cannot keep the rate, and a
-    tracker streams through 20 stalls without a fault."""
+    tracker and a puppet session (a real leader chain, emulated, moved by hand) stream through
+    20 stalls of the loop's process without a fault."""
     from motionkit.bench.live import scenario_rows
 
     rows = {r.scenario: r for r in scenario_rows()}
@@ -179,9 +180,10 @@ def test_the_fault_scenarios_of_bench_live_end_as_they_should() -> None:
     assert rows["burst of 100 commands"].outcome == "completed"
     assert rows["stall 0.3 s"].outcome == "completed" and rows["stall 0.3 s"].late_s >= 0.25
     assert "the host cannot keep 100 Hz" in rows["choke 25 of 35 ms"].outcome
-    tracker = rows["tracker, 20 stalls"]  # set_target at 60 Hz through the stalls: no fault
-    assert tracker.outcome == "completed" and tracker.gaps >= 10, tracker
-    assert rows["tracker, no stall"].outcome == "completed"
+    for stream in ("tracker", "puppet"):  # set_target at 60 Hz, or a leader's at 50 Hz, through the stalls: no fault
+        through = rows[f"{stream}, 20 stalls"]
+        assert through.outcome == "completed" and through.gaps >= 10, through
+        assert rows[f"{stream}, no stall"].outcome == "completed"
     for row in rows.values():
         assert row.worst_acceleration <= 1.0 + 1e-6, row  # within the limit between gaps
 

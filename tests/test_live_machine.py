@@ -323,3 +323,25 @@ def test_a_gap_before_two_switches_takes_up_neither_replaced_move() -> None:
     robot.close()
     said = robot.reports()
     assert sorted(move_id for move_id, _ in said) == [1, 2, 3], said
+
+
+@pytest.mark.parametrize("batch", ["seek, cancel", "pause, resume", "pause, seek, resume"])
+def test_a_play_edited_twice_in_one_plan_keeps_the_limits_and_ends_each_edit(batch: str) -> None:
+    """The issue's campaign: a seek and a cancel in one plan sent goals beyond the acceleration
+    limit (the runtime guard ended playback); a pause and a resume in one plan left the pause's
+    move never ending. Each edit now ends (reported once), and every goal keeps the limits."""
+    robot = SteppedRobot(PAN_TILT, RATE_HZ)
+    robot.send(Play(1, _scan(), None, False))
+    robot.cycles(120)
+    made = {"seek": lambda k: Seek(k, 1.1), "cancel": lambda k: Cancel(1), "pause": Pause, "resume": Resume}
+    asked = [made[word](2 + k) for k, word in enumerate(batch.split(", "))]
+    for command in asked:
+        robot.send(command)
+    robot.cycles(300)
+    robot.close()
+    said = robot.reports()
+    ids = [move_id for move_id, _ in said]
+    assert sorted(ids) == sorted(set(ids)) and {_own_id(c) for c in asked} - {None} <= set(ids), said
+    assert not any(isinstance(reply, Fault) for reply in robot.line.replies)
+    t, q = np.array([g[0] for g in robot.goals]), np.array([g[1] for g in robot.goals])
+    assert keeps_limits(robot.limits, RATE_HZ, t, q)

@@ -12,14 +12,16 @@ once is kept below as an ``@example``."""
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import motionkit as mk
 from motionkit.messages import Target
-from tests.paths import HEXAPOD, PAN_TILT
+from tests.paths import HEXAPOD, PAN_TILT, PROFILES
 from tests.scripted import Stall, keeps_limits, run_script
 from tests.strategies import live_commands
 
@@ -91,3 +93,32 @@ def test_a_tracker_streams_through_a_hundred_stalls_without_a_fault() -> None:
     assert keeps_limits(run, RATE_HZ)
     gaps = np.diff(run.t_s) > 0.0201
     assert gaps.sum() >= 50  # the stalls were real: the loop saw gaps in its goals
+
+
+@pytest.mark.parametrize("follower", [PAN_TILT, PROFILES / "arm" / "robot.toml"], ids=["pan-tilt", "arm"])
+def test_a_puppet_session_streams_through_a_hundred_stalls_without_a_fault(follower: Path) -> None:
+    """A puppet session as ``puppeteer`` drives its follower: the leader read at 50 Hz and each
+    reading, held inside the follower's range, its target. The hand moves the leader as hands
+    do: smooth strokes, sudden grabs to a new pose, rests, past the follower's range at times;
+    100 stalls of the follower's host of 20-300 ms, one a second: no fault, every goal within
+    the limits."""
+    limits = mk.load_robot(follower).limits()
+    rng = np.random.default_rng(34)
+    span = limits.max_rad - limits.min_rad
+    pose = np.zeros(limits.joints)
+    aim = np.zeros(limits.joints)
+    script: dict[float, object] = {}
+    for k in range(1, 5051):  # 101 s at 50 Hz
+        if rng.uniform() < 0.02:  # a new stroke: somewhere else, at times past the range
+            aim = rng.uniform(limits.min_rad - 0.2 * span, limits.max_rad + 0.2 * span)
+        if rng.uniform() < 0.003:  # a grab: the leader is there at once
+            pose = np.array(aim)
+        pose = pose + np.clip(aim - pose, -0.06, 0.06)  # a hand's stroke: up to 3 rad/s
+        script[round(k / 50.0, 4)] = Target(np.clip(pose, limits.min_rad, limits.max_rad))
+    for second in range(100):
+        at = round(second + 0.5 + float(rng.uniform(0.0, 0.6)), 4) + 0.0001
+        script[at] = Stall(float(rng.uniform(0.02, 0.3)))
+    run = run_script(follower, script, 102.0, RATE_HZ, tracking=False)
+    assert run.outcome != "fault", run.message
+    assert keeps_limits(run, RATE_HZ)
+    assert (np.diff(run.t_s) > 0.0201).sum() >= 50

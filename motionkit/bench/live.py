@@ -260,11 +260,59 @@ def scenario_rows(rate_hz: float = 100.0) -> list[ScenarioRow]:
                     scenario, outcome, late, worst, head.report.gaps, stats.work.percentile(99), stats.work.max_s
                 )
             )
-    rows += [tracker_row(rate_hz, stalls=0), tracker_row(rate_hz)]
+    rows += [tracker_row(rate_hz, stalls=0), tracker_row(rate_hz), puppet_row(rate_hz, stalls=0), puppet_row(rate_hz)]
     return rows
 
 
 TRACKER_STALLS = 20
+
+
+def _stall_times(rng: np.random.Generator, stalls: int) -> tuple[FloatArray, FloatArray]:
+    """When (seconds from the start) and for how long the loop's process is stopped: ``stalls``
+    stops of 20-300 ms, one after another 0.1-0.6 s apart, from 1 s in (back to back, two would
+    be one past the bus watchdog)."""
+    lengths = rng.uniform(0.02, 0.3, stalls)
+    starts = 1.0 + np.cumsum(rng.uniform(0.1, 0.6, stalls)) + np.concatenate([[0.0], np.cumsum(lengths[:-1])])
+    return starts, lengths
+
+
+def _stop_at(pid: int, began: float, starts: FloatArray, lengths: FloatArray) -> threading.Thread:
+    """A thread that stops process ``pid`` at each of ``starts`` (seconds after ``began``, the
+    monotonic clock) for ``lengths``; started."""
+    import os
+    import signal
+
+    def stall() -> None:
+        for at, length in zip(starts, lengths, strict=True):
+            time.sleep(max(0.0, began + at - time.monotonic()))
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(length)
+            os.kill(pid, signal.SIGCONT)
+
+    stopper = threading.Thread(target=stall, daemon=True)
+    stopper.start()
+    return stopper
+
+
+def _stream_row(
+    name: str, head: LiveRobot, log: Path, outcome: str, behind: list[float], rate_hz: float
+) -> ScenarioRow:
+    robot = head.robot
+    stats = head.report.stats
+    worst = _worst_acceleration(log, robot, max(2.0 / rate_hz, 0.010))
+    if outcome == "completed" and head.report.outcome == "fault":
+        outcome = f"fault: {head.report.message[:60]}"
+    return ScenarioRow(
+        name,
+        outcome,
+        math.nan,
+        worst,
+        head.report.gaps,
+        stats.work.percentile(99),
+        stats.work.max_s,
+        float(np.median(behind)) if behind else math.nan,
+        max(behind, default=math.nan),
+    )
 
 
 def tracker_row(
@@ -273,13 +321,10 @@ def tracker_row(
     """A tracker through stalls, on a fresh emulated pan-tilt: ``set_target`` at 60 Hz after a
     point moving at half the velocity limit (held at the range's edge part of the time, as a
     puppet's leader past the follower's range is), while the loop's process is stopped
-    ``stalls`` times for 20-300 ms, 0.1-0.6 s apart, for ``seconds`` at least (none: the
-    reference); how far the commanded pose trails the target (the worst: right after a
-    stall), and whether it ended without a fault."""
-    import os
-    import signal
+    ``stalls`` times (:func:`_stall_times`; none: the reference), for ``seconds`` at least;
+    how far the commanded pose trails the target (the worst: right after a stall), and whether
+    it ended without a fault."""
     import tempfile
-    import threading
 
     from motionkit.errors import MotionkitError
     from motionkit.live import connect
@@ -287,29 +332,17 @@ def tracker_row(
 
     robot = load_robot(PAN_TILT)
     limits = robot.limits()
-    rng = np.random.default_rng(seed)
     amplitude = 1.3 * limits.max_rad
     omega = 0.5 * limits.max_velocity_rad_s / amplitude
-    lengths = rng.uniform(0.02, 0.3, stalls)
-    # one after another, 0.1-0.6 s apart (back to back, two would be one past the bus watchdog)
-    starts = 1.0 + np.cumsum(rng.uniform(0.1, 0.6, stalls)) + np.concatenate([[0.0], np.cumsum(lengths[:-1])])
+    starts, lengths = _stall_times(np.random.default_rng(seed), stalls)
     seconds = max(seconds, float(starts[-1] + lengths[-1]) + 1.0) if stalls else seconds
     behind: list[float] = []
     outcome = "completed"
     with tempfile.TemporaryDirectory() as folder:
         log = Path(folder) / "live.csv"
         with connect(robot, rate_hz=rate_hz, log=log) as head:
-            pid, began = head._process.pid, time.monotonic()
-
-            def stall() -> None:
-                for at, length in zip(starts, lengths, strict=True):
-                    time.sleep(max(0.0, began + at - time.monotonic()))
-                    os.kill(pid, signal.SIGSTOP)
-                    time.sleep(length)
-                    os.kill(pid, signal.SIGCONT)
-
-            stopper = threading.Thread(target=stall, daemon=True)
-            stopper.start()
+            began = time.monotonic()
+            stopper = _stop_at(head._process.pid, began, starts, lengths)
             try:
                 while (now := time.monotonic() - began) < seconds:
                     target = np.clip(
@@ -321,21 +354,72 @@ def tracker_row(
             except MotionkitError as err:
                 outcome = f"{type(err).__name__}: {str(err)[:60]}"
             stopper.join()
-        stats = head.report.stats
-        worst = _worst_acceleration(log, robot, max(2.0 / rate_hz, 0.010))
-    if outcome == "completed" and head.report.outcome == "fault":
-        outcome = f"fault: {head.report.message[:60]}"
-    return ScenarioRow(
-        f"tracker, {stalls} stalls" if stalls else "tracker, no stall",
-        outcome,
-        math.nan,
-        worst,
-        head.report.gaps,
-        stats.work.percentile(99),
-        stats.work.max_s,
-        float(np.median(behind)) if behind else math.nan,
-        max(behind, default=math.nan),
-    )
+        return _stream_row(
+            f"tracker, {stalls} stalls" if stalls else "tracker, no stall", head, log, outcome, behind, rate_hz
+        )
+
+
+def puppet_row(
+    rate_hz: float = 100.0, seconds: float = 12.0, seed: int = 34, stalls: int = TRACKER_STALLS
+) -> ScenarioRow:
+    """A puppet session through stalls: an emulated pan-tilt leader, limp, moved by a hand
+    (a thread posing it at 30 Hz along a point moving at half the follower's velocity limit,
+    past its range part of the time) drives a fresh emulated pan-tilt follower through
+    :func:`motionkit.puppet.puppeteer` at 50 Hz, while the follower's loop process is stopped
+    ``stalls`` times (:func:`_stall_times`); how far the follower's commanded pose trails the
+    leader's (held inside its range), and whether it ended without a fault."""
+    import tempfile
+
+    from motionkit.bus.dynamixel import DynamixelBus
+    from motionkit.emulator import Emulator
+    from motionkit.live import connect
+    from motionkit.profiles import load_robot
+    from motionkit.puppet import puppeteer
+
+    robot = load_robot(PAN_TILT)
+    limits = robot.limits()
+    amplitude = 1.3 * limits.max_rad
+    omega = 0.5 * limits.max_velocity_rad_s / amplitude
+    starts, lengths = _stall_times(np.random.default_rng(seed), stalls)
+    seconds = max(seconds, float(starts[-1] + lengths[-1]) + 1.0) if stalls else seconds
+    behind: list[float] = []
+    ids = [j.id for j in robot.joints]
+    with (
+        tempfile.TemporaryDirectory() as folder,
+        Emulator(PAN_TILT) as leader,
+        DynamixelBus(robot, leader.port) as leader_bus,
+    ):
+        log = Path(folder) / "live.csv"
+        with connect(robot, rate_hz=rate_hz, log=log) as follower:
+            began = time.monotonic()
+            done = threading.Event()
+
+            def hand() -> None:
+                while not done.is_set():
+                    now = time.monotonic() - began
+                    pose = np.degrees(amplitude * np.sin(omega * now + np.array([0.0, 1.0])))
+                    leader.move_by_hand(dict(zip(ids, pose.tolist(), strict=True)))
+                    time.sleep(1.0 / 30.0)
+
+            hands = threading.Thread(target=hand, daemon=True)
+            leader_bus.torque(False)
+            hands.start()
+            stopper = _stop_at(follower._process.pid, began, starts, lengths)
+            report = puppeteer(
+                leader_bus,
+                robot,
+                follower,
+                rate_hz=50.0,
+                duration_s=seconds,
+                progress=lambda _t, held, commanded: behind.append(float(np.degrees(np.abs(held - commanded).max()))),
+            )
+            done.set()
+            stopper.join()
+            hands.join()
+        outcome = "completed" if report.ok else f"{report.outcome}: {report.message[:60]}"
+        return _stream_row(
+            f"puppet, {stalls} stalls" if stalls else "puppet, no stall", follower, log, outcome, behind, rate_hz
+        )
 
 
 def _choke(pid: int, until: float, done: Any) -> None:
