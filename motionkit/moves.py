@@ -45,6 +45,7 @@ DEFAULT_JERK_TIME_S = 0.05
 _JERK_TIME_RANGE_S = (1e-4, 1e2)
 # Ruckig is given limits this much (relative) inside ours, so its rounding never reaches them.
 _MARGIN = 1e-7
+_NUDGE = 1e-6  # and this much further inside where its calculation fails on a profile boundary
 # Two states this close (rad, rad/s, rad/s^2) are the same: there is nothing to move.
 _SAME = 1e-12
 # Two states closer than this in position (rad), velocity (rad/s) and acceleration (rad/s^2) are
@@ -447,7 +448,12 @@ class MoveGenerator:
 
     def _calculate(self, what: str) -> None:
         try:
-            result = self._otg.calculate(self.ruckig_input, self.ruckig_trajectory)
+            try:
+                result = self._otg.calculate(self.ruckig_input, self.ruckig_trajectory)
+            except RuckigError as err:
+                if "error in step" not in str(err):
+                    raise
+                result = self._calculate_nudged()
         except ValueError as err:  # a result its Python enum lacks: -101, longer than it plans
             raise LimitError(
                 f"no {what} within the limits from this state: it would take longer than the 7,600 s "
@@ -458,6 +464,21 @@ class MoveGenerator:
             raise LimitError(f"no {what} within the limits from this state: {reason}") from None
         if result not in (Result.Working, Result.Finished):
             raise LimitError(f"no {what} within the limits from this state (the move generator said {result.name})")
+
+    def _calculate_nudged(self) -> Result:
+        """Ruckig's calculation again with the acceleration and jerk limits it is given a
+        millionth further inside: its calculation fails ("error in step 1") on some inputs at the
+        boundary between two profile types (a rest-to-rest move of exactly 2 a^3 / j^2, the
+        distance at which the acceleration limit is just reached: ruckig issues #90, #160), and
+        moving the boundary moves the input off it. The limits are put back either way."""
+        inp = self.ruckig_input
+        acceleration, jerk = list(inp.max_acceleration), list(inp.max_jerk)
+        inp.max_acceleration = [x * (1 - _NUDGE) for x in acceleration]
+        inp.max_jerk = [x * (1 - _NUDGE) for x in jerk]
+        try:
+            return self._otg.calculate(inp, self.ruckig_trajectory)
+        finally:
+            inp.max_acceleration, inp.max_jerk = acceleration, jerk
 
     def _check_target(self, target: JointState) -> JointState:
         """The target, refused (LimitError) outside a joint's position or velocity limits; one

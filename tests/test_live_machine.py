@@ -175,7 +175,7 @@ class LiveRobotMachine(RuleBasedStateMachine):
 
 
 LiveRobotMachine.TestCase.settings = settings(
-    max_examples=int(os.environ.get("MOTIONKIT_MACHINE_EXAMPLES", "30")),
+    max_examples=int(os.environ.get("MOTIONKIT_MACHINE_EXAMPLES", "100")),
     stateful_step_count=25,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow],

@@ -263,3 +263,21 @@ def test_states_apart_only_by_a_long_runs_rounding_need_no_move() -> None:
     with pytest.raises(mk.LimitError) as refused:
         generator.move(JointState(p, np.full(18, 1e3), np.zeros(18)), JointState.at_rest(p))
     assert "input:" not in str(refused.value) and len(str(refused.value)) < 400, str(refused.value)
+
+
+def test_a_move_on_the_boundary_between_ruckigs_profiles_is_planned() -> None:
+    """A rest-to-rest move of exactly the distance at which a profile that just reaches the
+    acceleration limit turns into one that holds it (2 a^3 / j^2, of the limits Ruckig is
+    given): Ruckig 0.19's calculation fails there ("error in step 1"), which ended a live
+    robot's playback after a gap (the random state machine found it on the arm). It is
+    planned with limits a millionth inside, and keeps the limits."""
+    limits = mk.JointLimits(
+        np.array([-math.pi]), np.array([math.pi]), np.array([math.pi]), np.array([math.radians(1200.0)])
+    )
+    generator = MoveGenerator(limits)
+    a = float(generator.ruckig_input.max_acceleration[0])
+    j = float(generator.ruckig_input.max_jerk[0])
+    for distance in (2 * a**3 / j**2, 0.10471974464768442):
+        curve = generator.move(JointState.at_rest(np.array([-distance])), JointState.at_rest(np.array([0.0])))
+        assert curve is not None and mk.check_limits(curve, limits).ok
+        np.testing.assert_allclose(curve.state_at(curve.end_s)[0], [0.0], atol=1e-12)
