@@ -302,20 +302,35 @@ class Session:
             )
             self.stopping = True
         if not self.stopping:
-            generator = self.timeline.generator
-            if self.layers and self.beside is not None:  # back onto the timeline within what they leave
-                self.timeline.generator = self.beside
             try:
-                owner, later = self.timeline.rejoin(t_s, self.last_t, held)
-                self.delays[owner] = self.delays.get(owner, 0.0) + later
+                for owner, later in self._back_onto_timeline(t_s, held).items():
+                    self.delays[owner] = self.delays.get(owner, 0.0) + later
                 return
             except LimitError as err:
                 self.fault(f"after a gap in the goals: {err}; the servos hold their last goal")
                 self.end_layers("the robot faulted after a gap in the goals")  # the hold is of their sum
                 self.stopping = True
-            finally:
-                self.timeline.generator = generator
         self.timeline.command(t_s, [hold(held.positions_rad, t_s, self.timeline.owner_at(self.last_t))])
+
+    def _back_onto_timeline(self, t_s: float, held: JointState) -> dict[int, float]:
+        """The move back after a gap (see :meth:`Timeline.rejoin`). With layers, within what
+        they leave the moves, as they fade in again; where the servos stood beyond that (a
+        layer's reach took them there), with the whole range, the layers waiting at 0 until
+        the robot is back and fading in again from there."""
+        timeline = self.timeline
+        if not self.layers or self.beside is None:
+            return timeline.rejoin(t_s, self.last_t, held)
+        generator = timeline.generator
+        timeline.generator = self.beside
+        try:
+            return timeline.rejoin(t_s, self.last_t, held)
+        except LimitError:
+            pass
+        finally:
+            timeline.generator = generator
+        back = timeline.rejoin(t_s, self.last_t, held)
+        self.layers_again(timeline.piece(t_s).end_s)
+        return back
 
     def watchdog_tripped(self) -> bool:
         """Whether the servos' bus watchdog has tripped (read back from the bus): if so, the

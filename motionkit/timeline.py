@@ -246,7 +246,7 @@ class Timeline:
             self._view = (version, pieces[first:])
 
     # ---------------------------------------------------------------------------- gaps
-    def rejoin(self, t_s: float, last_t_s: float, held: JointState) -> tuple[int, float]:
+    def rejoin(self, t_s: float, last_t_s: float, held: JointState) -> dict[int, float]:
         """After a gap: from ``held`` (at rest where the last goal was, at loop time
         ``last_t_s``) back onto the timeline, which resumes later by the gap (never skipping
         ahead). A move as fast as allowed ends where it was going; a motion or a timed move is
@@ -254,13 +254,13 @@ class Timeline:
         its timing, and the pieces after it wait as long. A piece cut short by what replaced it
         is not taken up again: the gap came before the switch, and the robot comes back onto
         the piece that replaced it, from its start (its command has taken over; the one cut
-        was told it was replaced). Returns the owner of the piece rejoined and how much later
-        a timed one now ends (0 for a move as fast as allowed)."""
+        was told it was replaced). Returns how much later each owner's pieces now end, by
+        owner (0 for a move as fast as allowed that ends where it was going)."""
         pieces = list(self.pieces)
         current = self.piece(last_t_s)
         ran = pieces[: pieces.index(current)]  # what ran before the piece in charge at the last goal
         index = len(ran)
-        left_at = last_t_s - current.t0_s
+        left_at = max(0.0, last_t_s - current.t0_s)  # (one that had not begun: from its start)
         while current.cut and index + 1 < len(pieces):  # (what replaced it may be cut short too)
             index, left_at = index + 1, 0.0
             current = pieces[index]
@@ -271,9 +271,10 @@ class Timeline:
             target = current.end_state()
             joined = self.moves_to(held, target, t_s, None, owner)
             end = joined[-1].end_s if joined else t_s
-            later = [p.shifted(end - current.end_s) for p in pieces[index + 1 :]]
+            shift = end - current.end_s
+            later = [p.shifted(shift) for p in pieces[index + 1 :]]
             self.replace([*ran, *(joined or [hold(held.positions_rad, t_s, owner)]), *later])
-            return owner, 0.0
+            return {owner: 0.0} | {p.owner: shift for p in later}
         slowed = self._slowed_start(held, current, left_at)
         if slowed is not None:  # along the motion's own path from where it was left
             curve, aim = slowed
@@ -286,7 +287,7 @@ class Timeline:
         delay = t_s + took - aim - current.t0_s
         later = [p.shifted(delay) for p in pieces[index:]]
         self.replace([*ran, *joined, *later])
-        return owner, delay
+        return {owner: delay} | {p.owner: delay for p in later}
 
     def _slowed_start(
         self, held: JointState, motion: Piece, left_at: float

@@ -345,3 +345,54 @@ def test_a_play_edited_twice_in_one_plan_keeps_the_limits_and_ends_each_edit(bat
     assert not any(isinstance(reply, Fault) for reply in robot.line.replies)
     t, q = np.array([g[0] for g in robot.goals]), np.array([g[1] for g in robot.goals])
     assert keeps_limits(robot.limits, RATE_HZ, t, q)
+
+
+def test_a_gap_while_a_layer_holds_a_joint_past_the_room_it_leaves_the_moves() -> None:
+    """The arm holds still, a 6 deg wave on its gripper: the moves have the range less the
+    wave's reach. A gap near the wave's trough leaves the gripper where the moves may not go,
+    and the move back was refused: playback ended in a fault. Now the move back has the whole
+    range, the layer waits at 0 until it is done and then fades in again; nothing faults, every
+    goal keeps the limits, and the layer goes on."""
+    arm = PROFILES / "arm" / "robot.toml"
+    robot = SteppedRobot(arm, RATE_HZ)
+    robot.send(Goto(1, np.radians([0.0, -30.0, 90.0, 30.0, 0.0, -4.0]), None, "minjerk", False))
+    robot.cycles(150)
+    robot.send(LayerStart(2, compose.oscillator(["gripper"], math.radians(6.0), period_s=1.5), 1.0, 0.3))
+    robot.cycles(30)
+    gripper = [g[1][5] for g in robot.goals]
+    for _ in range(200):  # on to the wave's trough: below where the moves may go
+        if gripper[-1] < math.radians(-9.0):
+            break
+        robot.cycles(1)
+        gripper.append(robot.goals[-1][1][5])
+    assert gripper[-1] < math.radians(-9.0)
+    robot.stall_s = 0.2
+    robot.cycles(200)
+    assert not any(isinstance(reply, Fault) for reply in robot.line.replies), robot.line.replies
+    t, q = np.array([g[0] for g in robot.goals]), np.array([g[1] for g in robot.goals])
+    limits = robot.limits
+    assert np.all(q >= limits.min_rad - 1e-9) and np.all(q <= limits.max_rad + 1e-9)
+    assert keeps_limits(limits, RATE_HZ, t, q)
+    assert 2 not in dict(robot.reports())  # the layer goes on
+    assert np.ptp(q[-60:, 5]) > math.radians(6.0)  # waving again
+    robot.close()
+
+
+def test_a_timed_move_held_up_twice_says_both_in_its_report() -> None:
+    """A timed goto the host stalled just before it began, and again while it was being taken
+    up after that: the move back after the second gap (a move as fast as allowed, to where the
+    first one was taking it) got there sooner and pulled the rest of it earlier, uncounted, so
+    the note said it ended twice as late as it did. Its report now ran its duration and just
+    what the gaps held it up by."""
+    robot = SteppedRobot(PAN_TILT, RATE_HZ)
+    robot.cycles(5)
+    robot.send(Goto(1, np.radians([50.0, 10.0]), 1.0, "minjerk", False))
+    robot.stall_s = 0.2  # at once: the gap comes before the move's switch time
+    robot.cycles(3)
+    robot.stall_s = 0.1  # and again while it is taken up from rest
+    robot.cycles(200)
+    robot.close()
+    report = dict(robot.reports())[1]
+    later = sum(float(x) for x in _LATER.findall(report.note))
+    assert report.outcome == Outcome.COMPLETED and later > 0.05, report
+    assert math.isclose(report.duration_s, 1.0 + later, abs_tol=1.5 / RATE_HZ), report
