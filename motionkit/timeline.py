@@ -279,7 +279,8 @@ class Timeline:
         if slowed is not None:  # along the motion's own path from where it was left
             curve, aim = slowed
             took = curve.duration_s
-            joined = [Piece(curve, t_s, t_s + took, owner=owner)]
+            # timed: a gap in it is taken up along it in turn (it is the motion's path)
+            joined = [Piece(curve, t_s, t_s + took, owner=owner, timed=True)]
         else:  # off it (layers moved the robot, or the gap came before it began): onto it
             move, aim = self._catch(held, current, left_at)
             took = 0.0 if move is None else move.duration_s

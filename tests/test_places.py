@@ -127,13 +127,14 @@ def test_the_head_looks_at_a_point_and_tracks_one_that_moves() -> None:
         assert pointing(head.state().positions_rad, np.array([1.0, 0.5, 0.2])) < 0.05
 
 
-@pytest.mark.parametrize("stall_s", [0.0, 0.06, 0.2])
-def test_a_straight_line_keeps_its_line_and_its_speed_through_a_gap(stall_s: float) -> None:
+@pytest.mark.parametrize(("stall_s", "again_s"), [(0.0, 0.0), (0.06, 0.0), (0.2, 0.0), (0.06, 0.06)])
+def test_a_straight_line_keeps_its_line_and_its_speed_through_a_gap(stall_s: float, again_s: float) -> None:
     """The live arm's loop (on a fake clock, tests/stepped.py) plays a line and the host stalls
     half-way along it: after the gap the servos stood where the last goal was, on the line, and
     the move back onto the motion left the line (0.28 mm for a 60 ms stall, 0.003 mm without)
     and went faster than asked. Now the motion is taken up along its own path from rest: every
-    goal is as close to the line as the curve itself is, and no faster than asked."""
+    goal is as close to the line as the curve itself is, and no faster than asked; so too with
+    a second stall while it is taken up."""
     robot = mk.load_robot(ARM)
     description = description_of(robot)
     stepped = SteppedRobot(ARM, 100.0)
@@ -149,6 +150,8 @@ def test_a_straight_line_keeps_its_line_and_its_speed_through_a_gap(stall_s: flo
     stepped.send(Play(2, line.motion, 1, False))
     stepped.cycles(150)
     stepped.stall_s = stall_s
+    stepped.cycles(8)
+    stepped.stall_s = again_s
     stepped.cycles(400)
     stepped.close()
     said = dict(stepped.reports())
