@@ -261,8 +261,12 @@ class Timeline:
         ran = pieces[: pieces.index(current)]  # what ran before the piece in charge at the last goal
         index = len(ran)
         left_at = max(0.0, last_t_s - current.t0_s)  # (one that had not begun: from its start)
-        while current.cut and index + 1 < len(pieces):  # (what replaced it may be cut short too)
-            index, left_at = index + 1, 0.0
+        # a piece cut short marks where a plan took over; every piece up to the last such mark
+        # still to come is of plans replaced before the gap came (what replaced one may be cut
+        # short too, and a rejoin before put its own pieces ahead of the one it cut)
+        cuts = [k for k in range(index, len(pieces) - 1) if pieces[k].cut]
+        if cuts:
+            index, left_at = cuts[-1] + 1, 0.0
             current = pieces[index]
         # the move back is the piece's own while it runs; once the last one has ended (its
         # owner told it arrived), nobody's

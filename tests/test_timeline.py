@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 import motionkit as mk
@@ -80,3 +82,25 @@ def test_a_gap_near_the_end_of_a_timed_move_keeps_the_queue_behind_its_catch() -
     p = np.array([timeline.state(x)[0] for x in t])
     speed = np.abs(np.diff(p, axis=0)).max(axis=0) / 1e-4
     assert np.all(speed <= limits.max_velocity_rad_s * 1.001), np.degrees(speed)  # no jump anywhere
+
+
+def test_a_gap_before_a_switch_behind_a_move_back_takes_up_what_took_over() -> None:
+    """Pieces as repeated gaps and a plan leave them: a move back after one gap (move 1's, in
+    charge), the rest of move 1 (shifted, begun before it), cut short where a target took over
+    at 0.54 s, then the target's move. A gap at 0.52 s, before that switch, came back onto move 1
+    (told already that it was replaced) rather than the target's move: the piece in charge at
+    the last goal was not the one cut short."""
+    from motionkit.timeline import hold
+
+    generator = MoveGenerator(mk.load_robot(PAN_TILT).limits())
+    timeline = Timeline(generator)
+    here = JointState.at_rest(np.zeros(2))
+    target = generator.move(here, JointState.at_rest(np.array([0.3, -0.2])))
+    assert target is not None
+    back = dataclasses.replace(hold(np.zeros(2), 0.50, owner=1), end_s=0.527)
+    rest = dataclasses.replace(hold(np.zeros(2), 0.46, owner=1), end_s=0.54, cut=True, timed=True)
+    timeline.replace([back, rest, Piece(target, 0.54, 0.54 + target.duration_s, owner=-1)])
+    timeline.rejoin(0.73, 0.52, here)
+    assert timeline.owners_after(0.73) == [-1]
+    end = timeline.pieces[-1]
+    np.testing.assert_allclose(end.state(end.end_s)[0], [0.3, -0.2], atol=1e-12)
