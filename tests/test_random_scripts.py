@@ -71,6 +71,20 @@ def test_random_scripts_keep_every_goal_within_the_limits(case: tuple[str, dict[
     judged(*case)
 
 
+def streams_through_stalls(robot_file: Path, script: dict[float, object], rng: np.random.Generator) -> None:
+    """A 101 s stream of targets with 100 stalls of the host added to it, 20-300 ms each, one a
+    second at a random moment: no fault, every goal within the limits, and the stalls were
+    real (the loop saw gaps in its goals). (Stalls closer together are the overload the player
+    rightly faults on.)"""
+    for second in range(100):
+        at = round(second + 0.5 + float(rng.uniform(0.0, 0.6)), 4) + 0.0001
+        script[at] = Stall(float(rng.uniform(0.02, 0.3)))
+    run = run_script(robot_file, script, 102.0, RATE_HZ, tracking=False)
+    assert run.outcome != "fault", run.message
+    assert keeps_limits(run, RATE_HZ)
+    assert (np.diff(run.t_s) > 0.0201).sum() >= 50
+
+
 def test_a_tracker_streams_through_a_hundred_stalls_without_a_fault() -> None:
     """A tracker's set_target at 60 Hz after a point moving at half the velocity limit, through
     100 stalls of the host of 20-300 ms, one a second at a random moment: no fault (a rejoin once
@@ -85,14 +99,7 @@ def test_a_tracker_streams_through_a_hundred_stalls_without_a_fault() -> None:
         t = round(k / 60.0, 4)
         point = amplitude * np.sin(omega * t + np.array([0.0, 1.0]))
         script[t] = Target(np.clip(point, limits.min_rad, limits.max_rad))
-    for second in range(100):
-        at = round(second + 0.5 + float(rng.uniform(0.0, 0.6)), 4) + 0.0001
-        script[at] = Stall(float(rng.uniform(0.02, 0.3)))
-    run = run_script(PAN_TILT, script, 102.0, RATE_HZ, tracking=False)
-    assert run.outcome != "fault", run.message
-    assert keeps_limits(run, RATE_HZ)
-    gaps = np.diff(run.t_s) > 0.0201
-    assert gaps.sum() >= 50  # the stalls were real: the loop saw gaps in its goals
+    streams_through_stalls(PAN_TILT, script, rng)
 
 
 @pytest.mark.parametrize("follower", [PAN_TILT, PROFILES / "arm" / "robot.toml"], ids=["pan-tilt", "arm"])
@@ -115,10 +122,4 @@ def test_a_puppet_session_streams_through_a_hundred_stalls_without_a_fault(follo
             pose = np.array(aim)
         pose = pose + np.clip(aim - pose, -0.06, 0.06)  # a hand's stroke: up to 3 rad/s
         script[round(k / 50.0, 4)] = Target(np.clip(pose, limits.min_rad, limits.max_rad))
-    for second in range(100):
-        at = round(second + 0.5 + float(rng.uniform(0.0, 0.6)), 4) + 0.0001
-        script[at] = Stall(float(rng.uniform(0.02, 0.3)))
-    run = run_script(follower, script, 102.0, RATE_HZ, tracking=False)
-    assert run.outcome != "fault", run.message
-    assert keeps_limits(run, RATE_HZ)
-    assert (np.diff(run.t_s) > 0.0201).sum() >= 50
+    streams_through_stalls(follower, script, rng)

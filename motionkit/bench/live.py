@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -276,6 +277,27 @@ def _stall_times(rng: np.random.Generator, stalls: int) -> tuple[FloatArray, Flo
     return starts, lengths
 
 
+def _stream_setup(
+    seed: int, stalls: int, seconds: float
+) -> tuple[Robot, Callable[[float], FloatArray], FloatArray, FloatArray, float]:
+    """A stream's scenario on the pan-tilt: the robot, the point it follows (seconds -> pan and
+    tilt, rad: moving at half the velocity limit, past the range part of the time), the stalls
+    (:func:`_stall_times`) and how long it runs (past the last stall)."""
+    from motionkit.profiles import load_robot
+
+    robot = load_robot(PAN_TILT)
+    limits = robot.limits()
+    amplitude = 1.3 * limits.max_rad
+    omega = 0.5 * limits.max_velocity_rad_s / amplitude
+    starts, lengths = _stall_times(np.random.default_rng(seed), stalls)
+    seconds = max(seconds, float(starts[-1] + lengths[-1]) + 1.0) if stalls else seconds
+
+    def point(t_s: float) -> FloatArray:
+        return np.asarray(amplitude * np.sin(omega * t_s + np.array([0.0, 1.0])), dtype=np.float64)
+
+    return robot, point, starts, lengths, seconds
+
+
 def _stop_at(pid: int, began: float, starts: FloatArray, lengths: FloatArray) -> threading.Thread:
     """A thread that stops process ``pid`` at each of ``starts`` (seconds after ``began``, the
     monotonic clock) for ``lengths``; started."""
@@ -328,14 +350,9 @@ def tracker_row(
 
     from motionkit.errors import MotionkitError
     from motionkit.live import connect
-    from motionkit.profiles import load_robot
 
-    robot = load_robot(PAN_TILT)
+    robot, point, starts, lengths, seconds = _stream_setup(seed, stalls, seconds)
     limits = robot.limits()
-    amplitude = 1.3 * limits.max_rad
-    omega = 0.5 * limits.max_velocity_rad_s / amplitude
-    starts, lengths = _stall_times(np.random.default_rng(seed), stalls)
-    seconds = max(seconds, float(starts[-1] + lengths[-1]) + 1.0) if stalls else seconds
     behind: list[float] = []
     outcome = "completed"
     with tempfile.TemporaryDirectory() as folder:
@@ -345,9 +362,7 @@ def tracker_row(
             stopper = _stop_at(head._process.pid, began, starts, lengths)
             try:
                 while (now := time.monotonic() - began) < seconds:
-                    target = np.clip(
-                        amplitude * np.sin(omega * now + np.array([0.0, 1.0])), limits.min_rad, limits.max_rad
-                    )
+                    target = np.clip(point(now), limits.min_rad, limits.max_rad)
                     head.set_target(target)
                     behind.append(float(np.degrees(np.abs(target - head.state().positions_rad).max())))
                     time.sleep(1.0 / 60.0)
@@ -373,15 +388,9 @@ def puppet_row(
     from motionkit.bus.dynamixel import DynamixelBus
     from motionkit.emulator import Emulator
     from motionkit.live import connect
-    from motionkit.profiles import load_robot
     from motionkit.puppet import puppeteer
 
-    robot = load_robot(PAN_TILT)
-    limits = robot.limits()
-    amplitude = 1.3 * limits.max_rad
-    omega = 0.5 * limits.max_velocity_rad_s / amplitude
-    starts, lengths = _stall_times(np.random.default_rng(seed), stalls)
-    seconds = max(seconds, float(starts[-1] + lengths[-1]) + 1.0) if stalls else seconds
+    robot, point, starts, lengths, seconds = _stream_setup(seed, stalls, seconds)
     behind: list[float] = []
     ids = [j.id for j in robot.joints]
     with (
@@ -397,7 +406,7 @@ def puppet_row(
             def hand() -> None:
                 while not done.is_set():
                     now = time.monotonic() - began
-                    pose = np.degrees(amplitude * np.sin(omega * now + np.array([0.0, 1.0])))
+                    pose = np.degrees(point(now))
                     leader.move_by_hand(dict(zip(ids, pose.tolist(), strict=True)))
                     time.sleep(1.0 / 30.0)
 
