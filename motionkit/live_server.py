@@ -395,6 +395,9 @@ class _Worker(threading.Thread):
         self.flight: _Offer | None = None
         self.plan_s = 0.0  # how long planning has lately taken
         self.lead_s = lead_s(server.rate_hz, 0.0)
+        # the switch time of the last plan taken: the next is never before it (a shorter lead
+        # after a slow plan would switch in under pieces the last plan had just replaced)
+        self.switch_s = -math.inf
         self.gone = False  # the script's end of the pipe is closed
 
     def run(self) -> None:
@@ -474,6 +477,7 @@ class _Worker(threading.Thread):
             return
         self.flight = None
         if flight.taken:
+            self.switch_s = flight.plan.switch_s
             self.planner.commands = flight.plan.commands
             self.planner.paused = flight.plan.paused
             self.lead_s = lead_s(self.server.rate_hz, self.plan_s)
@@ -495,13 +499,14 @@ class _Worker(threading.Thread):
         began = time.monotonic()
         try:
             if layered[0]:
-                plan = self._plan_layer(batch[0], now + self.lead_s)
+                plan = self._plan_layer(batch[0], max(now + self.lead_s, self.switch_s))
                 if plan is None:
                     return
             else:
                 self.planner.beside(server.session.layers)
                 self.planner.loop_t0 = server.loop.schedule.t0 if server.loop.schedule is not None else 0.0
-                plan = self.planner.plan(server.timeline, batch, now + self.lead_s, between=self._loop_asleep)
+                switch = max(now + self.lead_s, self.switch_s)
+                plan = self.planner.plan(server.timeline, batch, switch, between=self._loop_asleep)
         except NotYet:
             self.pending = batch + self.pending
             self.lead_s = min(2.0 * self.lead_s, _LONGEST_LEAD_S)

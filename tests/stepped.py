@@ -22,6 +22,7 @@ from motionkit.messages import Close, Command, Ended, MoveReport, Reply, SharedL
 from motionkit.scheduler import FakeClock
 
 _PARKED_WAIT_S = 60.0  # a cycle that takes longer than this is a hang, said as one
+_CLOSE_CYCLES = 3000  # a close takes a stop to rest: longer than this many cycles is a hang
 
 
 class _Line:
@@ -100,10 +101,12 @@ class SteppedRobot:
         """Close as the script does, and run the loop to its end (the stop to rest and all)."""
         if not self.done:
             self.send(Close(torque_off=False))
-            for _ in range(10000):
+            for _ in range(_CLOSE_CYCLES // 100):
                 if self.done:
                     break
                 self.cycles(100)
+        if not self.done:
+            raise AssertionError(f"the robot did not close within {_CLOSE_CYCLES / self.rate_hz:g} s of loop time")
         self._thread.join(_PARKED_WAIT_S)
         self.bus.__exit__()
 

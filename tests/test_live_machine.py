@@ -397,3 +397,21 @@ def test_a_timed_move_held_up_twice_says_both_in_its_report() -> None:
     later = sum(float(x) for x in _LATER.findall(report.note))
     assert report.outcome == Outcome.COMPLETED and later > 0.05, report
     assert math.isclose(report.duration_s, 1.0 + later, abs_tol=1.5 / RATE_HZ), report
+
+
+def test_a_plan_never_switches_in_before_the_last_one_taken() -> None:
+    """A plan's switch time is its lead ahead, and the lead shrinks after a slow plan: the next
+    plan switched in before the last one, under pieces of the move that one had replaced (told
+    so), which was replaced a second time."""
+    robot = SteppedRobot(PAN_TILT, RATE_HZ)
+    robot.send(Goto(1, np.radians([80.0, 30.0]), None, "minjerk", False))
+    robot.cycles(10)
+    robot.worker.lead_s = 0.2  # as after a slow plan
+    robot.send(Goto(2, np.radians([-40.0, 0.0]), None, "minjerk", False))
+    robot.cycles(1)
+    robot.worker.lead_s = 0.03  # planning is quick again
+    robot.send(Goto(3, np.radians([10.0, 10.0]), None, "minjerk", False))
+    robot.cycles(150)
+    robot.close()
+    said = robot.reports()
+    assert sorted(move_id for move_id, _ in said) == [1, 2, 3], said
