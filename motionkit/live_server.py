@@ -276,6 +276,7 @@ class _Server:
             fresh = fresh and plan.layers_version == session.layers_version
         if fresh and session.outcome != "fault" and not self.stop_request.requested:
             if plan.layers is not None:
+                session.stopping = False  # a layer moves the robot again: a close stops it (and them)
                 session.layers, session.layers_version = plan.layers, session.layers_version + 1
                 session.layer_sum = plan.layer_sum
                 session.beside = plan.generator

@@ -415,3 +415,17 @@ def test_a_plan_never_switches_in_before_the_last_one_taken() -> None:
     robot.close()
     said = robot.reports()
     assert sorted(move_id for move_id, _ in said) == [1, 2, 3], said
+
+
+def test_a_layer_started_after_a_stop_ends_when_the_robot_closes() -> None:
+    """A stop, then a layer: the session was still "stopping" from the stop, so the close did
+    not stop again, and the layer went on moving the robot: the loop never ended."""
+    arm = PROFILES / "arm" / "robot.toml"
+    robot = SteppedRobot(arm, RATE_HZ)
+    robot.send(Stop(1))
+    robot.cycles(3)
+    robot.send(LayerStart(2, compose.oscillator(["base_yaw"], math.radians(2.0), period_s=1.5), 0.5, 0.3))
+    robot.cycles(50)
+    robot.close()  # within 30 s of loop time, or it raises
+    said = dict(robot.reports())
+    assert said[2].outcome == Outcome.CANCELLED, said
