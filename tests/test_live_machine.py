@@ -8,7 +8,7 @@ internal error and no fault but the designed overload one. Once the robot is clo
 asked ended exactly once, and every completed timed move took its duration (or what its note
 says it was stretched to), plus no more than what its note says the gaps held it up by.
 
-No real time: CI runs 300 sequences of up to 25 steps, a run elsewhere a hundred
+No real time: CI runs 1,000 sequences of up to 25 steps, a run elsewhere a hundred
 (MOTIONKIT_MACHINE_EXAMPLES sets how many); a sequence that failed once is kept in the database
 and replayed first, and the ones that found a defect are kept below as tests of their own."""
 
@@ -175,8 +175,8 @@ class LiveRobotMachine(RuleBasedStateMachine):
 
 
 LiveRobotMachine.TestCase.settings = settings(
-    # CI runs 300 sequences (about a minute here), a run elsewhere 100 unless asked
-    max_examples=int(os.environ.get("MOTIONKIT_MACHINE_EXAMPLES", "300" if os.environ.get("CI") else "100")),
+    # CI runs 1,000 sequences (about 4 minutes here), a run elsewhere 100 unless asked
+    max_examples=int(os.environ.get("MOTIONKIT_MACHINE_EXAMPLES", "1000" if os.environ.get("CI") else "100")),
     stateful_step_count=25,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow],
